@@ -1,0 +1,443 @@
+"""System modes: ``solve_modes`` and the ``ModeSet`` it returns (shapes, inner product, maps)."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from ._validation import check_int_in_range
+from .frequency import FrequencyEquation
+from .joints import Joint, PinnedSpring
+from .parameters import ArmParameters
+
+__all__ = ["FieldSet", "ModeSet", "solve_modes", "MAX_MODES"]
+
+#: Largest ``n_modes`` accepted by :func:`solve_modes`.
+MAX_MODES = 60
+
+
+@functools.lru_cache(maxsize=64)
+def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.polynomial.legendre.leggauss(n)
+
+
+class FieldSet:
+    """A set of deflection fields y2 = phi, y3 = psi, T2 = eta (and theta1) of one configuration.
+
+    It holds, per field, the coefficients of the exact link solutions at one circular
+    frequency each; :class:`ModeSet` is the set of natural modes, and the exact static or
+    harmonic solutions of :mod:`modal.response` are field sets too.
+
+    Parameters
+    ----------
+    equation : FrequencyEquation
+        The configuration (parameters, angles, joint, torsion) and the unknowns' layout.
+    omega : array_like, shape (n,)
+        Circular frequency of each field [rad/s].
+    coefficients : array_like, shape (n, equation.size)
+        Coefficients of each field in the bases of :mod:`modal.basis`.
+    series2, series3 : array_like of bool, shape (n,)
+        Basis used for links 2 and 3 in each field.
+    """
+
+    def __init__(self, equation: FrequencyEquation, omega, coefficients, series2, series3):
+        self._eq = equation
+        self._omega = np.asarray(omega, dtype=float)
+        self._coef = np.asarray(coefficients, dtype=float)
+        self._series2 = np.asarray(series2, dtype=bool)
+        self._series3 = np.asarray(series3, dtype=bool)
+        self._lam, self._mu, self._kap = equation.wavenumbers(self._omega)
+
+    # --- configuration -------------------------------------------------------------
+    @property
+    def params(self) -> ArmParameters:
+        """The arm's parameters."""
+        return self._eq.params
+
+    @property
+    def theta2(self) -> float:
+        """Shoulder angle from the vertical axis [rad]."""
+        return self._eq.theta2
+
+    @property
+    def theta3(self) -> float:
+        """Relative elbow angle [rad]."""
+        return self._eq.theta3
+
+    @property
+    def joint(self) -> Joint:
+        """The joint-1 model."""
+        return self._eq.joint
+
+    @property
+    def torsion(self) -> bool:
+        """Whether link-2 torsion is modelled."""
+        return self._eq.torsion
+
+    @property
+    def equation(self) -> FrequencyEquation:
+        """The configuration's frequency equation."""
+        return self._eq
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """Basis coefficients of each field, shape (n, size) (a copy)."""
+        return self._coef.copy()
+
+    def __len__(self) -> int:
+        return self._coef.shape[0]
+
+    # --- fields --------------------------------------------------------------------
+    def phi(self, x2, *, derivative: int = 0) -> np.ndarray:
+        """Link-2 bending deflection y2 (or its ``derivative``-th x-derivative).
+
+        Parameters
+        ----------
+        x2 : array_like
+            Points on link 2, 0 <= x2 <= L2 [m].
+        derivative : int, optional
+            0 to 4.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, len(x2))
+        """
+        x = self._points("x2", x2, self.params.L2)
+        from .basis import bending_basis
+
+        B = bending_basis(self._lam, x, self.params.L2, self._series2, n_deriv=derivative + 1)[:, :, derivative]
+        return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ia])
+
+    def psi(self, x3, *, derivative: int = 0) -> np.ndarray:
+        """Link-3 bending deflection y3 (or a derivative) at points ``x3`` in [0, L3] [m].
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, len(x3))
+        """
+        x = self._points("x3", x3, self.params.L3)
+        from .basis import bending_basis
+
+        B = bending_basis(self._mu, x, self.params.L3, self._series3, n_deriv=derivative + 1)[:, :, derivative]
+        return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ib])
+
+    def eta(self, x2, *, derivative: int = 0) -> np.ndarray:
+        """Link-2 twist T2 (or a derivative) at points ``x2`` in [0, L2] [rad, rad/m, ...].
+
+        Zero when torsion is not modelled.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, len(x2))
+        """
+        x = self._points("x2", x2, self.params.L2)
+        if not self.torsion:
+            return np.zeros((len(self), x.size))
+        from .basis import torsion_basis
+
+        T = torsion_basis(self._kap, x, n_deriv=derivative + 1)[:, :, derivative]
+        return np.einsum("mpk,mk->mp", T, self._coef[:, self._eq.ic])
+
+    @property
+    def theta1(self) -> np.ndarray:
+        """Joint-1 angle of each field, ``y2'(0)/sin(theta2)`` [rad]; zeros when clamped."""
+        if self._eq.it is None:
+            return np.zeros(len(self))
+        return self._coef[:, self._eq.it].copy()
+
+    @staticmethod
+    def _points(name, x, L):
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if x.ndim != 1 or not np.all(np.isfinite(x)) or x.min(initial=0.0) < -1e-12 * L or x.max(initial=0.0) > L * (1 + 1e-12):
+            raise ValueError(f"{name} = {x!r} is out of range: points must be finite and lie in [0, {L:g}] m")
+        return np.clip(x, 0.0, L)
+
+    # --- inner products ------------------------------------------------------------
+    def _quadrature(self, other: "FieldSet | None" = None):
+        lam_L = max(float(np.max(self._lam, initial=0.0)) * self.params.L2, float(np.max(self._mu, initial=0.0)) * self.params.L3)
+        if other is not None:
+            lam_L = max(lam_L, float(np.max(other._lam, initial=0.0)) * other.params.L2,
+                        float(np.max(other._mu, initial=0.0)) * other.params.L3)
+        return _gauss(32 + int(1.5 * lam_L))
+
+    def _field_samples(self, t, derivative_bend: int, derivative_tors: int):
+        p = self.params
+        x2 = 0.5 * p.L2 * (t + 1.0)
+        x3 = 0.5 * p.L3 * (t + 1.0)
+        return (self.phi(x2, derivative=derivative_bend), self.psi(x3, derivative=derivative_bend),
+                self.eta(x2, derivative=derivative_tors))
+
+    def _point_values(self):
+        p = self.params
+        L2, L3 = [p.L2], [p.L3]
+        return np.stack([
+            self.phi(L2)[:, 0], self.phi(L2, derivative=1)[:, 0], self.psi(L3)[:, 0],
+            self.psi(L3, derivative=1)[:, 0], self.eta(L2)[:, 0], self.theta1,
+        ])  # (6, n)
+
+    def inner_product(self, other: "FieldSet | None" = None) -> np.ndarray:
+        """Eq. (37)'s mass inner product ``<self_i, other_j>``, with this configuration's weights.
+
+        Parameters
+        ----------
+        other : FieldSet, optional
+            Fields to project on (default: ``self``); they may belong to another
+            configuration of the same arm, whose fields are then weighted with this one's
+            point inertias (Jc(theta3), J1): the projection used to carry a modal state from
+            one configuration to the next.
+
+        Returns
+        -------
+        numpy.ndarray, shape (len(self), len(other))
+        """
+        other = self if other is None else other
+        p = self.params
+        t, wq = self._quadrature(other)
+        a2, a3, at = self._field_samples(t, 0, 0)
+        b2, b3, bt = other._field_samples(t, 0, 0)
+        M = 0.5 * p.L2 * p.rho2 * (a2 * wq) @ b2.T + 0.5 * p.L3 * p.rho3 * (a3 * wq) @ b3.T
+        M += 0.5 * p.L2 * p.b2 * (at * wq) @ bt.T
+        weights = np.array([p.Mc, p.Ic, p.Mtip, p.Itip, self._eq.Jc,
+                            p.J1 if isinstance(self.joint, PinnedSpring) else 0.0])
+        M += (self._point_values() * weights[:, None]).T @ other._point_values()
+        return M
+
+    def stiffness_product(self, other: "FieldSet | None" = None) -> np.ndarray:
+        """The strain-energy inner product (physics.md): ``int EI2 phi_i'' phi_j'' + ... + K1 theta1_i theta1_j``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (len(self), len(other))
+        """
+        other = self if other is None else other
+        p = self.params
+        t, wq = self._quadrature(other)
+        a2, a3, at = self._field_samples(t, 2, 1)
+        b2, b3, bt = other._field_samples(t, 2, 1)
+        K = 0.5 * p.L2 * p.EI2 * (a2 * wq) @ b2.T + 0.5 * p.L3 * p.EI3 * (a3 * wq) @ b3.T
+        K += 0.5 * p.L2 * p.GJ2 * (at * wq) @ bt.T
+        K1 = self.joint.K1 if isinstance(self.joint, PinnedSpring) else 0.0
+        K += K1 * np.outer(self.theta1, other.theta1)
+        return K
+
+    # --- output maps ---------------------------------------------------------------
+    @property
+    def tip_deflection(self) -> np.ndarray:
+        """Horizontal tip deflection y3(L3) of each field [m per unit coordinate]."""
+        return self.psi([self.params.L3])[:, 0]
+
+    def bending_strain(self, link: int, x: float, r: float) -> np.ndarray:
+        """Bending surface strain ``-r y''(x)`` at a gauge (tension positive on the +y side).
+
+        Parameters
+        ----------
+        link : {2, 3}
+        x : float
+            Gauge position along the link from its root [m].
+        r : float
+            Distance of the gauge from the neutral axis [m].
+        """
+        if link == 2:
+            return -r * self.phi([x], derivative=2)[:, 0]
+        if link == 3:
+            return -r * self.psi([x], derivative=2)[:, 0]
+        raise ValueError(f"link = {link!r} is not allowed: it must be 2 or 3")
+
+    def shear_strain(self, x: float, r: float) -> np.ndarray:
+        """Torsional shear strain ``r T2'(x)`` on link 2 at a gauge at ``x`` [m], radius ``r`` [m]."""
+        return r * self.eta([x], derivative=1)[:, 0]
+
+    @property
+    def joint_torque(self) -> np.ndarray:
+        """Torque the arm exerts on joint 1 about the vertical axis [N m per unit coordinate].
+
+        ``sin(theta2) EI2 y2''(0) + cos(theta2) GJ2 T2'(0)``: the bending moment's and the
+        link-2 torque's components on the joint axis. For the clamped joint this is the
+        reaction torque; at theta2 = 90 deg it is physics.md's ``EI2 y2''(0) sin(theta2)``.
+        """
+        p = self.params
+        return (math.sin(self.theta2) * p.EI2 * self.phi([0.0], derivative=2)[:, 0]
+                + math.cos(self.theta2) * p.GJ2 * self.eta([0.0], derivative=1)[:, 0])
+
+
+class ModeSet(FieldSet):
+    """The n lowest system modes of one configuration, mass-normalized by Eq. (37).
+
+    Returned by :func:`solve_modes`; see :class:`FieldSet` for shapes and output maps.
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, Clamped, solve_modes
+    >>> m = solve_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=3)
+    >>> m.frequencies_hz.shape
+    (3,)
+    >>> bool(np.allclose(m.mass_matrix, np.eye(3), atol=1e-9))
+    True
+    """
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Natural circular frequencies [rad/s], ascending, shape (n_modes,) (a copy)."""
+        return self._omega.copy()
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies [Hz], ascending, shape (n_modes,)."""
+        return self._omega / (2.0 * math.pi)
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes."""
+        return len(self)
+
+    @functools.cached_property
+    def mass_matrix(self) -> np.ndarray:
+        """Modal mass matrix, Eq. (37) (identity to round-off)."""
+        return self.inner_product()
+
+    @functools.cached_property
+    def stiffness_matrix(self) -> np.ndarray:
+        """Modal stiffness matrix (``diag(omega**2)`` to round-off)."""
+        return self.stiffness_product()
+
+    @property
+    def tau1_participation(self) -> np.ndarray:
+        """Modal force per unit joint-1 torque, ``phi_j'(0)/sin(theta2)`` (zeros when clamped)."""
+        return self.theta1
+
+    @property
+    def tip_force_participation(self) -> np.ndarray:
+        """Modal force per unit horizontal tip force, ``psi_j(L3)``."""
+        return self.tip_deflection
+
+
+def solve_modes(
+    params: ArmParameters,
+    *,
+    theta2: float,
+    theta3: float,
+    joint: Joint,
+    n_modes: int = 4,
+    torsion: bool = True,
+    guess: np.ndarray | None = None,
+) -> ModeSet:
+    """The ``n_modes`` lowest horizontal system modes of the arm at one configuration.
+
+    Parameters
+    ----------
+    params : ArmParameters
+        The arm.
+    theta2 : float
+        Shoulder angle from the vertical axis [rad], 0..pi (pinned-spring: sin(theta2) >= 1e-3).
+    theta3 : float
+        Relative elbow angle [rad], -pi..pi (0: links collinear).
+    joint : Clamped or PinnedSpring
+        Joint-1 model.
+    n_modes : int, optional
+        Number of modes, 1..60.
+    torsion : bool, optional
+        Include link-2 torsion (default); ``False`` is the paper's Table 3 variant.
+    guess : array_like, optional
+        Circular frequencies of a nearby configuration [rad/s] (e.g. the previous step of a
+        sweep) to seed the brackets; every seeded bracket is checked with the
+        Wittrick-Williams count, and the cold search is used where a check fails.
+
+    Returns
+    -------
+    ModeSet
+        Frequencies ascending, none missed or duplicated, shapes mass-normalized.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For a bad argument, naming it, its value and the accepted range.
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, PinnedSpring, solve_modes
+    >>> m = solve_modes(ArmParameters.preset("paper"), theta2=math.pi / 2, theta3=math.radians(30),
+    ...                 joint=PinnedSpring(K1=100.0), n_modes=4)
+    >>> m.n_modes, bool(np.all(np.diff(m.frequencies_hz) > 0))
+    (4, True)
+    """
+    check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
+    eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
+    rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
+    ks = np.arange(2 if rigid else 1, n_modes + 1)
+    omega = np.zeros(n_modes)
+    mult = np.ones(n_modes, dtype=int)
+    if ks.size:
+        brackets = _seeded_brackets(eq, ks, guess) if guess is not None else None
+        if brackets is None:
+            lo, hi, mk = eq.isolate(ks)
+        else:
+            lo, hi, mk = brackets
+        w = np.where(mk == 1, 0.0, 0.5 * (lo + hi))
+        single = mk == 1
+        if single.any():
+            w[single] = eq.polish(lo[single], hi[single])
+        omega[ks - 1] = w
+        mult[ks - 1] = mk
+    return _build_modeset(eq, omega, mult)
+
+
+def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess) -> tuple | None:
+    g = np.asarray(guess, dtype=float).ravel()
+    if g.size < ks.max() or not np.all(np.isfinite(g)) or np.any(g[ks - 1] <= 0):
+        return None
+    w = g[ks - 1]
+    if np.any(np.diff(w) <= 0):
+        return None
+    gaps = np.minimum(np.diff(np.concatenate([[0.0], w])), np.diff(np.concatenate([w, [2 * w[-1]]])))
+    delta = np.minimum(0.02 * w, 0.3 * gaps)
+    lo, hi = w - delta, w + delta
+    J = eq.count(np.concatenate([lo, hi]))
+    if np.array_equal(J[: ks.size], ks - 1) and np.array_equal(J[ks.size:], ks):
+        return lo, hi, np.ones(ks.size, dtype=int)
+    return None
+
+
+def _build_modeset(eq: FrequencyEquation, omega: np.ndarray, mult: np.ndarray) -> ModeSet:
+    n = omega.size
+    s2, s3 = eq.series_masks(omega)
+    H = eq.h_matrix(omega, s2, s3)
+    _, _, vh = np.linalg.svd(H)
+    coef = vh[:, -1, :].copy()
+    # coincident roots: take as many null vectors as the multiplicity
+    k = 0
+    while k < n:
+        m = int(mult[k])
+        if m > 1:
+            coef[k:k + m] = vh[k, -m:, :][::-1]
+        k += max(m, 1)
+    fields = ModeSet(eq, omega, coef, s2, s3)
+    M = fields.inner_product()
+    if np.any(mult > 1):  # mass-orthonormalize within each coincident group
+        k = 0
+        while k < n:
+            m = int(mult[k])
+            if m > 1:
+                sub = M[k:k + m, k:k + m]
+                evals, evecs = np.linalg.eigh(sub)
+                coef[k:k + m] = (evecs / np.sqrt(evals)).T @ coef[k:k + m]
+            else:
+                coef[k] /= math.sqrt(M[k, k])
+            k += max(m, 1)
+    else:
+        coef /= np.sqrt(np.diag(M))[:, None]
+    fields = ModeSet(eq, omega, coef, s2, s3)
+    # deterministic sign: tip deflection positive (else elbow twist, else elbow deflection)
+    ref = np.stack([fields.tip_deflection, fields.eta([eq.params.L2])[:, 0], fields.phi([eq.params.L2])[:, 0],
+                    fields.theta1])
+    scale = np.abs(ref).max(axis=0, initial=0.0)
+    sign = np.ones(n)
+    for j in range(n):
+        for r in range(ref.shape[0]):
+            if abs(ref[r, j]) > 1e-6 * max(scale[j], 1e-300):
+                sign[j] = math.copysign(1.0, ref[r, j])
+                break
+    return ModeSet(eq, omega, coef * sign[:, None], s2, s3)

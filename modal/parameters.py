@@ -1,0 +1,231 @@
+"""The arm's physical parameters (SI), their validation, and the named presets."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+from importlib import resources
+from typing import Any
+
+from ._validation import check_finite, check_nonnegative, check_positive
+
+__all__ = [
+    "ArmParameters",
+    "STEEL_DENSITY",
+    "STEEL_SHEAR_MODULUS",
+    "load_paper_tables",
+    "table1_parameters",
+]
+
+#: Density of steel [kg/m^3], used only to estimate b2 (the paper's links are steel rods).
+STEEL_DENSITY = 7850.0
+#: Shear modulus of steel [Pa], used only to estimate b2 from GJ2.
+STEEL_SHEAR_MODULUS = 80.0e9
+
+_POSITIVE = ("L2", "L3", "rho2", "rho3", "EI2", "EI3", "GJ2")
+_NONNEGATIVE = ("Mc", "Mtip", "Ic", "Itip", "J1", "b2", "Jc0")
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmParameters:
+    """Physical parameters of the two-link arm, SI units throughout.
+
+    Parameters
+    ----------
+    L2, L3 : float
+        Lengths of links 2 and 3 [m].
+    rho2, rho3 : float
+        Mass per length of links 2 and 3 [kg/m].
+    Mc, Mtip : float
+        Elbow ("center") mass and tip mass [kg].
+    Ic, Itip : float
+        Rotary inertia of the elbow mass about link 2's in-plane normal and of the tip
+        mass about link 3's in-plane normal (the bending rotations) [kg m^2].
+    J1 : float
+        Inertia of joint 1 about the vertical axis [kg m^2] (pinned-spring joint only).
+    EI2, EI3 : float
+        Flexural rigidities [N m^2].
+    GJ2 : float
+        Torsional rigidity of link 2 [N m^2].
+    b2 : float
+        Polar mass moment of inertia per length of link 2 [kg m].
+    Jc0, Jc_sin2 : float
+        Elbow inertia about link 2's axis, ``Jc(theta3) = Jc0 + Jc_sin2 sin^2(theta3)``
+        [kg m^2]; ``Jc0 >= 0`` and ``Jc0 + Jc_sin2 >= 0``.
+
+    Raises
+    ------
+    ValueError
+        If a field is not finite, a length, mass per length or rigidity is not > 0, an
+        inertia or lumped mass is negative, or ``Jc(theta3)`` can become negative.
+
+    Examples
+    --------
+    >>> p = ArmParameters.preset("paper")
+    >>> p.L2, p.EI2
+    (0.52, 24.4)
+    >>> import dataclasses
+    >>> dataclasses.replace(p, EI2=-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: EI2 = -1.0 is not allowed: it must be finite and > 0
+    """
+
+    L2: float
+    L3: float
+    rho2: float
+    rho3: float
+    Mc: float
+    Mtip: float
+    Ic: float
+    Itip: float
+    J1: float
+    EI2: float
+    EI3: float
+    GJ2: float
+    b2: float
+    Jc0: float
+    Jc_sin2: float
+
+    def __post_init__(self) -> None:
+        for name in _POSITIVE:
+            check_positive(name, getattr(self, name))
+        for name in _NONNEGATIVE:
+            check_nonnegative(name, getattr(self, name))
+        check_finite("Jc_sin2", self.Jc_sin2)
+        if self.Jc0 + self.Jc_sin2 < 0.0:
+            raise ValueError(
+                f"Jc_sin2 = {self.Jc_sin2!r} is not allowed with Jc0 = {self.Jc0!r}: "
+                "Jc0 + Jc_sin2 must be >= 0 so that Jc(theta3) >= 0 at every elbow angle"
+            )
+        # store plain floats so that equality and hashing behave
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, float(getattr(self, f.name)))
+
+    def Jc(self, theta3: float) -> float:
+        """Elbow inertia about link 2's axis at elbow angle ``theta3`` [rad], in kg m^2.
+
+        >>> p = ArmParameters.preset("paper")
+        >>> p.Jc(0.0) == p.Jc0
+        True
+        """
+        return self.Jc0 + self.Jc_sin2 * math.sin(theta3) ** 2
+
+    def as_dict(self) -> dict[str, float]:
+        """The fields as a plain ``{name: value}`` dict (SI units).
+
+        >>> sorted(ArmParameters.preset("paper").as_dict())[:3]
+        ['EI2', 'EI3', 'GJ2']
+        """
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names of the fields, in declaration order.
+
+        >>> ArmParameters.field_names()[:4]
+        ('L2', 'L3', 'rho2', 'rho3')
+        """
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def preset_names(cls) -> tuple[str, ...]:
+        """Names accepted by :meth:`preset`.
+
+        >>> ArmParameters.preset_names()
+        ('paper', 'table1')
+        """
+        return tuple(sorted(_load_presets()["presets"]))
+
+    @classmethod
+    def preset(cls, name: str = "paper") -> "ArmParameters":
+        """A named, documented parameter set.
+
+        Parameters
+        ----------
+        name : {"paper", "table1"}
+            ``"paper"``: Table 1 of the paper, links read as mass per length, b2 from a
+            steel section, Jc0, Jc_sin2 and an effective J1 calibrated on Tables 2 and 4
+            (see :mod:`modal.calibrate`). ``"table1"``: the same with Table 1's literal J1.
+
+        Returns
+        -------
+        ArmParameters
+
+        Raises
+        ------
+        ValueError
+            For an unknown name.
+
+        Examples
+        --------
+        >>> ArmParameters.preset("table1").J1
+        0.00932
+        """
+        presets = _load_presets()["presets"]
+        if name not in presets:
+            raise ValueError(f"preset = {name!r} is unknown: it must be one of {sorted(presets)}")
+        return cls(**presets[name])
+
+
+@functools.lru_cache(maxsize=1)
+def _load_presets() -> dict[str, Any]:
+    text = resources.files("modal").joinpath("data/presets.json").read_text(encoding="utf-8")
+    return json.loads(text)
+
+
+@functools.lru_cache(maxsize=1)
+def _paper_tables_text() -> str:
+    return resources.files("modal").joinpath("data/paper_tables.json").read_text(encoding="utf-8")
+
+
+def load_paper_tables() -> dict[str, Any]:
+    """Table 1 and the published Tables 2-4 of the paper, as printed (a fresh dict).
+
+    Returns
+    -------
+    dict
+        Keys ``"table1"`` ... ``"table4"`` and ``"suspect_entries"``, as in
+        ``shared/data/paper_tables.json`` (a verbatim copy ships with the package).
+
+    Examples
+    --------
+    >>> load_paper_tables()["table2"]["rows"][0]
+    [1.7089, 5.0604, 16.9262]
+    """
+    return json.loads(_paper_tables_text())
+
+
+def table1_parameters(*, Jc0: float = 0.0, Jc_sin2: float = 0.0, J1: float | None = None) -> ArmParameters:
+    """Table 1 read as physics.md says, with the quantities it does not give supplied.
+
+    Link "masses" are read as mass per length. b2 is that of a solid steel section with
+    the given GJ2: ``b2 = STEEL_DENSITY * GJ2 / STEEL_SHEAR_MODULUS`` (about 1.69e-6 kg m).
+
+    Parameters
+    ----------
+    Jc0, Jc_sin2 : float
+        Elbow inertia about link 2's axis, ``Jc(theta3) = Jc0 + Jc_sin2 sin^2(theta3)``.
+    J1 : float, optional
+        Joint-1 inertia; Table 1's 0.00932 kg m^2 when omitted.
+
+    Returns
+    -------
+    ArmParameters
+
+    Examples
+    --------
+    >>> round(table1_parameters().b2, 9)
+    1.691e-06
+    """
+    t1 = load_paper_tables()["table1"]
+    v = {k: t1[k]["value"] for k in t1}
+    return ArmParameters(
+        L2=v["L2"], L3=v["L3"], rho2=v["m2"], rho3=v["m3"], Mc=v["Mc"], Mtip=v["Mtip"],
+        Ic=v["Ic"], Itip=v["Itip"], J1=v["J1"] if J1 is None else J1,
+        EI2=v["EI2"], EI3=v["EI3"], GJ2=v["GJ2"],
+        b2=STEEL_DENSITY * v["GJ2"] / STEEL_SHEAR_MODULUS,
+        Jc0=Jc0, Jc_sin2=Jc_sin2,
+    )
