@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-__all__ = ["SERIES_LIMIT", "bending_basis", "torsion_basis", "use_series"]
+__all__ = ["SERIES_LIMIT", "bending_basis", "bending_end_values", "torsion_basis", "torsion_end_values", "use_series"]
 
 #: lambda*L at or below which the series basis is used.
 SERIES_LIMIT = 2.5
@@ -65,37 +65,42 @@ def bending_basis(lam: np.ndarray, x: np.ndarray, L: float, series: np.ndarray, 
     >>> v[0, 0, 0].tolist()   # 1, x, x^2/2, x^3/6 at w = 0
     [1.0, 2.0, 2.0, 1.3333333333333333]
     """
-    lam = np.asarray(lam, dtype=float)[:, None]
-    x = np.asarray(x, dtype=float)[None, :]
+    lam = np.asarray(lam, dtype=float)
+    x = np.asarray(x, dtype=float)
     series = np.asarray(series, dtype=bool)
-    m, p = lam.shape[0], x.shape[1]
-    out = np.empty((m, p, n_deriv, 4))
-    # --- series basis
-    l4 = lam**4
-    z4 = l4 * x**4
+    out = np.empty((lam.shape[0], x.shape[0], n_deriv, 4))
+    if series.any():
+        out[series] = _series_basis(lam[series], x, n_deriv)
+    if not series.all():
+        out[~series] = _exp_basis(lam[~series], x, L, n_deriv)
+    return out
+
+
+# derivative d of the series function j is B_((j - d) mod 4), times lambda^4 where j < d
+_SER_IDX = np.array([[(j - d) % 4 for j in range(4)] for d in range(5)])
+_SER_L4 = np.array([[j < d for j in range(4)] for d in range(5)])
+_SIGN3 = np.array([(-1.0) ** d for d in range(5)])
+
+
+def _series_basis(lam: np.ndarray, x: np.ndarray, n_deriv: int) -> np.ndarray:
+    l4 = (lam**4)[:, None]
+    z4 = l4 * x[None, :] ** 4  # (m, p)
     powers = z4[..., None] ** np.arange(_N_TERMS)  # (m, p, K)
-    B = (powers @ _COEF) * (x[..., None] ** np.arange(4))  # (m, p, 4)
-    ser = np.empty((m, p, n_deriv, 4))
-    for d in range(n_deriv):
-        for j in range(4):
-            if j >= d:
-                ser[:, :, d, j] = B[:, :, j - d]
-            else:
-                ser[:, :, d, j] = l4 * B[:, :, j - d + 4]
-    # --- exponential basis
-    lx = lam * x
-    cos, sin = np.cos(lx), np.sin(lx)
-    e0, eL = np.exp(-lx), np.exp(-lam * (L - x))
-    ex = np.empty((m, p, n_deriv, 4))
-    trig = ((cos, sin), (-sin, cos), (-cos, -sin), (sin, -cos))
-    for d in range(n_deriv):
-        ld = lam**d
-        ct, st = trig[d % 4]
-        ex[:, :, d, 0] = ld * ct
-        ex[:, :, d, 1] = ld * st
-        ex[:, :, d, 2] = ld * (-1) ** d * e0
-        ex[:, :, d, 3] = ld * eL
-    out[:] = np.where(series[:, None, None, None], ser, ex)
+    B = (powers @ _COEF) * (x[None, :, None] ** np.arange(4))  # (m, p, 4)
+    ser = B[:, :, _SER_IDX[:n_deriv]]  # (m, p, d, 4)
+    return np.where(_SER_L4[:n_deriv], l4[:, :, None, None] * ser, ser)
+
+
+def _exp_basis(lam: np.ndarray, x: np.ndarray, L: float, n_deriv: int) -> np.ndarray:
+    lx = lam[:, None] * x[None, :]
+    d = np.arange(n_deriv)
+    phase = lx[..., None] + 0.5 * np.pi * d  # cos(z + d pi/2) = d-th derivative of cos
+    ld = lam[:, None, None] ** d  # (m, 1, d)
+    out = np.empty(lx.shape + (n_deriv, 4))
+    out[..., 0] = ld * np.cos(phase)
+    out[..., 1] = ld * np.sin(phase)
+    out[..., 2] = ld * _SIGN3[:n_deriv] * np.exp(-lx)[..., None]
+    out[..., 3] = ld * np.exp(-lam[:, None] * (L - x[None, :]))[..., None]
     return out
 
 
@@ -132,4 +137,80 @@ def torsion_basis(kappa: np.ndarray, x: np.ndarray, n_deriv: int = 2) -> np.ndar
             out[:, :, d, 0], out[:, :, d, 1] = f * e0, f * e1
         else:
             out[:, :, d, 0], out[:, :, d, 1] = f * e1, f * k2 * e0
+    return out
+
+
+_HALF_PI_D = 0.5 * np.pi * np.arange(4)
+
+
+def bending_end_values(lam: np.ndarray, L: float, series: np.ndarray) -> np.ndarray:
+    """Basis values and derivatives 0..3 at both ends of a link: ``bending_basis(lam, [0, L], L, series)``.
+
+    A fast path for the frequency equation (no quadrature points).
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 2, 4, 4)
+
+    Examples
+    --------
+    >>> lam, s = np.array([0.7, 9.0]), np.array([True, False])
+    >>> bool(np.allclose(bending_end_values(lam, 1.3, s), bending_basis(lam, np.array([0.0, 1.3]), 1.3, s)))
+    True
+    """
+    lam = np.asarray(lam, dtype=float)
+    series = np.asarray(series, dtype=bool)
+    m = lam.shape[0]
+    out = np.empty((m, 2, 4, 4))
+    b = lam * L
+    if series.any():
+        ls = lam[series]
+        out[series, 0] = np.eye(4)
+        z4 = (ls * L) ** 4
+        B = (z4[:, None] ** np.arange(_N_TERMS)) @ _COEF * L ** np.arange(4)  # (ms, 4)
+        ser = B[:, _SER_IDX[:4]]
+        out[series, 1] = np.where(_SER_L4[:4], (ls**4)[:, None, None] * ser, ser)
+    if not series.all():
+        le, be = lam[~series], b[~series]
+        ld = le[:, None] ** np.arange(4)  # (me, 4)
+        eb = np.exp(-be)[:, None]
+        start = np.empty((le.shape[0], 4, 4))
+        start[:, :, 0] = ld * np.cos(_HALF_PI_D)
+        start[:, :, 1] = ld * np.sin(_HALF_PI_D)
+        start[:, :, 2] = ld * _SIGN3[:4]
+        start[:, :, 3] = ld * eb
+        ph = be[:, None] + _HALF_PI_D
+        end = np.empty_like(start)
+        end[:, :, 0] = ld * np.cos(ph)
+        end[:, :, 1] = ld * np.sin(ph)
+        end[:, :, 2] = ld * _SIGN3[:4] * eb
+        end[:, :, 3] = ld
+        out[~series, 0] = start
+        out[~series, 1] = end
+    return out
+
+
+def torsion_end_values(kappa: np.ndarray, L: float) -> np.ndarray:
+    """Torsion basis values and first derivatives at both ends: ``torsion_basis(kappa, [0, L])``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 2, 2, 2)
+
+    Examples
+    --------
+    >>> k = np.array([0.0, 3.0])
+    >>> bool(np.allclose(torsion_end_values(k, 0.5), torsion_basis(k, np.array([0.0, 0.5]))))
+    True
+    """
+    kappa = np.asarray(kappa, dtype=float)
+    out = np.zeros((kappa.shape[0], 2, 2, 2))
+    out[:, 0, 0, 1] = 1.0
+    out[:, 0, 1, 0] = 1.0
+    kL = kappa * L
+    sn, cs = L * np.sinc(kL / np.pi), np.cos(kL)
+    out[:, 1, 0, 0] = sn
+    out[:, 1, 0, 1] = cs
+    out[:, 1, 1, 0] = cs
+    out[:, 1, 1, 1] = -(kappa**2) * sn
     return out

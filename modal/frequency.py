@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from ._validation import check_bool, check_in_range
-from .basis import bending_basis, torsion_basis, use_series
+from .basis import bending_end_values, torsion_end_values, use_series
 from .joints import Clamped, Joint, PinnedSpring
 from .parameters import ArmParameters
 
@@ -176,9 +176,9 @@ class FrequencyEquation:
     def _end_values(self, omega, series2, series3):
         lam, mu, kap = self.wavenumbers(omega)
         p = self.params
-        B2 = bending_basis(lam, self._x2, p.L2, series2)  # (m, 2, 4, 4)
-        B3 = bending_basis(mu, self._x3, p.L3, series3)
-        Tb = torsion_basis(kap, self._x2) if self.torsion else None  # (m, 2, 2, 2)
+        B2 = bending_end_values(lam, p.L2, series2)  # (m, end, derivative, function)
+        B3 = bending_end_values(mu, p.L3, series3)
+        Tb = torsion_end_values(kap, p.L2) if self.torsion else None  # (m, end, derivative, function)
         return B2, B3, Tb
 
     # ------------------------------------------------------------------ H(omega)
@@ -238,7 +238,7 @@ class FrequencyEquation:
             H[:, r, ib] = self.s * p.EI3 * P3[:, 2]; r += 1
         # --- tip
         H[:, r, ib] = p.EI3 * Q3[:, 2] - (w2 * p.Itip)[:, None] * Q3[:, 1]; r += 1
-        H[:, r, ib] = p.EI3 * Q3[:, 3] + (w2 * p.Mtip)[:, None] * Q3[:, 0]  # = F (tip force)
+        H[:, r, ib] = p.EI3 * Q3[:, 3] + (w2 * p.Mtip)[:, None] * Q3[:, 0]  # = -F (tip force)
         r += 1
         assert r == self.size
         if equilibrate:
@@ -258,7 +258,7 @@ class FrequencyEquation:
         rhs = np.zeros(self.size)
         if self.pinned:
             rhs[self.row_tau1] = -tau1
-        rhs[self.row_tip_force] = tip_force
+        rhs[self.row_tip_force] = -tip_force  # EI3 psi'''(L3) + w^2 Mtip psi(L3) = -F
         return rhs
 
     def det_h(self, omega: np.ndarray, series2: np.ndarray | None = None, series3: np.ndarray | None = None) -> np.ndarray:

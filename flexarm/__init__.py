@@ -1,0 +1,1 @@
+"""The ``flexarm`` command line and figures (matplotlib); the physics lives in ``modal``."""

@@ -1,0 +1,366 @@
+"""Forced response: exact static and harmonic solutions, modal input/output maps, the static
+(mode-acceleration) correction, exact per-step modal updates and modal state transfer."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ._validation import check_finite, check_in_range, check_nonnegative, check_positive
+from .frequency import FrequencyEquation
+from .joints import Joint, PinnedSpring
+from .modes import FieldSet, ModeSet
+from .parameters import ArmParameters
+
+__all__ = [
+    "INPUT_NAMES",
+    "OUTPUT_NAMES",
+    "Gauges",
+    "static_deflection",
+    "harmonic_response",
+    "input_matrix",
+    "output_matrix",
+    "static_gain",
+    "step_matrices",
+    "ModalModel",
+    "transfer_state",
+]
+
+#: Inputs of the modal model, in column order of :func:`input_matrix`.
+INPUT_NAMES = ("tau1", "tip_force")
+#: Outputs of the modal model, in row order of :func:`output_matrix`.
+OUTPUT_NAMES = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3",
+                "shear_strain_link2", "joint1_reaction_torque")
+#: Largest modal damping ratio accepted.
+MAX_DAMPING_RATIO = 10.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Gauges:
+    """Strain-gauge positions [m from each link's root] and distances from the neutral axis [m].
+
+    The defaults put the gauges 0.05 m from each link's root, on the surface of a solid steel
+    rod with the paper's rigidities (E = 210 GPa: r = (4 EI / (pi E))^(1/4), 3.5 mm for EI2,
+    2.5 mm for EI3).
+
+    Examples
+    --------
+    >>> Gauges().x2, Gauges().r3
+    (0.05, 0.0025)
+    """
+
+    x2: float = 0.05
+    r2: float = 0.0035
+    x3: float = 0.05
+    r3: float = 0.0025
+    x2_shear: float = 0.05
+    r2_shear: float = 0.0035
+
+    def __post_init__(self) -> None:
+        for name in ("x2", "x3", "x2_shear"):
+            check_nonnegative(name, getattr(self, name))
+        for name in ("r2", "r3", "r2_shear"):
+            check_nonnegative(name, getattr(self, name))
+
+    def check(self, params: ArmParameters) -> None:
+        """Raise ``ValueError`` if a gauge lies beyond its link's length."""
+        for name, L in (("x2", params.L2), ("x3", params.L3), ("x2_shear", params.L2)):
+            check_in_range(name, getattr(self, name), 0.0, L, unit="m")
+
+
+def _single_field(eq: FrequencyEquation, omega: float, tau1: float, tip_force: float) -> FieldSet:
+    check_finite("tau1", tau1)
+    check_finite("tip_force", tip_force)
+    w = np.array([float(omega)])
+    s2, s3 = eq.series_masks(w)
+    H = eq.h_matrix(w, s2, s3, equilibrate=False)[0]
+    rhs = eq.load_vector(tau1=tau1, tip_force=tip_force)
+    scale = np.abs(H).max(axis=1)
+    Hs, rs = H / scale[:, None], rhs / scale
+    if np.linalg.cond(Hs) > 1e13:
+        raise ValueError(f"omega = {omega!r} rad/s is (numerically) a natural frequency of this configuration: "
+                         "the forced response is unbounded there")
+    v = np.linalg.solve(Hs, rs)
+    return FieldSet(eq, w, v[None, :], s2, s3)
+
+
+def static_deflection(params: ArmParameters, *, theta2: float, theta3: float, joint: Joint,
+                      torsion: bool = True, tau1: float = 0.0, tip_force: float = 0.0) -> FieldSet:
+    """Exact static deflection under a joint-1 torque and a horizontal tip force.
+
+    Solves the boundary-value problem at omega = 0, where the series basis is the exact
+    static beam polynomials, so no modal truncation is involved.
+
+    Parameters
+    ----------
+    params : ArmParameters
+    theta2, theta3 : float
+        Joint angles [rad].
+    joint : Clamped or PinnedSpring
+        With ``PinnedSpring`` K1 must be > 0 (a free joint has no static equilibrium).
+    torsion : bool, optional
+    tau1 : float, optional
+        Joint-1 torque [N m] (pinned-spring joint only; the clamp absorbs it).
+    tip_force : float, optional
+        Horizontal tip force [N].
+
+    Returns
+    -------
+    FieldSet
+        One field: evaluate ``phi``, ``psi``, ``eta``, ``theta1``, ``tip_deflection``...
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, PinnedSpring
+    >>> p = ArmParameters.preset()
+    >>> d = static_deflection(p, theta2=math.pi / 2, theta3=0.0, joint=PinnedSpring(K1=100.0), tau1=1.0)
+    >>> round(float(d.tip_deflection[0]), 12)   # rigid turn: tau1 (L2 + L3) / K1
+    0.0104
+    """
+    eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
+    if isinstance(joint, PinnedSpring) and joint.K1 == 0.0:
+        raise ValueError("K1 = 0.0 is not allowed for a static deflection: a free joint has no static "
+                         "equilibrium under load (K1 must be > 0)")
+    return _single_field(eq, 0.0, tau1, tip_force)
+
+
+def harmonic_response(params: ArmParameters, *, theta2: float, theta3: float, joint: Joint, omega: float,
+                      torsion: bool = True, tau1: float = 0.0, tip_force: float = 0.0) -> FieldSet:
+    """Exact steady harmonic response (amplitudes) to ``tau1 e^{i omega t}`` and ``F e^{i omega t}``.
+
+    Parameters
+    ----------
+    omega : float
+        Circular forcing frequency [rad/s], > 0 and not a natural frequency.
+
+    Returns
+    -------
+    FieldSet
+        One field of amplitudes (undamped, real).
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, Clamped
+    >>> r = harmonic_response(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, joint=Clamped(),
+    ...                       omega=1.0, tip_force=1.0)
+    >>> bool(r.tip_deflection[0] > 0)
+    True
+    """
+    check_positive("omega", omega)
+    eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
+    return _single_field(eq, omega, tau1, tip_force)
+
+
+def input_matrix(modes: ModeSet) -> np.ndarray:
+    """Modal forces per unit input: column 0 ``tau1`` (``phi_j'(0)/sin(theta2)``), column 1 tip force (``psi_j(L3)``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_modes, 2)
+    """
+    return np.stack([modes.tau1_participation, modes.tip_force_participation], axis=1)
+
+
+def output_matrix(fields: FieldSet, gauges: Gauges | None = None) -> np.ndarray:
+    """Outputs per unit field coordinate, rows in :data:`OUTPUT_NAMES` order.
+
+    ``tip_deflection`` [m], ``theta1_elastic`` [rad], ``strain_link2``, ``strain_link3``
+    (bending surface strain ``-r y''``), ``shear_strain_link2`` (``r T2'``) and
+    ``joint1_reaction_torque`` [N m] (:attr:`FieldSet.joint_torque`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, len(fields))
+    """
+    g = Gauges() if gauges is None else gauges
+    g.check(fields.params)
+    return np.stack([
+        fields.tip_deflection,
+        fields.theta1,
+        fields.bending_strain(2, g.x2, g.r2),
+        fields.bending_strain(3, g.x3, g.r3),
+        fields.shear_strain(g.x2_shear, g.r2_shear),
+        fields.joint_torque,
+    ])
+
+
+def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
+    """Exact static outputs per unit input (no truncation), shape (6, 2).
+
+    Raises
+    ------
+    ValueError
+        For a free joint (K1 = 0), which has no static equilibrium.
+    """
+    cfg = dict(theta2=modes.theta2, theta3=modes.theta3, joint=modes.joint, torsion=modes.torsion)
+    cols = [output_matrix(static_deflection(modes.params, **cfg, tau1=1.0), gauges)[:, 0],
+            output_matrix(static_deflection(modes.params, **cfg, tip_force=1.0), gauges)[:, 0]]
+    return np.stack(cols, axis=1)
+
+
+def step_matrices(omega: np.ndarray, damping_ratio: float | np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretization of ``q'' + 2 zeta w q' + w^2 q = Q`` over ``dt`` with Q held constant.
+
+    Parameters
+    ----------
+    omega : array_like, shape (n,)
+        Circular frequencies [rad/s], >= 0 (0: rigid mode).
+    damping_ratio : float or array_like
+        Modal damping ratios zeta >= 0 (under-, critically and over-damped all exact).
+    dt : float
+        Step [s], > 0.
+
+    Returns
+    -------
+    Phi : numpy.ndarray, shape (n, 2, 2)
+        State transition of ``[q, q']``.
+    Gamma : numpy.ndarray, shape (n, 2)
+        Response of ``[q, q']`` to a unit modal force held over the step.
+
+    Examples
+    --------
+    >>> Phi, Gam = step_matrices(np.array([0.0, 2.0]), 0.0, 0.1)
+    >>> (Phi[0] + 0.0).tolist(), Gam[0].tolist()
+    ([[1.0, 0.1], [0.0, 1.0]], [0.005000000000000001, 0.1])
+    """
+    check_positive("dt", dt)
+    w = np.asarray(omega, dtype=float)
+    z = np.broadcast_to(np.asarray(damping_ratio, dtype=float), w.shape)
+    sig = z * w
+    wd = w * np.sqrt((1.0 - z**2).astype(complex))
+    e = np.exp(-sig * dt)
+    sn = (dt * np.sinc(wd * dt / np.pi)).real  # sin(wd dt)/wd, -> dt as wd -> 0, sinh for wd imaginary
+    cs = np.cos(wd * dt).real
+    Phi = np.empty(w.shape + (2, 2))
+    Phi[:, 0, 0] = e * (cs + sig * sn)
+    Phi[:, 0, 1] = e * sn
+    Phi[:, 1, 0] = -(w**2) * e * sn
+    Phi[:, 1, 1] = e * (cs - sig * sn)
+    Gam = np.empty(w.shape + (2,))
+    rigid = w == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Gam[:, 0] = np.where(rigid, 0.5 * dt**2, (1.0 - Phi[:, 0, 0]) / w**2)
+    Gam[:, 1] = np.where(rigid, dt, e * sn)
+    return Phi, Gam
+
+
+class ModalModel:
+    """The modal state-space model of one configuration, with an optional static correction.
+
+    ``q_j'' + 2 zeta w_j q_j' + w_j^2 q_j = B u``, outputs ``y = C q + D u`` with
+    ``D = G - C diag(1/w^2) B`` (G: the exact static gain) when ``static_correction``, so
+    that the quasi-static part of every output is exact however few modes are kept.
+
+    Parameters
+    ----------
+    modes : ModeSet
+    damping_ratio : float, optional
+        Modal damping ratio of every mode, 0..10.
+    gauges : Gauges, optional
+    static_correction : bool, optional
+        Default True; not available with a free joint (K1 = 0), where D is zero.
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, PinnedSpring, solve_modes
+    >>> m = solve_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, joint=PinnedSpring(K1=100.0))
+    >>> model = ModalModel(m)
+    >>> y = model.static_outputs(np.array([1.0, 0.0]))
+    >>> round(float(y[0]), 12)   # tip deflection under 1 N m: (L2 + L3) / K1
+    0.0104
+    """
+
+    def __init__(self, modes: ModeSet, *, damping_ratio: float = 0.0, gauges: Gauges | None = None,
+                 static_correction: bool = True):
+        check_in_range("damping_ratio", damping_ratio, 0.0, MAX_DAMPING_RATIO)
+        self.modes = modes
+        self.damping_ratio = float(damping_ratio)
+        self.gauges = Gauges() if gauges is None else gauges
+        self.omega = modes.omega
+        self.B = input_matrix(modes)
+        self.C = output_matrix(modes, self.gauges)
+        rigid = np.any(self.omega == 0.0)
+        self.static_correction = bool(static_correction) and not rigid
+        if self.static_correction:
+            self.G = static_gain(modes, self.gauges)
+            self.D = self.G - self.C @ (self.B / self.omega[:, None] ** 2)
+        else:
+            self.G = None
+            self.D = np.zeros((len(OUTPUT_NAMES), len(INPUT_NAMES)))
+
+    def outputs(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Outputs for modal coordinates ``q`` (n,) and inputs ``u`` (2,)."""
+        return self.C @ q + self.D @ u
+
+    def static_outputs(self, u: np.ndarray) -> np.ndarray:
+        """Outputs at static equilibrium under constant inputs ``u`` (2,)."""
+        q = (self.B @ u) / self.omega**2
+        return self.outputs(q, u)
+
+    def energy(self, q: np.ndarray, qdot: np.ndarray) -> float:
+        """Mechanical energy ``sum (qdot^2 + w^2 q^2) / 2`` [J] (mass-normalized modes)."""
+        return 0.5 * float(np.sum(qdot**2 + self.omega**2 * q**2))
+
+    def simulate(self, t: np.ndarray, u: np.ndarray, *, q0: np.ndarray | None = None,
+                 qdot0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Response to inputs held constant over each interval of a uniform time grid.
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            Uniform times [s].
+        u : array_like, shape (N, 2)
+            Inputs ``[tau1, tip_force]``; ``u[k]`` acts over ``[t[k], t[k+1]]``.
+
+        Returns
+        -------
+        y : numpy.ndarray, shape (N, 6)
+            Outputs at ``t`` (the feedthrough uses ``u[k]`` at ``t[k]``).
+        q : numpy.ndarray, shape (N, n_modes)
+        """
+        t = np.asarray(t, dtype=float)
+        u = np.asarray(u, dtype=float)
+        dt = float(t[1] - t[0])
+        if not np.allclose(np.diff(t), dt, rtol=1e-9, atol=0.0):
+            raise ValueError("t must be a uniform grid")
+        Phi, Gam = step_matrices(self.omega, self.damping_ratio, dt)
+        n = self.omega.size
+        x = np.zeros((2, n))
+        if q0 is not None:
+            x[0] = q0
+        if qdot0 is not None:
+            x[1] = qdot0
+        qs = np.empty((t.size, n))
+        Q = u @ self.B.T  # (N, n)
+        for k in range(t.size):
+            qs[k] = x[0]
+            x = np.einsum("nij,jn->in", Phi, x) + Gam.T * Q[k]
+        return qs @ self.C.T + u @ self.D.T, qs
+
+
+def transfer_state(old: ModeSet, new: ModeSet, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Carry a modal state to another configuration's modes, keeping the fields continuous.
+
+    The displacement and velocity fields ``sum q_i old_i`` are projected on the new modes with
+    the new configuration's Eq. (37) inner product: ``q_new = <new_j, old_i> q_i``.
+
+    Returns
+    -------
+    q_new, qdot_new : numpy.ndarray, shape (new.n_modes,)
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, Clamped, solve_modes
+    >>> m = solve_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.3, joint=Clamped())
+    >>> q, v = transfer_state(m, m, np.array([1.0, 0, 0, 0]), np.zeros(4))
+    >>> (np.round(q, 12) + 0.0).tolist()
+    [1.0, 0.0, 0.0, 0.0]
+    """
+    P = new.inner_product(old)
+    return P @ np.asarray(q, dtype=float), P @ np.asarray(qdot, dtype=float)
