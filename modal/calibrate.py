@@ -1,0 +1,142 @@
+"""Calibration of the "paper" preset's Jc0, Jc_sin2 and J1 on the published tables (physics.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .joints import Clamped, PinnedSpring
+from .modes import solve_modes
+from .parameters import ArmParameters, load_paper_tables, table1_parameters
+
+__all__ = ["Calibration", "calibrate", "jc0_from_torsion_frequency", "presets_document", "write_presets"]
+
+
+def jc0_from_torsion_frequency(params: ArmParameters, f_hz: float) -> float:
+    """Elbow inertia about link 2's axis that puts link 2's clamped torsion mode at ``f_hz``.
+
+    At theta3 = 0 torsion decouples: ``GJ2 eta'(L2) = w^2 Jc eta(L2)`` with ``eta(0) = 0``
+    gives ``Jc0 = GJ2 kappa cot(kappa L2) / w^2``, ``kappa = w sqrt(b2 / GJ2)``.
+
+    Examples
+    --------
+    >>> p = table1_parameters()
+    >>> round(jc0_from_torsion_frequency(p, 16.9262) * 1e3, 4)   # kg m^2 * 1e3
+    2.9293
+    """
+    w = 2.0 * math.pi * f_hz
+    kappa = w * math.sqrt(params.b2 / params.GJ2)
+    kL = kappa * params.L2
+    # kappa cot(kappa L) = 1/L at kappa -> 0 (b2 -> 0)
+    kcot = 1.0 / params.L2 if kL < 1e-8 else kappa / math.tan(kL)
+    return params.GJ2 * kcot / w**2
+
+
+@dataclasses.dataclass(frozen=True)
+class Calibration:
+    """Result of :func:`calibrate`: the fitted values, the presets and the fit residuals."""
+
+    Jc0: float
+    Jc_sin2: float
+    J1: float
+    paper: ArmParameters
+    table1: ArmParameters
+    table2_f3_residual_hz: np.ndarray
+    table4_f3_residual_hz: np.ndarray
+
+    def report(self) -> str:
+        """A human-readable account of the fit."""
+        r2, r4 = self.table2_f3_residual_hz, self.table4_f3_residual_hz
+        lines = [
+            "Calibration of the 'paper' preset (physics.md):",
+            f"  Jc0     = {self.Jc0:.6e} kg m^2   closed form from Table 2 f3 at theta3 = 0 (pure link-2 torsion)",
+            f"  Jc_sin2 = {self.Jc_sin2:.6e} kg m^2   least squares on Table 2's f3 column (10 rows)",
+            f"  J1      = {self.J1:.6e} kg m^2   least squares on Table 4's f3 columns (30 rows); Table 1 says 0.00932",
+            f"  Table 2 f3 residuals (model - paper) [Hz]: rms {np.sqrt(np.mean(r2**2)):.4f}, max |.| {np.abs(r2).max():.4f}",
+            "    " + " ".join(f"{v:+.3f}" for v in r2),
+            f"  Table 4 f3 residuals (model - paper) [Hz]: rms {np.sqrt(np.mean(r4**2)):.4f}, max |.| {np.abs(r4).max():.4f}",
+        ]
+        for k, chunk in zip(("K1=50 ", "K1=100", "K1=300"), r4.reshape(3, -1)):
+            lines.append(f"    {k} " + " ".join(f"{v:+.3f}" for v in chunk))
+        return "\n".join(lines)
+
+
+def _f3(params, joint, theta3_deg):
+    out, guess = [], None
+    for deg in theta3_deg:
+        m = solve_modes(params, theta2=math.pi / 2, theta3=math.radians(deg), joint=joint, n_modes=3, guess=guess)
+        out.append(m.frequencies_hz[2])
+        guess = m.omega
+    return np.array(out)
+
+
+def calibrate() -> Calibration:
+    """Derive Jc0, Jc_sin2 and J1 from the published tables exactly as physics.md describes.
+
+    1. Table 1 read as mass per length, b2 from a steel section (``table1_parameters``).
+    2. Jc0 in closed form from Table 2's f3 at theta3 = 0.
+    3. Jc_sin2 by least squares (in Hz) on Table 2's f3 column, clamped joint.
+    4. J1 by least squares (in Hz) on Table 4's f3 columns, pinned-spring, theta2 = 90 deg.
+
+    Returns
+    -------
+    Calibration
+
+    Examples
+    --------
+    >>> c = calibrate()                      # doctest: +SKIP
+    >>> c.paper == ArmParameters.preset("paper")   # doctest: +SKIP
+    True
+    """
+    from scipy.optimize import least_squares
+
+    t = load_paper_tables()
+    base = table1_parameters()
+    th2 = np.array(t["table2"]["theta3_deg"], float)
+    f3_2 = np.array(t["table2"]["rows"])[:, 2]
+    Jc0 = jc0_from_torsion_frequency(base, f3_2[0])
+
+    def res2(x):
+        p = dataclasses.replace(base, Jc0=Jc0, Jc_sin2=float(x[0]))
+        return _f3(p, Clamped(), th2) - f3_2
+
+    fit2 = least_squares(res2, x0=[Jc0], bounds=([-Jc0], [np.inf]), x_scale=[Jc0], xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    Jc_sin2 = float(fit2.x[0])
+    clamped = dataclasses.replace(base, Jc0=Jc0, Jc_sin2=Jc_sin2)
+
+    th4 = np.array(t["table4"]["theta3_deg"], float)
+    cols = [(float(k1), np.array(rows)[:, 2]) for k1, rows in t["table4"]["K1"].items()]
+    target4 = np.concatenate([c[1] for c in cols])
+
+    def res4(x):
+        p = dataclasses.replace(clamped, J1=float(x[0]))
+        return np.concatenate([_f3(p, PinnedSpring(K1=k1), th4) for k1, _ in cols]) - target4
+
+    J1_0 = base.J1 / 2.0
+    fit4 = least_squares(res4, x0=[J1_0], bounds=([0.0], [np.inf]), x_scale=[J1_0], xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    J1 = float(fit4.x[0])
+    paper = dataclasses.replace(clamped, J1=J1)
+    table1 = dataclasses.replace(clamped, J1=base.J1)
+    return Calibration(Jc0, Jc_sin2, J1, paper, table1, res2([Jc_sin2]), res4([J1]))
+
+
+def presets_document(cal: Calibration) -> dict:
+    """The content of ``modal/data/presets.json`` for a calibration."""
+    return {
+        "about": ("Written by `flexarm calibrate --write` (modal.calibrate); do not edit by hand. "
+                  "'paper': Table 1 read as mass per length, b2 = 7850 kg/m^3 * GJ2 / 80 GPa, "
+                  "Jc0 and Jc_sin2 fitted on Table 2 f3, J1 fitted on Table 4 f3. "
+                  "'table1': the same with Table 1's J1 = 0.00932 kg m^2."),
+        "presets": {"paper": cal.paper.as_dict(), "table1": cal.table1.as_dict()},
+    }
+
+
+def write_presets(cal: Calibration, path: Path | None = None) -> Path:
+    """Write :func:`presets_document` to the package's ``data/presets.json`` (or ``path``)."""
+    target = Path(__file__).with_name("data") / "presets.json" if path is None else Path(path)
+    target.write_text(json.dumps(presets_document(cal), indent=1) + "\n", encoding="utf-8")
+    return target
