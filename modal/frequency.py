@@ -382,6 +382,12 @@ class FrequencyEquation:
         f = lambda w: self.det_h(w, s2, s3)
         a, b = hi, lo
         fa, fb = f(a), f(b)
+        if np.any(np.sign(fa) * np.sign(fb) > 0):
+            bad = np.flatnonzero(np.sign(fa) * np.sign(fb) > 0)
+            raise FloatingPointError(
+                f"root polishing failed: det H does not change sign over the bracket(s) "
+                f"{[(float(lo[i]), float(hi[i])) for i in bad]} rad/s that the Wittrick-Williams count "
+                "isolated; the parameters are numerically ill-conditioned (extreme stiffness or length ratios)")
         c, fc = a.copy(), fa.copy()
         done = (fa == 0) | (fb == 0)
         x = np.where(fa == 0, a, b)
@@ -397,7 +403,7 @@ class FrequencyEquation:
             xm = np.where(small_a, a, b)
             fm = np.where(small_a, fa, fb)
             tol = 2 * _EPS * np.abs(xm) + xtol * np.abs(xm)
-            tl = tol / np.abs(b - c)
+            tl = tol / np.abs(b - a)  # converged once the bracket [a, b] is narrower than 2 tol
             newly = ~done & ((tl > 0.5) | (fm == 0))
             x = np.where(newly, xm, x)
             done |= newly

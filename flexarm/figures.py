@@ -1,0 +1,146 @@
+"""PNG figures of the model: mode shapes on the arm and frequency-versus-elbow-angle curves."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from modal import ModeSet
+from modal.tables import PaperTable
+
+__all__ = ["plot_mode_shapes", "plot_table", "plot_frequency_sweep"]
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _describe(modes: ModeSet) -> str:
+    j = modes.joint
+    joint = "clamped" if j.name == "clamped" else f"pinned-spring K1 = {j.K1:g} N m/rad" + (", root twist" if j.root_twist else "")
+    tors = "" if modes.torsion else ", no torsion"
+    return (f"{joint}, theta2 = {math.degrees(modes.theta2):.4g} deg, theta3 = {math.degrees(modes.theta3):.4g} deg{tors}")
+
+
+def plot_mode_shapes(modes: ModeSet, path: str | Path, *, n_points: int = 101) -> Path:
+    """Draw each mode on the arm, the links laid out along one line (the paper's Figs. 4-5).
+
+    As in the paper, the two links are unfolded into the horizontal plane, so the system
+    mode reads as one curve over the whole arm, x = x2 on link 2 and x = L2 + x3 on link 3
+    (Eq. (27)); the horizontal deflection is drawn normal to it, scaled to 15% of the arm's
+    length, and link 2's twist T2 as a dashed curve on its own scale.
+
+    Parameters
+    ----------
+    modes : ModeSet
+    path : str or Path
+        PNG file to write.
+
+    Returns
+    -------
+    Path
+    """
+    plt = _pyplot()
+    p = modes.params
+    x2 = np.linspace(0.0, p.L2, n_points)
+    x3 = np.linspace(0.0, p.L3, n_points)
+    y2, y3, t2 = modes.phi(x2), modes.psi(x3), modes.eta(x2)
+    e3, n3 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    elbow = np.array([p.L2, 0.0])
+    span = p.L2 + p.L3
+    n = modes.n_modes
+    cols = min(n, 2)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.0 * cols, 3.4 * rows), squeeze=False)
+    for j in range(n):
+        ax = axes[j // cols][j % cols]
+        amp = max(np.abs(y2[j]).max(), np.abs(y3[j]).max(), 1e-300)
+        k = 0.15 * span / amp
+        ax.plot([0, p.L2, *(elbow + p.L3 * e3)[[0]]], [0, 0, (elbow + p.L3 * e3)[1]], color="0.6", lw=4,
+                solid_capstyle="round", label="arm (undeformed)")
+        link3 = elbow[None, :] + x3[:, None] * e3[None, :] + k * y3[j][:, None] * n3[None, :]
+        ax.plot(x2, k * y2[j], color="C0", lw=2, label="bending y2, y3")
+        ax.plot(link3[:, 0], link3[:, 1], color="C0", lw=2)
+        if modes.torsion and np.abs(t2[j]).max() > 0:
+            kt = 0.15 * span / np.abs(t2[j]).max()
+            ax.plot(x2, kt * t2[j], "--", color="C3", lw=1.5, label="twist T2 (own scale)")
+        ax.plot([0], [0], "ks", ms=8)
+        ax.plot(*elbow, "ko", ms=9)
+        ax.plot(*(elbow + p.L3 * e3 + k * y3[j, -1] * n3), "k^", ms=8)
+        ax.set_title(f"mode {j + 1}: {modes.frequencies_hz[j]:.4f} Hz")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("m")
+        ax.grid(alpha=0.3)
+        if j == 0:
+            ax.legend(fontsize=7, loc="best")
+    for j in range(n, rows * cols):
+        axes[j // cols][j % cols].axis("off")
+    fig.suptitle("Horizontal system modes: " + _describe(modes), fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_table(table: PaperTable, path: str | Path, *, sweep_deg: np.ndarray | None = None,
+               sweep_hz: np.ndarray | None = None) -> Path:
+    """f1..f3 against theta3: the model as lines, the published values as markers.
+
+    Parameters
+    ----------
+    table : PaperTable
+    path : str or Path
+    sweep_deg, sweep_hz : numpy.ndarray, optional
+        A dense model sweep to draw as lines (default: the model at the table's rows).
+    """
+    plt = _pyplot()
+    xd = table.theta3_deg if sweep_deg is None else sweep_deg
+    yd = table.model_hz if sweep_hz is None else sweep_hz
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    for k, ax in enumerate(axes):
+        ax.plot(xd, yd[:, k], "-", color=f"C{k}", label="model")
+        ax.plot(table.theta3_deg, table.paper_hz[:, k], "o", mfc="none", color="k", label="paper")
+        err = np.abs(table.error_pct[:, k]).max()
+        ax.set_title(f"f{k + 1} (max |error| {err:.2f}%)", fontsize=10)
+        ax.set_xlabel("theta3 [deg]")
+        ax.set_ylabel("Hz")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{table.key}: {table.title}", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_frequency_sweep(theta_deg: np.ndarray, frequencies_hz: np.ndarray, path: str | Path, *,
+                         xlabel: str, title: str, labels: Sequence[str] | None = None) -> Path:
+    """Natural frequencies against an angle, one line per mode."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for k in range(frequencies_hz.shape[1]):
+        ax.plot(theta_deg, frequencies_hz[:, k], label=(labels[k] if labels else f"f{k + 1}"))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("Hz")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
