@@ -25,7 +25,7 @@ from .basis import bending_end_values, torsion_end_values, use_series
 from .joints import Clamped, Joint, PinnedSpring
 from .parameters import ArmParameters
 
-__all__ = ["FrequencyEquation", "SIN_THETA2_MIN", "check_configuration"]
+__all__ = ["FrequencyEquation", "SIN_THETA2_MIN", "check_configuration", "negative_eigenvalue_count"]
 
 #: Smallest |sin(theta2)| accepted with the pinned-spring joint.
 SIN_THETA2_MIN = 1e-3
@@ -79,6 +79,44 @@ def check_configuration(params: object, theta2: object, theta3: object, joint: o
                 "PinnedSpring(root_twist=True) needs torsion=True: with torsion neglected "
                 "T2 = 0 along link 2 and cannot take the root twist cot(theta2) y2'(0)"
             )
+
+
+def negative_eigenvalue_count(K: np.ndarray) -> np.ndarray:
+    """Number of negative eigenvalues of each symmetric matrix in a batch (Sylvester's inertia).
+
+    Gaussian elimination without pivoting (the LDL^T pivots of the Jacobi-scaled matrix), as in
+    Wittrick and Williams' algorithm; matrices with a pivot too small to trust fall back to a
+    symmetric eigen-solve.
+
+    Parameters
+    ----------
+    K : numpy.ndarray, shape (m, n, n)
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (m,)
+
+    Examples
+    --------
+    >>> negative_eigenvalue_count(np.array([[[1.0, 2.0], [2.0, 1.0]], [[2.0, 0.0], [0.0, 3.0]]])).tolist()
+    [1, 0]
+    """
+    d = np.sqrt(np.abs(np.einsum("mii->mi", K)))
+    d[d == 0.0] = 1.0
+    A = K / (d[:, :, None] * d[:, None, :])
+    n = A.shape[1]
+    neg = np.zeros(A.shape[0], dtype=int)
+    tiny = np.zeros(A.shape[0], dtype=bool)
+    for k in range(n):
+        piv = A[:, k, k]
+        tiny |= np.abs(piv) < 1e-10
+        neg += piv < 0.0
+        if k + 1 < n:
+            col = A[:, k + 1:, k] / np.where(piv == 0.0, 1.0, piv)[:, None]
+            A[:, k + 1:, k + 1:] -= col[:, :, None] * A[:, k, k + 1:][:, None, :]
+    if tiny.any():
+        neg[tiny] = np.count_nonzero(np.linalg.eigvalsh(K[tiny]) < 0.0, axis=1)
+    return neg
 
 
 def _bending_count(b: np.ndarray) -> np.ndarray:
@@ -283,13 +321,13 @@ class FrequencyEquation:
             F = EI * np.stack([P[:, 3], -P[:, 2], -Q[:, 3], Q[:, 2]], axis=1)
             return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
 
-        K = np.einsum("ai,mab,bj->mij", self._T2b, bending_member(B2, p.EI2), self._T2b)
-        K += np.einsum("ai,mab,bj->mij", self._T3b, bending_member(B3, p.EI3), self._T3b)
+        K = self._T2b.T @ bending_member(B2, p.EI2) @ self._T2b
+        K += self._T3b.T @ bending_member(B3, p.EI3) @ self._T3b
         if self.torsion:
             D = np.stack([Tb[:, 0, 0], Tb[:, 1, 0]], axis=1)
             F = p.GJ2 * np.stack([-Tb[:, 0, 1], Tb[:, 1, 1]], axis=1)
             Kt = np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
-            K += np.einsum("ai,mab,bj->mij", self._Tt, Kt, self._Tt)
+            K += self._Tt.T @ Kt @ self._Tt
         diag = self._lumped_stiff[None, :] - (omega**2)[:, None] * self._lumped_mass[None, :]
         K[:, np.arange(len(self.dofs)), np.arange(len(self.dofs))] += diag
         return 0.5 * (K + K.transpose(0, 2, 1))
@@ -316,8 +354,7 @@ class FrequencyEquation:
         bad = ~np.all(np.isfinite(K), axis=(1, 2))
         if bad.any():  # exactly on a member pole: step off it
             K[bad] = self.dynamic_stiffness(omega[bad] * (1.0 + 64 * _EPS))
-        ev = np.linalg.eigvalsh(K)
-        return j0 + np.count_nonzero(ev < 0.0, axis=1)
+        return j0 + negative_eigenvalue_count(K)
 
     # ------------------------------------------------------------------ roots
     def frequency_scale(self) -> float:

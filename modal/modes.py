@@ -155,27 +155,47 @@ class FieldSet:
         return np.clip(x, 0.0, L)
 
     # --- inner products ------------------------------------------------------------
-    def _quadrature(self, other: "FieldSet | None" = None):
-        lam_L = max(float(np.max(self._lam, initial=0.0)) * self.params.L2, float(np.max(self._mu, initial=0.0)) * self.params.L3)
-        if other is not None:
-            lam_L = max(lam_L, float(np.max(other._lam, initial=0.0)) * other.params.L2,
-                        float(np.max(other._mu, initial=0.0)) * other.params.L3)
-        return _gauss(32 + int(1.5 * lam_L))
-
-    def _field_samples(self, t, derivative_bend: int, derivative_tors: int):
+    def _n_quad(self) -> int:
         p = self.params
-        x2 = 0.5 * p.L2 * (t + 1.0)
-        x3 = 0.5 * p.L3 * (t + 1.0)
-        return (self.phi(x2, derivative=derivative_bend), self.psi(x3, derivative=derivative_bend),
-                self.eta(x2, derivative=derivative_tors))
+        lam_L = max(float(np.max(self._lam, initial=0.0)) * p.L2, float(np.max(self._mu, initial=0.0)) * p.L3)
+        return 32 + 4 * (int(1.5 * lam_L) // 4)
 
-    def _point_values(self):
-        p = self.params
-        L2, L3 = [p.L2], [p.L3]
-        return np.stack([
-            self.phi(L2)[:, 0], self.phi(L2, derivative=1)[:, 0], self.psi(L3)[:, 0],
-            self.psi(L3, derivative=1)[:, 0], self.eta(L2)[:, 0], self.theta1,
-        ])  # (6, n)
+    def _samples(self, n_quad: int) -> dict:
+        """Fields sampled once for the inner products: Gauss-Legendre nodes and end points.
+
+        Keys: ``y2``, ``y2xx``, ``y3``, ``y3xx``, ``t2``, ``t2x`` (n, n_quad) at the nodes, and
+        ``points`` (6, n): y2(L2), y2'(L2), y3(L3), y3'(L3), T2(L2), theta1.
+        """
+        cache = self.__dict__.setdefault("_sample_cache", {})
+        if n_quad in cache:
+            return cache[n_quad]
+        from .basis import bending_basis, torsion_basis
+
+        p, eq = self.params, self._eq
+        t, _ = _gauss(n_quad)
+        u = 0.5 * (t + 1.0)
+        B2 = bending_basis(self._lam, np.concatenate([u * p.L2, [p.L2]]), p.L2, self._series2, n_deriv=3)
+        B3 = bending_basis(self._mu, np.concatenate([u * p.L3, [p.L3]]), p.L3, self._series3, n_deriv=3)
+        a, b = self._coef[:, eq.ia], self._coef[:, eq.ib]
+        y2 = np.einsum("mpdk,mk->mdp", B2, a)
+        y3 = np.einsum("mpdk,mk->mdp", B3, b)
+        n = len(self)
+        if self.torsion:
+            T = torsion_basis(self._kap, np.concatenate([u * p.L2, [p.L2]]), n_deriv=2)
+            t2 = np.einsum("mpdk,mk->mdp", T, self._coef[:, eq.ic])
+        else:
+            t2 = np.zeros((n, 2, n_quad + 1))
+        s = {"y2": y2[:, 0, :-1], "y2xx": y2[:, 2, :-1], "y3": y3[:, 0, :-1], "y3xx": y3[:, 2, :-1],
+             "t2": t2[:, 0, :-1], "t2x": t2[:, 1, :-1],
+             "points": np.stack([y2[:, 0, -1], y2[:, 1, -1], y3[:, 0, -1], y3[:, 1, -1], t2[:, 0, -1], self.theta1])}
+        cache[n_quad] = s
+        return s
+
+    def _scaled_copy_of_samples(self, other: "FieldSet", factors: np.ndarray) -> None:
+        """Give ``other`` (same fields times ``factors``) this set's samples, scaled."""
+        cache = other.__dict__.setdefault("_sample_cache", {})
+        for nq, s in self.__dict__.get("_sample_cache", {}).items():
+            cache[nq] = {k: (v * factors[None, :] if k == "points" else v * factors[:, None]) for k, v in s.items()}
 
     def inner_product(self, other: "FieldSet | None" = None) -> np.ndarray:
         """Eq. (37)'s mass inner product ``<self_i, other_j>``, with this configuration's weights.
@@ -194,14 +214,15 @@ class FieldSet:
         """
         other = self if other is None else other
         p = self.params
-        t, wq = self._quadrature(other)
-        a2, a3, at = self._field_samples(t, 0, 0)
-        b2, b3, bt = other._field_samples(t, 0, 0)
-        M = 0.5 * p.L2 * p.rho2 * (a2 * wq) @ b2.T + 0.5 * p.L3 * p.rho3 * (a3 * wq) @ b3.T
-        M += 0.5 * p.L2 * p.b2 * (at * wq) @ bt.T
+        nq = max(self._n_quad(), other._n_quad())
+        wq = _gauss(nq)[1]
+        a, b = self._samples(nq), other._samples(nq)
+        M = (0.5 * p.L2 * p.rho2) * (a["y2"] * wq) @ b["y2"].T + (0.5 * p.L3 * p.rho3) * (a["y3"] * wq) @ b["y3"].T
+        if self.torsion and other.torsion:
+            M += (0.5 * p.L2 * p.b2) * (a["t2"] * wq) @ b["t2"].T
         weights = np.array([p.Mc, p.Ic, p.Mtip, p.Itip, self._eq.Jc,
                             p.J1 if isinstance(self.joint, PinnedSpring) else 0.0])
-        M += (self._point_values() * weights[:, None]).T @ other._point_values()
+        M += (a["points"] * weights[:, None]).T @ b["points"]
         return M
 
     def stiffness_product(self, other: "FieldSet | None" = None) -> np.ndarray:
@@ -213,11 +234,12 @@ class FieldSet:
         """
         other = self if other is None else other
         p = self.params
-        t, wq = self._quadrature(other)
-        a2, a3, at = self._field_samples(t, 2, 1)
-        b2, b3, bt = other._field_samples(t, 2, 1)
-        K = 0.5 * p.L2 * p.EI2 * (a2 * wq) @ b2.T + 0.5 * p.L3 * p.EI3 * (a3 * wq) @ b3.T
-        K += 0.5 * p.L2 * p.GJ2 * (at * wq) @ bt.T
+        nq = max(self._n_quad(), other._n_quad())
+        wq = _gauss(nq)[1]
+        a, b = self._samples(nq), other._samples(nq)
+        K = (0.5 * p.L2 * p.EI2) * (a["y2xx"] * wq) @ b["y2xx"].T + (0.5 * p.L3 * p.EI3) * (a["y3xx"] * wq) @ b["y3xx"].T
+        if self.torsion and other.torsion:
+            K += (0.5 * p.L2 * p.GJ2) * (a["t2x"] * wq) @ b["t2x"].T
         K1 = self.joint.K1 if isinstance(self.joint, PinnedSpring) else 0.0
         K += K1 * np.outer(self.theta1, other.theta1)
         return K
@@ -414,30 +436,31 @@ def _build_modeset(eq: FrequencyEquation, omega: np.ndarray, mult: np.ndarray) -
         if m > 1:
             coef[k:k + m] = vh[k, -m:, :][::-1]
         k += max(m, 1)
-    fields = ModeSet(eq, omega, coef, s2, s3)
-    M = fields.inner_product()
+    raw = ModeSet(eq, omega, coef, s2, s3)
+    M = raw.inner_product()
     if np.any(mult > 1):  # mass-orthonormalize within each coincident group
         k = 0
         while k < n:
             m = int(mult[k])
             if m > 1:
-                sub = M[k:k + m, k:k + m]
-                evals, evecs = np.linalg.eigh(sub)
+                evals, evecs = np.linalg.eigh(M[k:k + m, k:k + m])
                 coef[k:k + m] = (evecs / np.sqrt(evals)).T @ coef[k:k + m]
             else:
                 coef[k] /= math.sqrt(M[k, k])
             k += max(m, 1)
+        raw = ModeSet(eq, omega, coef, s2, s3)
+        factors = np.ones(n)
     else:
-        coef /= np.sqrt(np.diag(M))[:, None]
-    fields = ModeSet(eq, omega, coef, s2, s3)
-    # deterministic sign: tip deflection positive (else elbow twist, else elbow deflection)
-    ref = np.stack([fields.tip_deflection, fields.eta([eq.params.L2])[:, 0], fields.phi([eq.params.L2])[:, 0],
-                    fields.theta1])
+        factors = 1.0 / np.sqrt(np.diag(M))
+    # deterministic sign: tip deflection positive (else elbow twist, else elbow deflection, else theta1)
+    pts = raw._samples(raw._n_quad())["points"] * factors[None, :]
+    ref = pts[[2, 4, 0, 5]]
     scale = np.abs(ref).max(axis=0, initial=0.0)
-    sign = np.ones(n)
     for j in range(n):
         for r in range(ref.shape[0]):
             if abs(ref[r, j]) > 1e-6 * max(scale[j], 1e-300):
-                sign[j] = math.copysign(1.0, ref[r, j])
+                factors[j] = math.copysign(factors[j], ref[r, j])
                 break
-    return ModeSet(eq, omega, coef * sign[:, None], s2, s3)
+    modes = ModeSet(eq, omega, coef * factors[:, None], s2, s3)
+    raw._scaled_copy_of_samples(modes, factors)
+    return modes
