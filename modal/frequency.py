@@ -197,8 +197,7 @@ class FrequencyEquation:
         self._a2 = (p.rho2 / p.EI2) ** 0.25
         self._a3 = (p.rho3 / p.EI3) ** 0.25
         self._at = math.sqrt(p.b2 / p.GJ2)
-        self._x2 = np.array([0.0, p.L2])
-        self._x3 = np.array([0.0, p.L3])
+        self._h_map = self._h_linear_map()
 
     # ------------------------------------------------------------------ wavenumbers
     def wavenumbers(self, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -236,10 +235,38 @@ class FrequencyEquation:
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         if series2 is None or series3 is None:
             series2, series3 = self.series_masks(omega)
-        p = self.params
         B2, B3, Tb = self._end_values(omega, series2, series3)
         w2 = omega**2
         m = omega.shape[0]
+        parts = [B2.reshape(m, -1), B3.reshape(m, -1)] + ([Tb.reshape(m, -1)] if self.torsion else [])
+        ends = np.concatenate([np.ones((m, 1))] + parts, axis=1)
+        features = np.concatenate([ends, w2[:, None] * ends], axis=1)
+        H = (features @ self._h_map).reshape(m, self.size, self.size)
+        if equilibrate:
+            H /= np.abs(H).max(axis=2, keepdims=True)
+        return H
+
+    def _h_linear_map(self) -> np.ndarray:
+        """The constant matrix G with ``H(omega).ravel() = features(omega) @ G``.
+
+        H is affine in w^2 and linear in the basis end values (plus constants), so probing
+        :meth:`_assemble` with unit end values, at w^2 = 0 and 1, gives G exactly.
+        """
+        n2, n3, nt = 32, 32, (8 if self.torsion else 0)
+        ne = 1 + n2 + n3 + nt
+        probes = np.eye(ne)
+        B2 = probes[:, 1:1 + n2].reshape(ne, 2, 4, 4)
+        B3 = probes[:, 1 + n2:1 + n2 + n3].reshape(ne, 2, 4, 4)
+        Tb = probes[:, 1 + n2 + n3:].reshape(ne, 2, 2, 2) if self.torsion else None
+        one = probes[:, 0]
+        at0 = self._assemble(B2, B3, Tb, np.zeros(ne), one).reshape(ne, -1)
+        at1 = self._assemble(B2, B3, Tb, np.ones(ne), one).reshape(ne, -1)
+        return np.concatenate([at0, at1 - at0], axis=0)
+
+    def _assemble(self, B2, B3, Tb, w2, one) -> np.ndarray:
+        """The rows of H (physics.md) from basis end values; ``one`` multiplies the constant entries."""
+        p = self.params
+        m = w2.shape[0]
         H = np.zeros((m, self.size, self.size))
         ia, ib, ic, it = self.ia, self.ib, self.ic, self.it
         P2, Q2, P3, Q3 = B2[:, 0], B2[:, 1], B3[:, 0], B3[:, 1]  # (m, 4 deriv, 4)
@@ -248,18 +275,18 @@ class FrequencyEquation:
         H[:, r, ia] = P2[:, 0]; r += 1  # phi(0) = 0
         H[:, r, ia] = P2[:, 1]  # phi'(0) = sin(theta2) theta1 (clamped: = 0)
         if self.pinned:
-            H[:, r, it] = -self.s2
+            H[:, r, it] = -self.s2 * one
         r += 1
         if self.torsion:
             H[:, r, ic] = Tb[:, 0, 0]  # eta(0) = cos(theta2) theta1 (root twist) or 0
             if self.root_twist:
-                H[:, r, it] = -self.c2
+                H[:, r, it] = -self.c2 * one
             r += 1
         if self.pinned:  # sin EI2 phi''(0) + cos GJ2 eta'(0) = (K1 - w^2 J1) theta1 - tau1
             H[:, r, ia] = self.s2 * p.EI2 * P2[:, 2]
             if self.root_twist:
                 H[:, r, ic] = self.c2 * p.GJ2 * Tb[:, 0, 1]
-            H[:, r, it] = -(self.K1 - w2 * p.J1)
+            H[:, r, it] = -(self.K1 * one - w2 * p.J1 * one)
             r += 1
         # --- elbow
         H[:, r, ia] = Q2[:, 0]; H[:, r, ib] = -P3[:, 0]; r += 1  # (16)
@@ -279,8 +306,6 @@ class FrequencyEquation:
         H[:, r, ib] = p.EI3 * Q3[:, 3] + (w2 * p.Mtip)[:, None] * Q3[:, 0]  # = -F (tip force)
         r += 1
         assert r == self.size
-        if equilibrate:
-            H /= np.abs(H).max(axis=2, keepdims=True)
         return H
 
     def load_vector(self, *, tau1: float = 0.0, tip_force: float = 0.0) -> np.ndarray:
