@@ -30,6 +30,15 @@ def _describe(modes: ModeSet) -> str:
     return (f"{joint}, theta2 = {math.degrees(modes.theta2):.4g} deg, theta3 = {math.degrees(modes.theta3):.4g} deg{tors}")
 
 
+def _save(fig, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+    return path
+
+
 def plot_mode_shapes(modes: ModeSet, path: str | Path, *, n_points: int = 101) -> Path:
     """Draw each mode on the arm, the links laid out along one line (the paper's Figs. 4-5).
 
@@ -84,12 +93,7 @@ def plot_mode_shapes(modes: ModeSet, path: str | Path, *, n_points: int = 101) -
     for j in range(n, rows * cols):
         axes[j // cols][j % cols].axis("off")
     fig.suptitle("Horizontal system modes: " + _describe(modes), fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_table(table: PaperTable, path: str | Path, *, sweep_deg: np.ndarray | None = None,
@@ -117,12 +121,7 @@ def plot_table(table: PaperTable, path: str | Path, *, sweep_deg: np.ndarray | N
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(f"{table.key}: {table.title}", fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_frequency_sweep(theta_deg: np.ndarray, frequencies_hz: np.ndarray, path: str | Path, *,
@@ -138,9 +137,4 @@ def plot_frequency_sweep(theta_deg: np.ndarray, frequencies_hz: np.ndarray, path
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
