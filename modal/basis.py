@@ -160,33 +160,44 @@ def bending_end_values(lam: np.ndarray, L: float, series: np.ndarray) -> np.ndar
     """
     lam = np.asarray(lam, dtype=float)
     series = np.asarray(series, dtype=bool)
-    m = lam.shape[0]
-    out = np.empty((m, 2, 4, 4))
-    b = lam * L
-    if series.any():
-        ls = lam[series]
-        out[series, 0] = np.eye(4)
-        z4 = (ls * L) ** 4
-        B = (z4[:, None] ** np.arange(_N_TERMS)) @ _COEF * L ** np.arange(4)  # (ms, 4)
-        ser = B[:, _SER_IDX[:4]]
-        out[series, 1] = np.where(_SER_L4[:4], (ls**4)[:, None, None] * ser, ser)
-    if not series.all():
-        le, be = lam[~series], b[~series]
-        ld = le[:, None] ** np.arange(4)  # (me, 4)
-        eb = np.exp(-be)[:, None]
-        start = np.empty((le.shape[0], 4, 4))
-        start[:, :, 0] = ld * np.cos(_HALF_PI_D)
-        start[:, :, 1] = ld * np.sin(_HALF_PI_D)
-        start[:, :, 2] = ld * _SIGN3[:4]
-        start[:, :, 3] = ld * eb
-        ph = be[:, None] + _HALF_PI_D
-        end = np.empty_like(start)
-        end[:, :, 0] = ld * np.cos(ph)
-        end[:, :, 1] = ld * np.sin(ph)
-        end[:, :, 2] = ld * _SIGN3[:4] * eb
-        end[:, :, 3] = ld
-        out[~series, 0] = start
-        out[~series, 1] = end
+    if series.all():
+        return _series_ends(lam, L)
+    if not series.any():
+        return _exp_ends(lam, L)
+    out = np.empty((lam.shape[0], 2, 4, 4))
+    out[series] = _series_ends(lam[series], L)
+    out[~series] = _exp_ends(lam[~series], L)
+    return out
+
+
+_EYE4 = np.eye(4)
+_COS_D = np.cos(_HALF_PI_D).round()
+_SIN_D = np.sin(_HALF_PI_D).round()
+
+
+def _series_ends(lam: np.ndarray, L: float) -> np.ndarray:
+    out = np.empty((lam.shape[0], 2, 4, 4))
+    out[:, 0] = _EYE4  # B_j^(d)(0) = delta_jd for d <= 3
+    l4 = lam**4
+    B = ((l4 * L**4)[:, None] ** np.arange(_N_TERMS)) @ _COEF * L ** np.arange(4)  # (m, 4)
+    ser = B[:, _SER_IDX[:4]]
+    out[:, 1] = np.where(_SER_L4[:4], l4[:, None, None] * ser, ser)
+    return out
+
+
+def _exp_ends(lam: np.ndarray, L: float) -> np.ndarray:
+    out = np.empty((lam.shape[0], 2, 4, 4))
+    ld = lam[:, None] ** np.arange(4)  # (m, d)
+    eb = np.exp(-lam * L)[:, None]
+    ph = (lam * L)[:, None] + _HALF_PI_D
+    out[:, 0, :, 0] = ld * _COS_D
+    out[:, 0, :, 1] = ld * _SIN_D
+    out[:, 0, :, 2] = ld * _SIGN3[:4]
+    out[:, 0, :, 3] = ld * eb
+    out[:, 1, :, 0] = ld * np.cos(ph)
+    out[:, 1, :, 1] = ld * np.sin(ph)
+    out[:, 1, :, 2] = out[:, 0, :, 2] * eb
+    out[:, 1, :, 3] = ld
     return out
 
 

@@ -298,7 +298,16 @@ class ModalModel:
         return self.C @ q + self.D @ u
 
     def static_outputs(self, u: np.ndarray) -> np.ndarray:
-        """Outputs at static equilibrium under constant inputs ``u`` (2,)."""
+        """Outputs at static equilibrium under constant inputs ``u`` (2,).
+
+        Raises
+        ------
+        ValueError
+            With a rigid mode (free joint, K1 = 0): there is no static equilibrium.
+        """
+        if np.any(self.omega == 0.0):
+            raise ValueError("K1 = 0.0 is not allowed for static outputs: a free joint has no static equilibrium "
+                             "under load (K1 must be > 0)")
         q = (self.B @ u) / self.omega**2
         return self.outputs(q, u)
 

@@ -93,6 +93,14 @@ def test_static_needs_a_spring():
         static_deflection(P, theta2=math.pi / 2, theta3=0.0, joint=PinnedSpring(K1=0.0), tau1=1.0)
 
 
+def test_static_outputs_of_a_free_joint():
+    m = solve(joint=PinnedSpring(K1=0.0))
+    model = ModalModel(m)
+    assert not model.static_correction and np.all(model.D == 0.0)
+    with pytest.raises(ValueError, match="K1 = 0.0"):
+        model.static_outputs(np.array([1.0, 0.0]))
+
+
 def test_loads_must_be_finite():
     with pytest.raises(ValueError, match="tau1 = nan"):
         static_deflection(P, theta2=math.pi / 2, theta3=0.0, joint=PinnedSpring(K1=1.0), tau1=math.nan)
