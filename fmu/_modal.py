@@ -1,0 +1,23 @@
+"""Where the FMU's run-time code finds the analytic model: here the installed ``modal`` package.
+
+:func:`fmu.build.build_fmu` replaces this module, inside the FMU, by one that imports the copy of
+``modal`` bundled under the build's unique package name, so that an FMU never picks up another
+``modal`` (an older FMU's, or an unrelated package of that name in the host).
+"""
+
+from modal import ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, solve_modes
+from modal.modes import MAX_MODES
+from modal.response import MAX_DAMPING_RATIO, Gauges, ModalModel, step_matrices
+
+__all__ = [
+    "ArmParameters",
+    "Clamped",
+    "PinnedSpring",
+    "SIN_THETA2_MIN",
+    "solve_modes",
+    "MAX_MODES",
+    "MAX_DAMPING_RATIO",
+    "Gauges",
+    "ModalModel",
+    "step_matrices",
+]

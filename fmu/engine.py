@@ -1,0 +1,658 @@
+"""The FMU's numerical core: exact modal steps on modes that follow the arm's configuration.
+
+Everything that runs per communication step is numpy (no scipy): the ``modal`` solver is only
+called to compute the modes at the nodes of a configuration grid, once per node.
+
+How the configuration update works
+----------------------------------
+The modes, and with them the model ``(omega, B, C, D)``, depend on the joint angles theta2 and
+theta3. A full solve costs milliseconds, too slow for every step of a moving arm, so the model is
+tabulated on a grid in (theta2, theta3) with spacing ``grid_step``, anchored at the configuration
+at initialisation (so that a configuration which never moves is modelled exactly, from a solve at
+that very configuration). Nodes are solved lazily, when the arm first enters a cell, and cached
+per parameter set.
+
+- **Model between nodes.** Per cell the corner nodes' mode shapes are brought to a common sign
+  (by the sign of the diagonal of Eq. (37)'s cross inner products along the cell's edges), and
+  ``omega``, ``B``, ``C``, ``D`` (and the elbow twist used below) are interpolated bilinearly. The
+  interpolant is continuous across cell boundaries, so nothing jumps when the arm crosses one.
+- **State transfer.** When the configuration moves by ``d``, the modal state is carried over with
+  the Eq. (37) projection ``P = <new_j, old_i>``, which for a small move is
+  ``P = I - d (S - W/2) + O(d^2)``: ``S`` is the skew "connection" of the modes, obtained on each
+  cell edge from the exact projection between its two nodes (``S = -skew(P_edge)/length``,
+  second-order accurate at the edge's midpoint, interpolated linearly across the cell), and
+  ``W = dJc/dtheta3 eta(L2) eta(L2)^T`` is the change of the elbow's inertia weight (the only
+  configuration-dependent weight of Eq. (37); taken at each edge's midpoint, which integrates
+  it exactly to second order over the edge). The step transfer is ``T = I - X + X^2/2`` with
+  ``X = d2 S2 + d3 (S3 - W/2)``: orthogonal to O(X^4) when W vanishes, so a moving undamped arm
+  neither gains nor loses energy through the transfer. Over many small steps this is the limit
+  of re-solving and projecting at every step; a long jump is walked cell by cell along the
+  straight segment between the two configurations.
+- **Time step.** Each mode is advanced exactly over the step with the inputs held (zero-order
+  hold), closed form per mode (:func:`step_coefficients`).
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+
+import numpy as np
+
+from ._modal import (
+    SIN_THETA2_MIN,
+    ArmParameters,
+    Clamped,
+    Gauges,
+    ModalModel,
+    PinnedSpring,
+    solve_modes,
+    step_matrices,
+)
+
+__all__ = [
+    "ModelSpec",
+    "ModeGrid",
+    "ModalEngine",
+    "step_coefficients",
+    "theta2_limits",
+    "THETA3_LIMITS",
+    "N_OUTPUTS",
+]
+
+#: Limits of the relative elbow angle [rad].
+THETA3_LIMITS = (-math.pi, math.pi)
+#: Number of outputs of :meth:`ModalEngine.outputs` (the six of ``modal.response.OUTPUT_NAMES``).
+N_OUTPUTS = 6
+#: Largest number of cached nodes per grid (least recently used are dropped; they are recomputed
+#: identically when needed again).
+MAX_NODES = 4096
+#: Below this |diagonal| of an edge's cross inner product the grid is too coarse for a mode that
+#: rotates fast (a close veering): a warning is queued.
+AMBIGUOUS_OVERLAP = 0.5
+
+
+def theta2_limits(joint) -> tuple[float, float]:
+    """Accepted shoulder angles [rad]: [0, pi], or sin(theta2) >= SIN_THETA2_MIN for the pinned joint.
+
+    Examples
+    --------
+    >>> from modal import Clamped
+    >>> theta2_limits(Clamped()) == (0.0, math.pi)
+    True
+    """
+    if isinstance(joint, PinnedSpring):
+        lo = math.asin(SIN_THETA2_MIN)
+        return lo, math.pi - lo
+    return 0.0, math.pi
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelSpec:
+    """Everything the mode tables depend on (hashable: it keys the grid cache).
+
+    Parameters
+    ----------
+    params : ArmParameters
+    joint : Clamped or PinnedSpring
+    n_modes : int
+    torsion : bool
+    gauges : Gauges
+    static_correction : bool
+    """
+
+    params: ArmParameters
+    joint: object
+    n_modes: int = 4
+    torsion: bool = True
+    gauges: Gauges = dataclasses.field(default_factory=Gauges)
+    static_correction: bool = True
+
+
+def step_coefficients(omega: np.ndarray, zeta: float, dt: float) -> tuple[np.ndarray, ...]:
+    """Exact zero-order-hold step of ``q'' + 2 zeta w q' + w^2 q = Q`` per mode.
+
+    Returns ``(p00, p01, p10, p11, g0, g1)``: ``q+ = p00 q + p01 q' + g0 Q``,
+    ``q'+ = p10 q + p11 q' + g1 Q`` (arrays may be shared between entries: do not modify). Underdamped modes use a closed form written to keep
+    ``1 - cos`` accurate for small ``w dt``; rigid or (over)critically damped modes use
+    :func:`modal.response.step_matrices`.
+
+    Parameters
+    ----------
+    omega : numpy.ndarray
+        Circular frequencies [rad/s], >= 0.
+    zeta : float
+        Damping ratio, >= 0.
+    dt : float
+        Step [s], > 0.
+
+    Examples
+    --------
+    >>> p00, p01, p10, p11, g0, g1 = step_coefficients(np.array([2.0]), 0.0, 0.5)
+    >>> bool(np.isclose(p00[0], math.cos(1.0)) and np.isclose(g0[0], (1 - math.cos(1.0)) / 4))
+    True
+    """
+    w = np.asarray(omega, dtype=float)
+    return _coefficients(w, float(zeta), float(dt), bool(w.size) and float(w.min()) > 0.0)
+
+
+def _coefficients(w: np.ndarray, zeta: float, dt: float, positive: bool) -> tuple[np.ndarray, ...]:
+    if zeta == 0.0 and positive:
+        x = w * dt
+        c = np.cos(x)
+        sn = np.sin(x)
+        half = np.sin(0.5 * x)
+        p01 = sn / w
+        g0 = 2.0 * (half / w) ** 2  # (1 - cos x) / w^2 without cancellation
+        return c, p01, -w * sn, c, g0, p01
+    if zeta < 1.0 and positive:
+        sig = zeta * w
+        wd = w * math.sqrt(1.0 - zeta * zeta)
+        x = wd * dt
+        e = np.exp(-sig * dt)
+        c = np.cos(x)
+        sn = np.sin(x) / wd
+        p01 = e * sn
+        p00 = e * c + sig * p01
+        p11 = e * c - sig * p01
+        w2 = w * w
+        p10 = -w2 * p01
+        half = np.sin(0.5 * x)
+        one_minus_p00 = -np.expm1(-sig * dt) + 2.0 * e * half * half - sig * p01
+        g0 = one_minus_p00 / w2
+        return p00, p01, p10, p11, g0, p01
+    Phi, Gam = step_matrices(w, zeta, dt)
+    return (Phi[:, 0, 0].copy(), Phi[:, 0, 1].copy(), Phi[:, 1, 0].copy(), Phi[:, 1, 1].copy(),
+            Gam[:, 0].copy(), Gam[:, 1].copy())
+
+
+class _Layout:
+    """Slices of a node's packed vector ``[omega | B | C | D | eta(L2)]``."""
+
+    def __init__(self, n: int):
+        self.n = n
+        k = 0
+        self.omega = slice(k, k + n)
+        k += n
+        self.B = slice(k, k + 2 * n)
+        k += 2 * n
+        self.C = slice(k, k + N_OUTPUTS * n)
+        k += N_OUTPUTS * n
+        self.D = slice(k, k + 2 * N_OUTPUTS)
+        k += 2 * N_OUTPUTS
+        self.eta = slice(k, k + n)
+        k += n
+        self.size = k
+
+    def sign_multiplier(self, sigma: np.ndarray) -> np.ndarray:
+        """Factors that flip mode k's entries (B rows, C columns, eta) by sigma[k]."""
+        m = np.ones(self.size)
+        m[self.B] = np.repeat(sigma, 2)
+        m[self.C] = np.tile(sigma, N_OUTPUTS)
+        m[self.eta] = sigma
+        return m
+
+
+class _Node:
+    __slots__ = ("modes", "vec")
+
+    def __init__(self, modes, vec):
+        self.modes = modes
+        self.vec = vec
+
+
+def _lerp(get, s: float) -> np.ndarray:
+    """``(1 - s) get(0) + s get(1)``, without computing a side whose weight is zero."""
+    if s == 0.0:
+        return get(0)
+    if s == 1.0:
+        return get(1)
+    return (1.0 - s) * get(0) + s * get(1)
+
+
+class _Cell:
+    """One grid cell: corners 0=(i,j), 1=(i,j+1), 2=(i+1,j), 3=(i+1,j+1), computed lazily."""
+
+    def __init__(self, grid: "ModeGrid", i: int, j: int):
+        self.grid = grid
+        self.i, self.j = i, j
+        self.x2 = (grid.coord2(i), grid.coord2(i + 1))
+        self.x3 = (grid.coord3(j), grid.coord3(j + 1))
+        self.w2 = self.x2[1] - self.x2[0]
+        self.w3 = self.x3[1] - self.x3[0]
+        n = grid.spec.n_modes
+        self._keys = ((i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1))
+        self._sigma = [np.ones(n), None, None, None]
+        self._V = [None, None, None, None]
+        self._S3 = [None, None]  # along theta3 at theta2 = x2[0], x2[1]
+        self._S2 = [None, None]  # along theta2 at theta3 = x3[0], x3[1]
+
+    # signs of each corner's modes relative to corner 0 ----------------------------------
+    def sigma(self, k: int) -> np.ndarray:
+        s = self._sigma[k]
+        if s is None:
+            if k == 1:
+                s = self._align(0, 1)
+            elif k == 2:
+                s = self._align(0, 2)
+            else:
+                s = self._align(1, 3)
+                if self._sigma[2] is not None:
+                    alt = self._align(2, 3)
+                    if not np.array_equal(alt, s):
+                        self.grid.warn(f"mode signs are inconsistent around the configuration cell at "
+                                       f"theta2 = {self.x2[0]:.6g}..{self.x2[1]:.6g} rad, theta3 = "
+                                       f"{self.x3[0]:.6g}..{self.x3[1]:.6g} rad: reduce config_grid_step")
+            self._sigma[k] = s
+        return s
+
+    def _align(self, a: int, b: int) -> np.ndarray:
+        P = self.grid.edge(self._keys[a], self._keys[b])
+        d = np.diag(P) * self.sigma(a)
+        if float(np.min(np.abs(d))) < AMBIGUOUS_OVERLAP:
+            self.grid.warn(f"modes rotate fast between theta2, theta3 = {self.grid.coords(self._keys[a])} and "
+                           f"{self.grid.coords(self._keys[b])} rad (smallest overlap {float(np.min(np.abs(d))):.3g}): "
+                           "the interpolated modes are inaccurate there; reduce config_grid_step")
+        return np.where(d < 0.0, -1.0, 1.0) * 1.0
+
+    def corner(self, k: int) -> np.ndarray:
+        v = self._V[k]
+        if v is None:
+            raw = self.grid.node(*self._keys[k]).vec
+            v = raw if k == 0 else raw * self.grid.layout.sign_multiplier(self.sigma(k))
+            self._V[k] = v
+        return v
+
+    def _edge_connection(self, a: int, b: int, length: float) -> np.ndarray:
+        n = self.grid.spec.n_modes
+        if length <= 0.0:
+            return np.zeros((n, n))
+        P = self.grid.edge(self._keys[a], self._keys[b])
+        Pa = self.sigma(b)[:, None] * P * self.sigma(a)[None, :]
+        return -(Pa - Pa.T) / (2.0 * length)
+
+    def G3(self, r: int) -> np.ndarray:
+        """Generator along theta3 on the edge at theta2 = x2[r]: ``S - W/2`` (W at the edge's midpoint)."""
+        g = self._S3[r]
+        if g is None:
+            a, b = (0, 1) if r == 0 else (2, 3)
+            g = self._edge_connection(a, b, self.w3)
+            jc = self.grid.spec.params.Jc_sin2
+            if jc != 0.0 and self.w3 > 0.0:
+                L = self.grid.layout
+                eta = 0.5 * (self.corner(a)[L.eta] + self.corner(b)[L.eta])
+                g = g - (0.5 * jc * math.sin(self.x3[0] + self.x3[1])) * np.outer(eta, eta)
+            self._S3[r] = g
+        return g
+
+    def S2(self, r: int) -> np.ndarray:
+        s = self._S2[r]
+        if s is None:
+            s = self._S2[r] = self._edge_connection(0, 2, self.w2) if r == 0 else self._edge_connection(1, 3, self.w2)
+        return s
+
+    # interpolation -------------------------------------------------------------------------
+    def weights(self, t2: float, t3: float) -> tuple[float, float]:
+        s2 = (t2 - self.x2[0]) / self.w2 if self.w2 > 0.0 else 0.0
+        s3 = (t3 - self.x3[0]) / self.w3 if self.w3 > 0.0 else 0.0
+        return min(max(s2, 0.0), 1.0), min(max(s3, 0.0), 1.0)
+
+    def values(self, s2: float, s3: float) -> np.ndarray:
+        w = ((1.0 - s2) * (1.0 - s3), (1.0 - s2) * s3, s2 * (1.0 - s3), s2 * s3)
+        out = None
+        for k in range(4):
+            if w[k] != 0.0:
+                term = w[k] * self.corner(k)
+                out = term if out is None else out + term
+        return out
+
+    def generator(self, s2: float, s3: float, d2: float, d3: float) -> np.ndarray:
+        """``X`` of the transfer ``T = I - X + X^2/2`` for a move (d2, d3) [rad] centred at weights (s2, s3)."""
+        X = None
+        if d3 != 0.0:
+            X = d3 * _lerp(self.G3, s2)
+        if d2 != 0.0:
+            X2 = d2 * _lerp(self.S2, s3)
+            X = X2 if X is None else X + X2
+        return X
+
+
+class ModeGrid:
+    """Lazily solved mode tables of one :class:`ModelSpec` on a grid anchored at ``origin``.
+
+    Node (i, j) sits at ``(origin[0] + i h, origin[1] + j h)``, each coordinate clipped to its
+    accepted range. Node (0, 0) is the origin itself, solved exactly.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+    origin : tuple of float
+        (theta2, theta3) [rad] of node (0, 0).
+    step : float
+        Grid spacing h [rad], > 0.
+    """
+
+    def __init__(self, spec: ModelSpec, origin: tuple[float, float], step: float):
+        self.spec = spec
+        self.origin = (float(origin[0]), float(origin[1]))
+        self.step = float(step)
+        self.lim2 = theta2_limits(spec.joint)
+        self.lim3 = THETA3_LIMITS
+        self.layout = _Layout(spec.n_modes)
+        self._nodes: collections.OrderedDict = collections.OrderedDict()
+        self._edges: collections.OrderedDict = collections.OrderedDict()
+        self._cells: collections.OrderedDict = collections.OrderedDict()
+        self.messages: list[str] = []
+        self._warned: set[str] = set()
+        self.solves = 0
+
+    def warn(self, msg: str) -> None:
+        """Queue a warning once (the FMU logs the queue)."""
+        if msg not in self._warned:
+            self._warned.add(msg)
+            self.messages.append(msg)
+
+    def coord2(self, i: int) -> float:
+        """theta2 of node row i [rad]."""
+        return min(max(self.origin[0] + i * self.step, self.lim2[0]), self.lim2[1]) if i else self.origin[0]
+
+    def coord3(self, j: int) -> float:
+        """theta3 of node column j [rad]."""
+        return min(max(self.origin[1] + j * self.step, self.lim3[0]), self.lim3[1]) if j else self.origin[1]
+
+    def coords(self, key: tuple[int, int]) -> tuple[float, float]:
+        """(theta2, theta3) of a node [rad], rounded for messages."""
+        return (round(self.coord2(key[0]), 6), round(self.coord3(key[1]), 6))
+
+    def cell_of(self, t2: float, t3: float) -> tuple[int, int]:
+        """Index of the cell containing (t2, t3) (floor rule)."""
+        h = self.step
+        return (math.floor((t2 - self.origin[0]) / h), math.floor((t3 - self.origin[1]) / h))
+
+    def node(self, i: int, j: int) -> _Node:
+        """The solved node (i, j)."""
+        key = (i, j)
+        nd = self._nodes.get(key)
+        if nd is not None:
+            self._nodes.move_to_end(key)
+            return nd
+        s = self.spec
+        t2, t3 = self.coord2(i), self.coord3(j)
+        modes = solve_modes(s.params, theta2=t2, theta3=t3, joint=s.joint, n_modes=s.n_modes, torsion=s.torsion)
+        model = ModalModel(modes, gauges=s.gauges, static_correction=s.static_correction)
+        eta = modes.eta([s.params.L2])[:, 0]
+        vec = np.concatenate([modes.omega, model.B.ravel(), model.C.ravel(), model.D.ravel(), eta])
+        nd = _Node(modes, vec)
+        self.solves += 1
+        self._nodes[key] = nd
+        if len(self._nodes) > MAX_NODES:
+            self._nodes.popitem(last=False)
+        return nd
+
+    def edge(self, a: tuple[int, int], b: tuple[int, int]) -> np.ndarray:
+        """Eq. (37) cross inner products ``<b_j, a_i>`` (b's weights) of two nodes' raw modes."""
+        key = (a, b)
+        P = self._edges.get(key)
+        if P is None:
+            P = self.node(*b).modes.inner_product(self.node(*a).modes)
+            self._edges[key] = P
+            if len(self._edges) > 2 * MAX_NODES:
+                self._edges.popitem(last=False)
+        return P
+
+    def cell(self, i: int, j: int) -> _Cell:
+        """The cell (i, j)."""
+        key = (i, j)
+        c = self._cells.get(key)
+        if c is None:
+            c = self._cells[key] = _Cell(self, i, j)
+            if len(self._cells) > MAX_NODES:
+                self._cells.popitem(last=False)
+        return c
+
+
+_GRIDS: collections.OrderedDict = collections.OrderedDict()
+_MAX_GRIDS = 8
+
+
+def _shared_grid(spec: ModelSpec, origin: tuple[float, float], step: float) -> ModeGrid:
+    key = (spec, float(origin[0]), float(origin[1]), float(step))
+    g = _GRIDS.get(key)
+    if g is None:
+        g = _GRIDS[key] = ModeGrid(spec, origin, step)
+        if len(_GRIDS) > _MAX_GRIDS:
+            _GRIDS.popitem(last=False)
+    else:
+        _GRIDS.move_to_end(key)
+    return g
+
+
+class ModalEngine:
+    """Modal state, configuration following and exact stepping of the arm (no FMI in here).
+
+    The state is ``x = [q, q']`` in the modes of the current configuration. One step is one
+    matrix product ``[x+, y+] = M [x, u]``, with ``M`` rebuilt only when the configuration or
+    the step size changes.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+    theta2, theta3 : float
+        Initial configuration [rad], the grid's origin (modelled exactly).
+    damping_ratio : float, optional
+        Modal damping ratio of every mode.
+    grid_step : float, optional
+        Configuration grid spacing [rad].
+    shared : bool, optional
+        Use the process-wide grid cache (default), or a private grid.
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, PinnedSpring
+    >>> spec = ModelSpec(ArmParameters.preset("paper"), PinnedSpring(K1=100.0))
+    >>> eng = ModalEngine(spec, math.pi / 2, 0.0, shared=False)
+    >>> round(float(eng.static_outputs(1.0, 0.0)[0]), 9)   # tau1 (L2 + L3) / K1
+    0.0104
+    """
+
+    def __init__(self, spec: ModelSpec, theta2: float, theta3: float, *, damping_ratio: float = 0.0,
+                 grid_step: float = math.radians(1.0), shared: bool = True):
+        self.spec = spec
+        self.zeta = float(damping_ratio)
+        self.origin = (float(theta2), float(theta3))
+        self.grid_step = float(grid_step)
+        self.grid = _shared_grid(spec, self.origin, grid_step) if shared else ModeGrid(spec, self.origin, grid_step)
+        n = self.n = spec.n_modes
+        self._layout = self.grid.layout
+        self.x = np.zeros(2 * n)
+        self.t2, self.t3 = self.origin
+        self.cell_index = (0, 0)
+        self._dt = None
+        self._M = None
+        self._z = np.zeros(2 * n + 2)
+        ar = np.arange(n)
+        ncol = 2 * n + 2
+        self._diag_flat = np.concatenate((ar * ncol + ar, ar * ncol + n + ar, (n + ar) * ncol + ar,
+                                          (n + ar) * ncol + n + ar))
+        self._M_buf = np.zeros((2 * n + N_OUTPUTS, ncol))
+        self._M_flat = self._M_buf.reshape(-1)
+        cell = self.grid.cell(0, 0)
+        self._s = cell.weights(self.t2, self.t3)
+        self._set_model(cell.values(*self._s))
+        self.y = self.outputs(0.0, 0.0)
+
+    # --- model at the current configuration ------------------------------------------------
+    def _set_model(self, vec: np.ndarray) -> None:
+        L = self._layout
+        n = self.n
+        self.omega = vec[L.omega]
+        self.B = vec[L.B].reshape(n, 2)
+        self.C = vec[L.C].reshape(N_OUTPUTS, n)
+        self.D = vec[L.D].reshape(N_OUTPUTS, 2)
+        self.eta = vec[L.eta]
+        self._positive = bool(self.omega[0] > 0.0)  # omega ascending
+        self._M = None
+
+    def _build_step(self, dt: float) -> None:
+        n = self.n
+        p00, p01, p10, p11, g0, g1 = _coefficients(self.omega, self.zeta, dt, self._positive)
+        M = self._M_buf
+        self._M_flat[self._diag_flat] = np.concatenate((p00, p01, p10, p11))
+        Gq = g0[:, None] * self.B
+        M[:n, 2 * n:] = Gq
+        M[n:2 * n, 2 * n:] = g1[:, None] * self.B
+        M[2 * n:, :n] = self.C * p00
+        M[2 * n:, n:2 * n] = self.C * p01
+        M[2 * n:, 2 * n:] = self.C @ Gq + self.D
+        self._M = M
+        self._dt = float(dt)
+
+    @property
+    def q(self) -> np.ndarray:
+        """Modal coordinates in the current configuration's modes (a view)."""
+        return self.x[:self.n]
+
+    @property
+    def v(self) -> np.ndarray:
+        """Modal velocities (a view)."""
+        return self.x[self.n:]
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies at the current configuration [Hz]."""
+        return self.omega / (2.0 * math.pi)
+
+    # --- configuration change --------------------------------------------------------------
+    def set_configuration(self, theta2: float, theta3: float) -> None:
+        """Move to (theta2, theta3) [rad], carrying the modal state along (see the module docstring)."""
+        t2n, t3n = float(theta2), float(theta3)
+        if t2n == self.t2 and t3n == self.t3:
+            return
+        cell = self.grid.cell(*self.cell_index)
+        if cell.x2[0] <= t2n <= cell.x2[1] and cell.x3[0] <= t3n <= cell.x3[1]:
+            # common case: the move stays inside the current cell
+            s_old = self._s
+            s_new = cell.weights(t2n, t3n)
+            vec = cell.values(*s_new)
+            X = cell.generator(0.5 * (s_old[0] + s_new[0]), 0.5 * (s_old[1] + s_new[1]),
+                               t2n - self.t2, t3n - self.t3)
+            self.x = _transport(self.x, X, self.n)
+            self.t2, self.t3, self._s = t2n, t3n, s_new
+            self._set_model(vec)
+            return
+        self._walk(t2n, t3n)
+
+    def _walk(self, t2n: float, t3n: float) -> None:
+        """Carry the state along the straight segment to (t2n, t3n), cell by cell."""
+        i, j = self.cell_index
+        a2, a3 = self.t2, self.t3
+        x = self.x
+        for _ in range(1000000):
+            cell = self.grid.cell(i, j)
+            d2, d3 = t2n - a2, t3n - a3
+            lam, exit_ = 1.0, None
+            if d2 > 0.0 and t2n > cell.x2[1]:
+                lam, exit_ = (cell.x2[1] - a2) / d2, (1, 0)
+            elif d2 < 0.0 and t2n < cell.x2[0]:
+                lam, exit_ = (cell.x2[0] - a2) / d2, (-1, 0)
+            if d3 > 0.0 and t3n > cell.x3[1]:
+                l3 = (cell.x3[1] - a3) / d3
+                if l3 < lam:
+                    lam, exit_ = l3, (0, 1)
+            elif d3 < 0.0 and t3n < cell.x3[0]:
+                l3 = (cell.x3[0] - a3) / d3
+                if l3 < lam:
+                    lam, exit_ = l3, (0, -1)
+            lam = min(max(lam, 0.0), 1.0)
+            if exit_ is None:
+                b2, b3 = t2n, t3n
+            else:
+                b2 = cell.x2[1] if exit_ == (1, 0) else cell.x2[0] if exit_ == (-1, 0) else a2 + lam * d2
+                b3 = cell.x3[1] if exit_ == (0, 1) else cell.x3[0] if exit_ == (0, -1) else a3 + lam * d3
+            p2, p3 = b2 - a2, b3 - a3
+            if p2 != 0.0 or p3 != 0.0:
+                s2, s3 = cell.weights(a2 + 0.5 * p2, a3 + 0.5 * p3)
+                x = _transport(x, cell.generator(s2, s3, p2, p3), self.n)
+            if exit_ is None:
+                break
+            if exit_ == (0, 1):
+                x = x * np.tile(cell.sigma(1), 2)
+                j += 1
+            elif exit_ == (0, -1):
+                j -= 1
+                x = x * np.tile(self.grid.cell(i, j).sigma(1), 2)
+            elif exit_ == (1, 0):
+                x = x * np.tile(cell.sigma(2), 2)
+                i += 1
+            else:
+                i -= 1
+                x = x * np.tile(self.grid.cell(i, j).sigma(2), 2)
+            a2, a3 = b2, b3
+        else:  # pragma: no cover - a segment crosses at most a few thousand cells
+            raise RuntimeError("configuration walk did not terminate")
+        self.x = x
+        self.cell_index = (i, j)
+        self.t2, self.t3 = t2n, t3n
+        cell = self.grid.cell(i, j)
+        self._s = cell.weights(t2n, t3n)
+        self._set_model(cell.values(*self._s))
+
+    # --- time stepping ---------------------------------------------------------------------
+    def advance(self, dt: float, tau1: float, tip_force: float) -> np.ndarray:
+        """Advance the state exactly over ``dt`` [s] with the inputs held; return the outputs after it.
+
+        The outputs (``modal.response.OUTPUT_NAMES`` order) use the inputs of the step for the
+        feedthrough ``D u``.
+        """
+        if self._M is None or abs(dt - self._dt) > 1e-9 * self._dt:
+            self._build_step(dt)
+        z = self._z
+        n2 = 2 * self.n
+        z[:n2] = self.x
+        z[n2] = tau1
+        z[n2 + 1] = tip_force
+        r = self._M @ z
+        self.x = r[:n2]
+        self.y = r[n2:]
+        return self.y
+
+    def outputs(self, tau1: float, tip_force: float) -> np.ndarray:
+        """The six modal outputs ``C q + D u`` at the current state for inputs ``u``."""
+        return self.C @ self.x[:self.n] + self.D[:, 0] * tau1 + self.D[:, 1] * tip_force
+
+    def static_outputs(self, tau1: float, tip_force: float) -> np.ndarray:
+        """Outputs at static equilibrium under constant inputs at the current configuration."""
+        q = (self.B[:, 0] * tau1 + self.B[:, 1] * tip_force) / self.omega**2
+        return self.C @ q + self.D[:, 0] * tau1 + self.D[:, 1] * tip_force
+
+    def energy(self) -> float:
+        """Mechanical energy of the modal state ``sum(q'^2 + w^2 q^2)/2`` [J]."""
+        q, v = self.x[:self.n], self.x[self.n:]
+        return 0.5 * float(v @ v + (self.omega * self.omega * q) @ q)
+
+    # --- state -----------------------------------------------------------------------------
+    def get_state(self) -> dict:
+        """The whole mutable state, as plain Python values (JSON-able; floats round-trip exactly)."""
+        return {"x": self.x.tolist(), "y": self.y.tolist(), "t2": self.t2, "t3": self.t3,
+                "cell": list(self.cell_index), "dt": self._dt}
+
+    def set_state(self, state: dict) -> None:
+        """Restore :meth:`get_state`'s dict (same spec and origin)."""
+        self.x = np.array(state["x"], dtype=float)
+        self.y = np.array(state["y"], dtype=float)
+        self.t2, self.t3 = float(state["t2"]), float(state["t3"])
+        self.cell_index = (int(state["cell"][0]), int(state["cell"][1]))
+        cell = self.grid.cell(*self.cell_index)
+        self._s = cell.weights(self.t2, self.t3)
+        self._set_model(cell.values(*self._s))
+        self._dt = None
+        if state["dt"] is not None:
+            self._build_step(float(state["dt"]))
+
+
+def _transport(x: np.ndarray, X: np.ndarray, n: int) -> np.ndarray:
+    """Apply ``T = I - X + X^2/2`` to q and q' of ``x = [q, q']``."""
+    Y = x.reshape(2, n)
+    XY = Y @ X.T
+    return (Y - XY + 0.5 * (XY @ X.T)).ravel()

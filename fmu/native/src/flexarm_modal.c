@@ -1,0 +1,1422 @@
+/* Exact modes of the arm in C: bases, H(omega), Wittrick-Williams count, roots, shapes, maps (port of modal/). */
+#include "flexarm_modal.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#define EPS DBL_EPSILON
+#define SERIES_LIMIT 2.5
+#define N_TERMS 8
+
+void fa_format_error(char *err, const char *fmt, ...)
+{
+    va_list ap;
+    if (!err) return;
+    va_start(ap, fmt);
+    vsnprintf(err, FA_ERRLEN, fmt, ap);
+    va_end(ap);
+}
+
+/* ------------------------------------------------------------------ validation */
+
+static int check_positive(const char *name, double v, char *err)
+{
+    if (!(isfinite(v) && v > 0.0)) {
+        fa_format_error(err, "%s = %.17g is not allowed: it must be finite and > 0", name, v);
+        return -1;
+    }
+    return 0;
+}
+
+static int check_nonnegative(const char *name, double v, char *err)
+{
+    if (!(isfinite(v) && v >= 0.0)) {
+        fa_format_error(err, "%s = %.17g is not allowed: it must be finite and >= 0", name, v);
+        return -1;
+    }
+    return 0;
+}
+
+static int check_range(const char *name, double v, double lo, double hi, const char *unit, char *err)
+{
+    if (!(isfinite(v) && lo <= v && v <= hi)) {
+        fa_format_error(err, "%s = %.17g %s is out of range: it must lie in [%.6g, %.6g] %s", name, v, unit, lo, hi,
+                        unit);
+        return -1;
+    }
+    return 0;
+}
+
+int fa_check_params(const fa_params *p, char *err)
+{
+    if (check_positive("L2", p->L2, err) || check_positive("L3", p->L3, err) || check_positive("rho2", p->rho2, err)
+        || check_positive("rho3", p->rho3, err) || check_positive("EI2", p->EI2, err)
+        || check_positive("EI3", p->EI3, err) || check_positive("GJ2", p->GJ2, err))
+        return -1;
+    if (check_nonnegative("Mc", p->Mc, err) || check_nonnegative("Mtip", p->Mtip, err)
+        || check_nonnegative("Ic", p->Ic, err) || check_nonnegative("Itip", p->Itip, err)
+        || check_nonnegative("J1", p->J1, err) || check_nonnegative("b2", p->b2, err)
+        || check_nonnegative("Jc0", p->Jc0, err))
+        return -1;
+    if (!isfinite(p->Jc_sin2)) {
+        fa_format_error(err, "Jc_sin2 = %.17g is not allowed: it must be a finite number", p->Jc_sin2);
+        return -1;
+    }
+    if (p->Jc0 + p->Jc_sin2 < 0.0) {
+        fa_format_error(err,
+                        "Jc_sin2 = %.17g is not allowed with Jc0 = %.17g: Jc0 + Jc_sin2 must be >= 0 so that "
+                        "Jc(theta3) >= 0 at every elbow angle",
+                        p->Jc_sin2, p->Jc0);
+        return -1;
+    }
+    return 0;
+}
+
+int fa_check_gauges(const fa_gauges *g, const fa_params *p, char *err)
+{
+    if (check_nonnegative("x2", g->x2, err) || check_nonnegative("x3", g->x3, err)
+        || check_nonnegative("x2_shear", g->x2_shear, err) || check_nonnegative("r2", g->r2, err)
+        || check_nonnegative("r3", g->r3, err) || check_nonnegative("r2_shear", g->r2_shear, err))
+        return -1;
+    if (check_range("x2", g->x2, 0.0, p->L2, "m", err) || check_range("x3", g->x3, 0.0, p->L3, "m", err)
+        || check_range("x2_shear", g->x2_shear, 0.0, p->L2, "m", err))
+        return -1;
+    return 0;
+}
+
+int fa_config_init(fa_config *cfg, const fa_params *p, double theta2, double theta3, int pinned, double K1,
+                   int root_twist, int torsion, char *err)
+{
+    int k, nd;
+    int d_theta1 = -1, d_we, d_r2, d_t2 = -1, d_wt, d_rt;
+    memset(cfg, 0, sizeof(*cfg));
+    if (fa_check_params(p, err)) return -1;
+    if (check_range("theta2", theta2, 0.0, M_PI, "rad", err)) return -1;
+    if (check_range("theta3", theta3, -M_PI, M_PI, "rad", err)) return -1;
+    if (pinned) {
+        double s2 = sin(theta2);
+        if (check_nonnegative("K1", K1, err)) return -1;
+        if (s2 < FA_SIN_THETA2_MIN) {
+            double lo = asin(FA_SIN_THETA2_MIN);
+            fa_format_error(err,
+                            "theta2 = %.17g rad is not allowed with the pinned-spring joint: sin(theta2) = %.3g must "
+                            "be >= %g (theta2 in [%.6g, %.6g] rad), since the joint moment is EI2 sin(theta2) y2''(0)",
+                            theta2, s2, FA_SIN_THETA2_MIN, lo, M_PI - lo);
+            return -1;
+        }
+        if (root_twist && !torsion) {
+            fa_format_error(err, "root_twist = 1 needs torsion = 1: with torsion neglected T2 = 0 along link 2 and "
+                                 "cannot take the root twist cot(theta2) y2'(0)");
+            return -1;
+        }
+    }
+    cfg->p = *p;
+    cfg->theta2 = theta2;
+    cfg->theta3 = theta3;
+    cfg->pinned = pinned ? 1 : 0;
+    cfg->root_twist = (pinned && root_twist) ? 1 : 0;
+    cfg->torsion = torsion ? 1 : 0;
+    cfg->K1 = pinned ? K1 : 0.0;
+    cfg->c = cos(theta3);
+    cfg->s = sin(theta3);
+    cfg->s2 = sin(theta2);
+    cfg->c2 = cos(theta2);
+    cfg->Jc = p->Jc0 + p->Jc_sin2 * sin(theta3) * sin(theta3);
+    cfg->ia = 0;
+    cfg->ib = 4;
+    k = 8;
+    cfg->ic = -1;
+    if (torsion) {
+        cfg->ic = 8;
+        k = 10;
+    }
+    cfg->it = -1;
+    if (cfg->pinned) {
+        cfg->it = k;
+        k += 1;
+    }
+    cfg->size = k;
+    cfg->row_tau1 = torsion ? 3 : 2;
+    cfg->row_tip = k - 1;
+    /* joint dofs: [theta1], w_e, r2, [t2], w_t, r_t */
+    nd = 0;
+    if (cfg->pinned) d_theta1 = nd++;
+    d_we = nd++;
+    d_r2 = nd++;
+    if (torsion) d_t2 = nd++;
+    d_wt = nd++;
+    d_rt = nd++;
+    cfg->nd = nd;
+    /* link 2 bending ends: w(0) = 0, w'(0) = s2 theta1, w(L) = w_e, w'(L) = r2 */
+    if (d_theta1 >= 0) cfg->T2b[1][d_theta1] = cfg->s2;
+    cfg->T2b[2][d_we] = 1.0;
+    cfg->T2b[3][d_r2] = 1.0;
+    /* link 3: w(0) = w_e, w'(0) = c r2 - s t2, w(L) = w_t, w'(L) = r_t */
+    cfg->T3b[0][d_we] = 1.0;
+    cfg->T3b[1][d_r2] = cfg->c;
+    if (d_t2 >= 0) cfg->T3b[1][d_t2] = -cfg->s;
+    cfg->T3b[2][d_wt] = 1.0;
+    cfg->T3b[3][d_rt] = 1.0;
+    /* link 2 torsion: eta(0) = c2 theta1 (root twist) or 0, eta(L) = t2 */
+    if (torsion) {
+        if (cfg->root_twist) cfg->Tt[0][d_theta1] = cfg->c2;
+        cfg->Tt[1][d_t2] = 1.0;
+    }
+    if (d_theta1 >= 0) {
+        cfg->lmass[d_theta1] = p->J1;
+        cfg->lstiff[d_theta1] = cfg->K1;
+    }
+    cfg->lmass[d_we] = p->Mc;
+    cfg->lmass[d_r2] = p->Ic;
+    if (d_t2 >= 0) cfg->lmass[d_t2] = cfg->Jc;
+    cfg->lmass[d_wt] = p->Mtip;
+    cfg->lmass[d_rt] = p->Itip;
+    cfg->a2 = pow(p->rho2 / p->EI2, 0.25);
+    cfg->a3 = pow(p->rho3 / p->EI3, 0.25);
+    cfg->at = sqrt(p->b2 / p->GJ2);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ bases (modal/basis.py) */
+
+static double COEF[N_TERMS][4];
+static int coef_ready = 0;
+
+static void init_coef(void)
+{
+    int k, j, i;
+    if (coef_ready) return;
+    for (k = 0; k < N_TERMS; k++)
+        for (j = 0; j < 4; j++) {
+            double f = 1.0;
+            for (i = 2; i <= 4 * k + j; i++) f *= (double)i;
+            COEF[k][j] = 1.0 / f;
+        }
+    coef_ready = 1; /* idempotent: concurrent first calls write identical values */
+}
+
+void fa_wavenumbers(const fa_config *cfg, double omega, double *lam, double *mu, double *kap)
+{
+    double w = fabs(omega);
+    *lam = cfg->a2 * sqrt(w);
+    *mu = cfg->a3 * sqrt(w);
+    *kap = cfg->at * w;
+}
+
+static void series_masks(const fa_config *cfg, double omega, int *s2, int *s3)
+{
+    double lam, mu, kap;
+    fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
+    *s2 = lam * cfg->p.L2 <= SERIES_LIMIT;
+    *s3 = mu * cfg->p.L3 <= SERIES_LIMIT;
+}
+
+/* out[d][k]: d-th derivative (0..nd-1) of bending basis function k at x. */
+static void bending_basis(double lam, double x, double L, int series, int nd, double out[][4])
+{
+    int d, j, k;
+    if (series) {
+        double l4 = lam * lam * lam * lam;
+        double z4 = l4 * (x * x * x * x);
+        double B[4], zk = 1.0, xj = 1.0;
+        init_coef();
+        for (j = 0; j < 4; j++) B[j] = 0.0;
+        for (k = 0; k < N_TERMS; k++) {
+            for (j = 0; j < 4; j++) B[j] += zk * COEF[k][j];
+            zk *= z4;
+        }
+        for (j = 0; j < 4; j++) {
+            B[j] *= xj;
+            xj *= x;
+        }
+        for (d = 0; d < nd; d++)
+            for (j = 0; j < 4; j++) {
+                double v = B[((j - d) % 4 + 4) % 4];
+                out[d][j] = (j < d) ? l4 * v : v;
+            }
+    } else {
+        double lx = lam * x, ld = 1.0;
+        double e0 = exp(-lx), e1 = exp(-lam * (L - x));
+        for (d = 0; d < nd; d++) {
+            double ph = lx + 0.5 * M_PI * d;
+            out[d][0] = ld * cos(ph);
+            out[d][1] = ld * sin(ph);
+            out[d][2] = ld * ((d % 2) ? -1.0 : 1.0) * e0;
+            out[d][3] = ld * e1;
+            ld *= lam;
+        }
+    }
+}
+
+/* out[d][k], d = 0, 1: torsion basis sin(kappa x)/kappa, cos(kappa x) and derivatives. */
+static void torsion_basis(double kap, double x, int nd, double out[][2])
+{
+    double kx = kap * x;
+    double e0 = (kx == 0.0) ? x : sin(kx) / kap;
+    double e1 = cos(kx);
+    double k2 = -(kap * kap);
+    int d;
+    for (d = 0; d < nd; d++) {
+        double f = 1.0;
+        int i;
+        for (i = 0; i < d / 2; i++) f *= k2;
+        if (d % 2 == 0) {
+            out[d][0] = f * e0;
+            out[d][1] = f * e1;
+        } else {
+            out[d][0] = f * e1;
+            out[d][1] = f * k2 * e0;
+        }
+    }
+}
+
+/* End values at x = 0 and x = L: out[end][deriv][func]. */
+static void bending_end(double lam, double L, int series, double out[2][4][4])
+{
+    if (series) {
+        int d, j;
+        memset(out[0], 0, sizeof(out[0]));
+        for (d = 0; d < 4; d++) out[0][d][d] = 1.0;
+        bending_basis(lam, L, L, 1, 4, out[1]);
+        (void)j;
+    } else {
+        bending_basis(lam, 0.0, L, 0, 4, out[0]);
+        bending_basis(lam, L, L, 0, 4, out[1]);
+    }
+}
+
+static void torsion_end(double kap, double L, double out[2][2][2])
+{
+    torsion_basis(kap, 0.0, 2, out[0]);
+    torsion_basis(kap, L, 2, out[1]);
+}
+
+/* ------------------------------------------------------------------ H(omega) (modal/frequency.py _assemble) */
+
+void fa_h_matrix(const fa_config *cfg, double omega, int ser2, int ser3, int equilibrate, double *H)
+{
+    const fa_params *p = &cfg->p;
+    int n = cfg->size, r = 0, k;
+    const int ia = cfg->ia, ib = cfg->ib, ic = cfg->ic, it = cfg->it;
+    double lam, mu, kap, w2 = omega * omega;
+    double B2[2][4][4], B3[2][4][4], Tb[2][2][2];
+    fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
+    bending_end(lam, p->L2, ser2, B2);
+    bending_end(mu, p->L3, ser3, B3);
+    if (cfg->torsion) torsion_end(kap, p->L2, Tb);
+    memset(H, 0, sizeof(double) * n * n);
+#define HR(row, col) H[(row) * n + (col)]
+    /* joint 1 */
+    for (k = 0; k < 4; k++) HR(r, ia + k) = B2[0][0][k]; /* phi(0) = 0 */
+    r++;
+    for (k = 0; k < 4; k++) HR(r, ia + k) = B2[0][1][k]; /* phi'(0) = sin(theta2) theta1 */
+    if (cfg->pinned) HR(r, it) = -cfg->s2;
+    r++;
+    if (cfg->torsion) { /* eta(0) = cos(theta2) theta1 (root twist) or 0 */
+        for (k = 0; k < 2; k++) HR(r, ic + k) = Tb[0][0][k];
+        if (cfg->root_twist) HR(r, it) = -cfg->c2;
+        r++;
+    }
+    if (cfg->pinned) { /* sin EI2 phi''(0) + cos GJ2 eta'(0) = (K1 - w^2 J1) theta1 - tau1 */
+        for (k = 0; k < 4; k++) HR(r, ia + k) = cfg->s2 * p->EI2 * B2[0][2][k];
+        if (cfg->root_twist)
+            for (k = 0; k < 2; k++) HR(r, ic + k) = cfg->c2 * p->GJ2 * Tb[0][1][k];
+        HR(r, it) = -(cfg->K1 - w2 * p->J1);
+        r++;
+    }
+    /* elbow */
+    for (k = 0; k < 4; k++) { /* (16) */
+        HR(r, ia + k) = B2[1][0][k];
+        HR(r, ib + k) = -B3[0][0][k];
+    }
+    r++;
+    for (k = 0; k < 4; k++) { /* (17') */
+        HR(r, ib + k) = B3[0][1][k];
+        HR(r, ia + k) = -cfg->c * B2[1][1][k];
+    }
+    if (cfg->torsion)
+        for (k = 0; k < 2; k++) HR(r, ic + k) = cfg->s * Tb[1][0][k];
+    r++;
+    for (k = 0; k < 4; k++) { /* (18') */
+        HR(r, ia + k) = p->EI2 * B2[1][2][k] - w2 * p->Ic * B2[1][1][k];
+        HR(r, ib + k) = -cfg->c * p->EI3 * B3[0][2][k];
+    }
+    r++;
+    for (k = 0; k < 4; k++) { /* (19) */
+        HR(r, ia + k) = p->EI2 * B2[1][3][k] + w2 * p->Mc * B2[1][0][k];
+        HR(r, ib + k) = -p->EI3 * B3[0][3][k];
+    }
+    r++;
+    if (cfg->torsion) { /* (20') */
+        for (k = 0; k < 2; k++) HR(r, ic + k) = p->GJ2 * Tb[1][1][k] - w2 * cfg->Jc * Tb[1][0][k];
+        for (k = 0; k < 4; k++) HR(r, ib + k) = cfg->s * p->EI3 * B3[0][2][k];
+        r++;
+    }
+    /* tip */
+    for (k = 0; k < 4; k++) HR(r, ib + k) = p->EI3 * B3[1][2][k] - w2 * p->Itip * B3[1][1][k];
+    r++;
+    for (k = 0; k < 4; k++) HR(r, ib + k) = p->EI3 * B3[1][3][k] + w2 * p->Mtip * B3[1][0][k]; /* = -F */
+    r++;
+#undef HR
+    if (equilibrate) {
+        int i, j;
+        for (i = 0; i < n; i++) {
+            double m = 0.0;
+            for (j = 0; j < n; j++)
+                if (fabs(H[i * n + j]) > m) m = fabs(H[i * n + j]);
+            if (m > 0.0)
+                for (j = 0; j < n; j++) H[i * n + j] /= m;
+        }
+    }
+}
+
+double fa_det_h(const fa_config *cfg, double omega, int ser2, int ser3)
+{
+    double H[FA_MAX_SIZE * FA_MAX_SIZE];
+    int piv[FA_MAX_SIZE], n = cfg->size, i, sg;
+    double det;
+    fa_h_matrix(cfg, omega, ser2, ser3, 1, H);
+    sg = fa_lu(H, n, piv);
+    if (sg == 0) return 0.0;
+    det = (double)sg;
+    for (i = 0; i < n; i++) det *= H[i * n + i];
+    return det;
+}
+
+/* ------------------------------------------------------------------ Wittrick-Williams */
+
+/* Member stiffness K = F D^-1 (4x4) from end displacements D and end forces F (rows: quantities, cols: functions). */
+static int member_stiffness(int m, const double *D, const double *F, double *K)
+{
+    /* K D = F  ->  D^T K^T = F^T */
+    double A[16], b[4];
+    int piv[4], i, j;
+    for (i = 0; i < m; i++)
+        for (j = 0; j < m; j++) A[i * m + j] = D[j * m + i]; /* D^T */
+    if (fa_lu(A, m, piv) == 0) return -1;
+    for (i = 0; i < m; i++) { /* row i of K: solve D^T x = F[i,:]^T */
+        for (j = 0; j < m; j++) b[j] = F[i * m + j];
+        fa_lu_solve(A, m, piv, b);
+        for (j = 0; j < m; j++) K[i * m + j] = b[j];
+    }
+    return 0;
+}
+
+static void add_transformed(int nd, int m, const double T[][FA_MAX_DOFS], const double *Km, double *K)
+{
+    /* K += T^T Km T, T: m x nd */
+    int a, b, i, j;
+    for (a = 0; a < nd; a++)
+        for (b = 0; b < nd; b++) {
+            double s = 0.0;
+            for (i = 0; i < m; i++) {
+                if (T[i][a] == 0.0) continue;
+                for (j = 0; j < m; j++) s += T[i][a] * Km[i * m + j] * T[j][b];
+            }
+            K[a * nd + b] += s;
+        }
+}
+
+int fa_dynamic_stiffness(const fa_config *cfg, double omega, double *K)
+{
+    const fa_params *p = &cfg->p;
+    int ser2, ser3, nd = cfg->nd, i, j, ok = 0;
+    double lam, mu, kap, B2[2][4][4], B3[2][4][4], Tb[2][2][2];
+    double D[16], F[16], Km[16];
+    fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
+    series_masks(cfg, omega, &ser2, &ser3);
+    bending_end(lam, p->L2, ser2, B2);
+    bending_end(mu, p->L3, ser3, B3);
+    memset(K, 0, sizeof(double) * nd * nd);
+    for (i = 0; i < 2; i++) {
+        double(*B)[4][4] = i == 0 ? B2 : B3;
+        double EI = i == 0 ? p->EI2 : p->EI3;
+        for (j = 0; j < 4; j++) {
+            D[0 * 4 + j] = B[0][0][j];
+            D[1 * 4 + j] = B[0][1][j];
+            D[2 * 4 + j] = B[1][0][j];
+            D[3 * 4 + j] = B[1][1][j];
+            F[0 * 4 + j] = EI * B[0][3][j];
+            F[1 * 4 + j] = -EI * B[0][2][j];
+            F[2 * 4 + j] = -EI * B[1][3][j];
+            F[3 * 4 + j] = EI * B[1][2][j];
+        }
+        if (member_stiffness(4, D, F, Km)) ok = -1;
+        add_transformed(nd, 4, i == 0 ? cfg->T2b : cfg->T3b, Km, K);
+    }
+    if (cfg->torsion) {
+        torsion_end(kap, p->L2, Tb);
+        for (j = 0; j < 2; j++) {
+            D[0 * 2 + j] = Tb[0][0][j];
+            D[1 * 2 + j] = Tb[1][0][j];
+            F[0 * 2 + j] = -p->GJ2 * Tb[0][1][j];
+            F[1 * 2 + j] = p->GJ2 * Tb[1][1][j];
+        }
+        if (member_stiffness(2, D, F, Km)) ok = -1;
+        add_transformed(nd, 2, cfg->Tt, Km, K);
+    }
+    for (i = 0; i < nd; i++) K[i * nd + i] += cfg->lstiff[i] - omega * omega * cfg->lmass[i];
+    for (i = 0; i < nd; i++)
+        for (j = i + 1; j < nd; j++) {
+            double a = 0.5 * (K[i * nd + j] + K[j * nd + i]);
+            K[i * nd + j] = K[j * nd + i] = a;
+        }
+    for (i = 0; i < nd * nd; i++)
+        if (!isfinite(K[i])) ok = -1;
+    return ok;
+}
+
+static int negative_eigenvalue_count(const double *K, int n)
+{
+    double A[FA_MAX_DOFS * FA_MAX_DOFS], d[FA_MAX_DOFS];
+    int i, j, k, neg = 0, tiny = 0;
+    for (i = 0; i < n; i++) {
+        d[i] = sqrt(fabs(K[i * n + i]));
+        if (d[i] == 0.0) d[i] = 1.0;
+    }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) A[i * n + j] = K[i * n + j] / (d[i] * d[j]);
+    for (k = 0; k < n; k++) {
+        double piv = A[k * n + k];
+        if (fabs(piv) < 1e-10) tiny = 1;
+        if (piv < 0.0) neg++;
+        if (piv == 0.0) piv = 1.0;
+        for (i = k + 1; i < n; i++) {
+            double col = A[i * n + k] / piv;
+            for (j = k + 1; j < n; j++) A[i * n + j] -= col * A[k * n + j];
+        }
+    }
+    if (tiny) {
+        double B[FA_MAX_DOFS * FA_MAX_DOFS], ev[FA_MAX_DOFS], V[FA_MAX_DOFS * FA_MAX_DOFS];
+        memcpy(B, K, sizeof(double) * n * n);
+        fa_eigh_jacobi(B, n, ev, V);
+        neg = 0;
+        for (i = 0; i < n; i++) neg += ev[i] < 0.0;
+    }
+    return neg;
+}
+
+static int bending_count(double b)
+{
+    double i = floor(b / M_PI);
+    double x = 1.0 / cosh(fmin(b, 700.0)) - cos(b);
+    double sg = (x > 0.0) - (x < 0.0);
+    double par = fmod(i, 2.0) == 0.0 ? 1.0 : -1.0;
+    return (int)(i - (1.0 - par * sg) / 2.0);
+}
+
+int fa_count(const fa_config *cfg, double omega)
+{
+    const fa_params *p = &cfg->p;
+    double lam, mu, kap, K[FA_MAX_DOFS * FA_MAX_DOFS];
+    int j0;
+    fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
+    j0 = bending_count(lam * p->L2) + bending_count(mu * p->L3);
+    if (cfg->torsion) j0 += (int)floor(kap * p->L2 / M_PI);
+    if (fa_dynamic_stiffness(cfg, omega, K)) /* exactly on a member pole: step off it */
+        fa_dynamic_stiffness(cfg, omega * (1.0 + 64 * EPS), K);
+    return j0 + negative_eigenvalue_count(K, cfg->nd);
+}
+
+static double frequency_scale(const fa_config *cfg)
+{
+    const fa_params *p = &cfg->p;
+    double a = 1.8751 / p->L2;
+    return a * a * sqrt(p->EI2 / p->rho2);
+}
+
+/* Growable arrays of points and counts for isolate. */
+typedef struct {
+    double *x;
+    int *J;
+    int n, cap;
+} pts_t;
+
+static int pts_reserve(pts_t *P, int cap)
+{
+    if (cap <= P->cap) return 0;
+    {
+        int c = P->cap ? P->cap : 128;
+        double *nx;
+        int *nJ;
+        while (c < cap) c *= 2;
+        nx = (double *)realloc(P->x, sizeof(double) * c);
+        if (!nx) return -1;
+        P->x = nx;
+        nJ = (int *)realloc(P->J, sizeof(int) * c);
+        if (!nJ) return -1;
+        P->J = nJ;
+        P->cap = c;
+    }
+    return 0;
+}
+
+int fa_isolate(const fa_config *cfg, const int *ks, int nk, double *lo, double *hi, int *mult, char *err)
+{
+    int kmax = 0, i, r, top, ng = 96;
+    double w0 = frequency_scale(cfg);
+    pts_t G = {0}, P = {0};
+    int *pos = NULL, *need = NULL;
+    int rc = -1;
+    for (i = 0; i < nk; i++)
+        if (ks[i] > kmax) kmax = ks[i];
+    if (pts_reserve(&G, ng)) goto oom;
+    for (i = 0; i < ng; i++) {
+        G.x[i] = w0 * pow(2.0, (i - 48) / 4.0);
+        G.J[i] = fa_count(cfg, G.x[i]);
+    }
+    G.n = ng;
+    while (G.J[G.n - 1] < kmax) {
+        double last = G.x[G.n - 1];
+        if (G.n > 4096) {
+            fa_format_error(err, "root isolation failed: fewer than %d natural frequencies below %.6g rad/s", kmax,
+                            last);
+            goto done;
+        }
+        if (pts_reserve(&G, G.n + 64)) goto oom;
+        for (i = 1; i <= 64; i++) {
+            G.x[G.n] = last * pow(2.0, i / 4.0);
+            G.J[G.n] = fa_count(cfg, G.x[G.n]);
+            G.n++;
+        }
+    }
+    for (top = 0; top < G.n && G.J[top] < kmax; top++) {
+    }
+    if (pts_reserve(&P, top + 2)) goto oom;
+    P.x[0] = 0.0;
+    P.J[0] = 0;
+    for (i = 0; i <= top; i++) {
+        P.x[i + 1] = G.x[i];
+        P.J[i + 1] = G.J[i] > P.J[i] ? G.J[i] : P.J[i];
+    }
+    P.n = top + 2;
+    pos = (int *)malloc(sizeof(int) * nk);
+    need = (int *)malloc(sizeof(int) * nk);
+    if (!pos || !need) goto oom;
+    for (r = 0; r < 400; r++) {
+        int any = 0, nnew = 0, q, m, kk;
+        for (i = 0; i < nk; i++) {
+            int a = 0, b = P.n; /* first index with J >= k (J is non-decreasing) */
+            while (a < b) {
+                int mid = (a + b) / 2;
+                if (P.J[mid] < ks[i]) a = mid + 1;
+                else b = mid;
+            }
+            pos[i] = a;
+            lo[i] = P.x[a - 1];
+            hi[i] = P.x[a];
+            mult[i] = P.J[a] - P.J[a - 1];
+            need[i] = mult[i] > 1 && (hi[i] - lo[i] > 8 * EPS * hi[i]);
+            any |= need[i];
+        }
+        if (!any) break;
+        /* subdivide each distinct interval that still holds several roots into 8 */
+        {
+            int nint = 0;
+            for (i = 0; i < nk; i++) {
+                int dup = 0;
+                if (!need[i]) continue;
+                for (q = 0; q < i; q++)
+                    if (need[q] && pos[q] == pos[i]) dup = 1;
+                if (!dup) nint++;
+            }
+            nnew = 7 * nint;
+        }
+        if (pts_reserve(&P, P.n + nnew)) goto oom;
+        /* process intervals from the highest position down so that earlier indices stay valid */
+        for (kk = P.n; kk >= 1; kk--) {
+            int hit = 0;
+            double x0, x1, step, nx[7];
+            int nJ[7];
+            for (i = 0; i < nk; i++)
+                if (need[i] && pos[i] == kk) hit = 1;
+            if (!hit) continue;
+            x0 = P.x[kk - 1];
+            x1 = P.x[kk];
+            step = (x1 - x0) / 8.0;
+            for (m = 0; m < 7; m++) {
+                nx[m] = (m + 1) * step + x0;
+                nJ[m] = fa_count(cfg, nx[m]);
+            }
+            memmove(P.x + kk + 7, P.x + kk, sizeof(double) * (P.n - kk));
+            memmove(P.J + kk + 7, P.J + kk, sizeof(int) * (P.n - kk));
+            for (m = 0; m < 7; m++) {
+                P.x[kk + m] = nx[m];
+                P.J[kk + m] = nJ[m];
+            }
+            P.n += 7;
+        }
+        for (i = 1; i < P.n; i++)
+            if (P.J[i] < P.J[i - 1]) P.J[i] = P.J[i - 1]; /* the count never decreases */
+    }
+    for (i = 0; i < nk; i++)
+        if (mult[i] <= 1) mult[i] = 1;
+    rc = 0;
+    goto done;
+oom:
+    fa_format_error(err, "out of memory in root isolation");
+done:
+    free(G.x);
+    free(G.J);
+    free(P.x);
+    free(P.J);
+    free(pos);
+    free(need);
+    return rc;
+}
+
+static double sgn(double x) { return (double)((x > 0.0) - (x < 0.0)); }
+
+int fa_polish(const fa_config *cfg, double lo, double hi, double *root, char *err)
+{
+    const double xtol = 1e-14;
+    int s2, s3, it;
+    double a, b, c, fa, fb, fc, x, t = 0.5;
+    series_masks(cfg, hi, &s2, &s3);
+    if (lo < hi * 1e-12) lo = hi * 1e-12; /* det H vanishes at omega = 0: start just above */
+    a = hi;
+    b = lo;
+    fa = fa_det_h(cfg, a, s2, s3);
+    fb = fa_det_h(cfg, b, s2, s3);
+    if (sgn(fa) * sgn(fb) > 0) {
+        fa_format_error(err,
+                        "root polishing failed: det H does not change sign over the bracket (%.17g, %.17g) rad/s "
+                        "that the Wittrick-Williams count isolated; the parameters are numerically ill-conditioned "
+                        "(extreme stiffness or length ratios)",
+                        lo, hi);
+        return -1;
+    }
+    if (fa == 0.0 || fb == 0.0) {
+        *root = fa == 0.0 ? a : b;
+        return 0;
+    }
+    c = a;
+    fc = fa;
+    for (it = 0; it < 100; it++) {
+        double xt = a + t * (b - a), ft = fa_det_h(cfg, xt, s2, s3);
+        double xm, fm, tol, tl, xi, ph, tq, lim;
+        if (sgn(ft) == sgn(fa)) {
+            c = a;
+            fc = fa;
+        } else {
+            c = b;
+            fc = fb;
+            b = a;
+            fb = fa;
+        }
+        a = xt;
+        fa = ft;
+        if (fabs(fa) < fabs(fb)) {
+            xm = a;
+            fm = fa;
+        } else {
+            xm = b;
+            fm = fb;
+        }
+        tol = 2 * EPS * fabs(xm) + xtol * fabs(xm);
+        tl = tol / fabs(b - a);
+        if (tl > 0.5 || fm == 0.0) {
+            *root = xm;
+            return 0;
+        }
+        xi = (a - b) / (c - b);
+        ph = (fa - fb) / (fc - fb);
+        tq = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb);
+        t = (ph * ph < xi && (1 - ph) * (1 - ph) < 1 - xi) ? tq : 0.5;
+        if (isnan(t)) t = 0.5;
+        lim = tl < 0.5 ? tl : 0.5;
+        if (t < lim) t = lim;
+        if (t > 1 - lim) t = 1 - lim;
+    }
+    *root = 0.5 * (a + b);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ fields (modal/modes.py) */
+
+fa_fields *fa_fields_new(const fa_config *cfg, int n)
+{
+    fa_fields *f = (fa_fields *)calloc(1, sizeof(fa_fields));
+    if (!f) return NULL;
+    f->cfg = *cfg;
+    f->n = n;
+    f->omega = (double *)calloc((size_t)n * (4 + FA_MAX_SIZE) + 1, sizeof(double));
+    f->ser2 = (unsigned char *)calloc((size_t)2 * n + 1, 1);
+    if (!f->omega || !f->ser2) {
+        fa_fields_free(f);
+        return NULL;
+    }
+    f->lam = f->omega + n;
+    f->mu = f->lam + n;
+    f->kap = f->mu + n;
+    f->coef = f->kap + n;
+    f->ser3 = f->ser2 + n;
+    return f;
+}
+
+void fa_fields_free(fa_fields *f)
+{
+    if (!f) return;
+    free(f->omega);
+    free(f->ser2);
+    free(f);
+}
+
+static void fields_set_omega(fa_fields *f, int k, double w)
+{
+    int s2, s3;
+    f->omega[k] = w;
+    fa_wavenumbers(&f->cfg, w, &f->lam[k], &f->mu[k], &f->kap[k]);
+    series_masks(&f->cfg, w, &s2, &s3);
+    f->ser2[k] = (unsigned char)s2;
+    f->ser3[k] = (unsigned char)s3;
+}
+
+static double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+double fa_field_value(const fa_fields *f, int k, int which, double x, int deriv)
+{
+    const fa_config *cfg = &f->cfg;
+    const double *c = f->coef + (size_t)k * FA_MAX_SIZE;
+    double v = 0.0;
+    int j;
+    if (which == 0 || which == 1) {
+        double B[5][4];
+        double L = which == 0 ? cfg->p.L2 : cfg->p.L3;
+        int off = which == 0 ? cfg->ia : cfg->ib;
+        bending_basis(which == 0 ? f->lam[k] : f->mu[k], clip(x, 0.0, L), L, which == 0 ? f->ser2[k] : f->ser3[k],
+                      deriv + 1, B);
+        for (j = 0; j < 4; j++) v += B[deriv][j] * c[off + j];
+    } else {
+        double T[3][2];
+        if (!cfg->torsion) return 0.0;
+        torsion_basis(f->kap[k], clip(x, 0.0, cfg->p.L2), deriv + 1, T);
+        for (j = 0; j < 2; j++) v += T[deriv][j] * c[cfg->ic + j];
+    }
+    return v;
+}
+
+double fa_theta1(const fa_fields *f, int k)
+{
+    return f->cfg.it < 0 ? 0.0 : f->coef[(size_t)k * FA_MAX_SIZE + f->cfg.it];
+}
+
+int fa_n_quad(const fa_fields *f)
+{
+    double ml = 0.0, mm = 0.0, lamL;
+    int k;
+    for (k = 0; k < f->n; k++) {
+        if (f->lam[k] > ml) ml = f->lam[k];
+        if (f->mu[k] > mm) mm = f->mu[k];
+    }
+    lamL = fmax(ml * f->cfg.p.L2, mm * f->cfg.p.L3);
+    return 32 + 4 * (((int)(1.5 * lamL)) / 4);
+}
+
+void fa_gauss_legendre(int n, double *t, double *w)
+{
+    int i, it, j;
+    for (i = 0; i < (n + 1) / 2; i++) {
+        double x = cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 0.0;
+        for (it = 0; it < 100; it++) {
+            double p0 = 1.0, p1 = x, dx;
+            for (j = 2; j <= n; j++) {
+                double p2 = ((2.0 * j - 1.0) * x * p1 - (j - 1.0) * p0) / j;
+                p0 = p1;
+                p1 = p2;
+            }
+            if (n == 0) p1 = 1.0;
+            dp = n * (x * p1 - p0) / (x * x - 1.0);
+            dx = p1 / dp;
+            x -= dx;
+            if (fabs(dx) <= 1e-16 * fabs(x) + 1e-300) {
+                if (it > 1) break;
+            }
+        }
+        {
+            double p0 = 1.0, p1 = x;
+            for (j = 2; j <= n; j++) {
+                double p2 = ((2.0 * j - 1.0) * x * p1 - (j - 1.0) * p0) / j;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n * (x * p1 - p0) / (x * x - 1.0);
+        }
+        /* ascending order */
+        t[n - 1 - i] = x;
+        t[i] = -x;
+        w[i] = w[n - 1 - i] = 2.0 / ((1.0 - x * x) * dp * dp);
+    }
+    if (n % 2 == 1) t[n / 2] = 0.0;
+}
+
+int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
+{
+    const fa_config *cfg = &f->cfg;
+    const fa_params *p = &cfg->p;
+    int n = f->n, k, q, j;
+    double *t = (double *)malloc(sizeof(double) * 2 * nq), *w;
+    memset(s, 0, sizeof(*s));
+    if (!t) return -1;
+    w = t + nq;
+    s->n = n;
+    s->nq = nq;
+    s->y2 = (double *)calloc((size_t)6 * n * nq + 6 * n + 1, sizeof(double));
+    if (!s->y2) {
+        free(t);
+        return -1;
+    }
+    s->y2xx = s->y2 + n * nq;
+    s->y3 = s->y2xx + n * nq;
+    s->y3xx = s->y3 + n * nq;
+    s->t2 = s->y3xx + n * nq;
+    s->t2x = s->t2 + n * nq;
+    s->points = s->t2x + n * nq;
+    fa_gauss_legendre(nq, t, w);
+    for (k = 0; k < n; k++) {
+        const double *c = f->coef + (size_t)k * FA_MAX_SIZE;
+        double B[3][4], T[2][2];
+        for (q = 0; q <= nq; q++) {
+            double u = q < nq ? 0.5 * (t[q] + 1.0) : 1.0;
+            double x2 = q < nq ? u * p->L2 : p->L2, x3 = q < nq ? u * p->L3 : p->L3;
+            double v0 = 0, v1 = 0, v2 = 0;
+            bending_basis(f->lam[k], x2, p->L2, f->ser2[k], 3, B);
+            for (j = 0; j < 4; j++) {
+                v0 += B[0][j] * c[cfg->ia + j];
+                v1 += B[1][j] * c[cfg->ia + j];
+                v2 += B[2][j] * c[cfg->ia + j];
+            }
+            if (q < nq) {
+                s->y2[k * nq + q] = v0;
+                s->y2xx[k * nq + q] = v2;
+            } else {
+                s->points[0 * n + k] = v0;
+                s->points[1 * n + k] = v1;
+            }
+            v0 = v1 = v2 = 0;
+            bending_basis(f->mu[k], x3, p->L3, f->ser3[k], 3, B);
+            for (j = 0; j < 4; j++) {
+                v0 += B[0][j] * c[cfg->ib + j];
+                v1 += B[1][j] * c[cfg->ib + j];
+                v2 += B[2][j] * c[cfg->ib + j];
+            }
+            if (q < nq) {
+                s->y3[k * nq + q] = v0;
+                s->y3xx[k * nq + q] = v2;
+            } else {
+                s->points[2 * n + k] = v0;
+                s->points[3 * n + k] = v1;
+            }
+            if (cfg->torsion) {
+                torsion_basis(f->kap[k], x2, 2, T);
+                v0 = T[0][0] * c[cfg->ic] + T[0][1] * c[cfg->ic + 1];
+                v1 = T[1][0] * c[cfg->ic] + T[1][1] * c[cfg->ic + 1];
+                if (q < nq) {
+                    s->t2[k * nq + q] = v0;
+                    s->t2x[k * nq + q] = v1;
+                } else {
+                    s->points[4 * n + k] = v0;
+                }
+            }
+        }
+        s->points[5 * n + k] = fa_theta1(f, k);
+    }
+    /* keep the weights with the samples: store them after use by the caller via recompute */
+    free(t);
+    return 0;
+}
+
+void fa_samples_free(fa_samples *s)
+{
+    free(s->y2);
+    memset(s, 0, sizeof(*s));
+}
+
+static int products(const fa_fields *a, const fa_fields *b, double *M, int stiffness)
+{
+    const fa_params *p = &a->cfg.p;
+    int nq = fa_n_quad(a), nb = fa_n_quad(b), i, j, q;
+    fa_samples sa, sb;
+    double *t, *w, wt[6];
+    if (nb > nq) nq = nb;
+    t = (double *)malloc(sizeof(double) * 2 * nq);
+    if (!t) return -1;
+    w = t + nq;
+    fa_gauss_legendre(nq, t, w);
+    if (fa_samples_compute(a, nq, &sa)) {
+        free(t);
+        return -1;
+    }
+    if (fa_samples_compute(b, nq, &sb)) {
+        fa_samples_free(&sa);
+        free(t);
+        return -1;
+    }
+    wt[0] = p->Mc;
+    wt[1] = p->Ic;
+    wt[2] = p->Mtip;
+    wt[3] = p->Itip;
+    wt[4] = a->cfg.Jc;
+    wt[5] = a->cfg.pinned ? p->J1 : 0.0;
+    for (i = 0; i < a->n; i++)
+        for (j = 0; j < b->n; j++) {
+            double s22 = 0, s33 = 0, stt = 0, m;
+            const double *y2a = stiffness ? sa.y2xx : sa.y2, *y2b = stiffness ? sb.y2xx : sb.y2;
+            const double *y3a = stiffness ? sa.y3xx : sa.y3, *y3b = stiffness ? sb.y3xx : sb.y3;
+            const double *tta = stiffness ? sa.t2x : sa.t2, *ttb = stiffness ? sb.t2x : sb.t2;
+            for (q = 0; q < nq; q++) {
+                s22 += y2a[i * nq + q] * w[q] * y2b[j * nq + q];
+                s33 += y3a[i * nq + q] * w[q] * y3b[j * nq + q];
+                stt += tta[i * nq + q] * w[q] * ttb[j * nq + q];
+            }
+            if (stiffness) {
+                m = (0.5 * p->L2 * p->EI2) * s22 + (0.5 * p->L3 * p->EI3) * s33;
+                if (a->cfg.torsion && b->cfg.torsion) m += (0.5 * p->L2 * p->GJ2) * stt;
+                m += a->cfg.K1 * sa.points[5 * a->n + i] * sb.points[5 * b->n + j];
+            } else {
+                int r;
+                m = (0.5 * p->L2 * p->rho2) * s22 + (0.5 * p->L3 * p->rho3) * s33;
+                if (a->cfg.torsion && b->cfg.torsion) m += (0.5 * p->L2 * p->b2) * stt;
+                for (r = 0; r < 6; r++) m += sa.points[r * a->n + i] * wt[r] * sb.points[r * b->n + j];
+            }
+            M[i * b->n + j] = m;
+        }
+    fa_samples_free(&sa);
+    fa_samples_free(&sb);
+    free(t);
+    return 0;
+}
+
+int fa_inner_product(const fa_fields *a, const fa_fields *b, double *M) { return products(a, b, M, 0); }
+
+int fa_stiffness_product(const fa_fields *a, const fa_fields *b, double *K) { return products(a, b, K, 1); }
+
+int fa_solve_modes(const fa_config *cfg, int n_modes, fa_fields **out, char *err)
+{
+    int n = n_modes, size = cfg->size, i, j, k, nk;
+    int rigid = cfg->pinned && cfg->K1 == 0.0;
+    int ks[FA_MAX_MODES], mult[FA_MAX_MODES];
+    double lo[FA_MAX_MODES], hi[FA_MAX_MODES];
+    int mlt[FA_MAX_MODES];
+    double *M = NULL, factors[FA_MAX_MODES];
+    fa_fields *f = NULL;
+    fa_samples smp;
+    int any_mult = 0;
+    *out = NULL;
+    if (n < 1 || n > FA_MAX_MODES) {
+        fa_format_error(err, "n_modes = %d is out of range: it must be an integer in [1, %d]", n, FA_MAX_MODES);
+        return -1;
+    }
+    f = fa_fields_new(cfg, n);
+    if (!f) goto oom;
+    for (i = 0; i < n; i++) mlt[i] = 1;
+    nk = 0;
+    for (k = rigid ? 2 : 1; k <= n; k++) ks[nk++] = k;
+    fields_set_omega(f, 0, 0.0);
+    if (nk > 0) {
+        if (fa_isolate(cfg, ks, nk, lo, hi, mult, err)) goto fail;
+        for (i = 0; i < nk; i++) {
+            double w;
+            if (mult[i] == 1) {
+                if (fa_polish(cfg, lo[i], hi[i], &w, err)) goto fail;
+            } else {
+                w = 0.5 * (lo[i] + hi[i]);
+            }
+            fields_set_omega(f, ks[i] - 1, w);
+            mlt[ks[i] - 1] = mult[i];
+        }
+    }
+    /* null vectors of H at each root (SVD) */
+    for (k = 0; k < n;) {
+        double H[FA_MAX_SIZE * FA_MAX_SIZE], sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE];
+        int m = mlt[k] > 1 ? mlt[k] : 1, r;
+        fa_h_matrix(cfg, f->omega[k], f->ser2[k], f->ser3[k], 1, H);
+        fa_svd_jacobi(H, size, sig, V);
+        if (m > 1) any_mult = 1;
+        for (r = 0; r < m && k + r < n; r++) {
+            double *c = f->coef + (size_t)(k + r) * FA_MAX_SIZE;
+            for (j = 0; j < size; j++) c[j] = V[j * size + (size - 1 - r)];
+        }
+        k += m;
+    }
+    M = (double *)malloc(sizeof(double) * n * n);
+    if (!M) goto oom;
+    if (fa_inner_product(f, f, M)) goto oom;
+    if (any_mult) { /* mass-orthonormalize within each coincident group */
+        for (k = 0; k < n;) {
+            int m = mlt[k] > 1 ? mlt[k] : 1;
+            if (m > 1 && k + m <= n) {
+                double G[FA_MAX_MODES * FA_MAX_MODES], ev[FA_MAX_MODES], V[FA_MAX_MODES * FA_MAX_MODES];
+                double C0[FA_MAX_MODES * FA_MAX_SIZE];
+                int a, b2, c;
+                for (a = 0; a < m; a++)
+                    for (b2 = 0; b2 < m; b2++) G[a * m + b2] = M[(k + a) * n + k + b2];
+                fa_eigh_jacobi(G, m, ev, V);
+                memcpy(C0, f->coef + (size_t)k * FA_MAX_SIZE, sizeof(double) * m * FA_MAX_SIZE);
+                for (a = 0; a < m; a++) /* new_a = sum_b V[b, a] / sqrt(ev_a) old_b */
+                    for (c = 0; c < FA_MAX_SIZE; c++) {
+                        double s = 0.0;
+                        for (b2 = 0; b2 < m; b2++) s += V[b2 * m + a] / sqrt(ev[a]) * C0[b2 * FA_MAX_SIZE + c];
+                        f->coef[(size_t)(k + a) * FA_MAX_SIZE + c] = s;
+                    }
+            } else {
+                double sc = 1.0 / sqrt(M[k * n + k]);
+                for (j = 0; j < FA_MAX_SIZE; j++) f->coef[(size_t)k * FA_MAX_SIZE + j] *= sc;
+            }
+            k += m;
+        }
+        for (k = 0; k < n; k++) factors[k] = 1.0;
+    } else {
+        for (k = 0; k < n; k++) factors[k] = 1.0 / sqrt(M[k * n + k]);
+    }
+    /* deterministic sign: tip deflection positive (else elbow twist, else elbow deflection, else theta1) */
+    if (fa_samples_compute(f, 1, &smp)) goto oom;
+    for (k = 0; k < n; k++) {
+        static const int rows[4] = {2, 4, 0, 5};
+        double ref[4], scale = 0.0;
+        int r;
+        for (r = 0; r < 4; r++) {
+            ref[r] = smp.points[rows[r] * n + k] * factors[k];
+            if (fabs(ref[r]) > scale) scale = fabs(ref[r]);
+        }
+        for (r = 0; r < 4; r++)
+            if (fabs(ref[r]) > 1e-6 * fmax(scale, 1e-300)) {
+                factors[k] = copysign(factors[k], ref[r]);
+                break;
+            }
+    }
+    fa_samples_free(&smp);
+    for (k = 0; k < n; k++)
+        for (j = 0; j < FA_MAX_SIZE; j++) f->coef[(size_t)k * FA_MAX_SIZE + j] *= factors[k];
+    free(M);
+    *out = f;
+    return 0;
+oom:
+    fa_format_error(err, "out of memory in solve_modes");
+fail:
+    free(M);
+    fa_fields_free(f);
+    return -1;
+}
+
+int fa_static_field(const fa_config *cfg, double tau1, double tip_force, fa_fields **out, char *err)
+{
+    int n = cfg->size, i, j, piv[FA_MAX_SIZE];
+    double H[FA_MAX_SIZE * FA_MAX_SIZE], rhs[FA_MAX_SIZE], A[FA_MAX_SIZE * FA_MAX_SIZE];
+    double sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE];
+    fa_fields *f;
+    *out = NULL;
+    if (cfg->pinned && cfg->K1 == 0.0) {
+        fa_format_error(err, "K1 = 0.0 is not allowed for a static deflection: a free joint has no static "
+                             "equilibrium under load (K1 must be > 0)");
+        return -1;
+    }
+    f = fa_fields_new(cfg, 1);
+    if (!f) {
+        fa_format_error(err, "out of memory");
+        return -1;
+    }
+    fields_set_omega(f, 0, 0.0);
+    fa_h_matrix(cfg, 0.0, f->ser2[0], f->ser3[0], 0, H);
+    memset(rhs, 0, sizeof(rhs));
+    if (cfg->pinned) rhs[cfg->row_tau1] = -tau1;
+    rhs[cfg->row_tip] = -tip_force;
+    for (i = 0; i < n; i++) {
+        double m = 0.0;
+        for (j = 0; j < n; j++) m = fmax(m, fabs(H[i * n + j]));
+        for (j = 0; j < n; j++) H[i * n + j] /= m;
+        rhs[i] /= m;
+    }
+    memcpy(A, H, sizeof(A));
+    fa_svd_jacobi(A, n, sig, V);
+    if (!(sig[n - 1] > 0.0) || sig[0] / sig[n - 1] > 1e13) {
+        fa_format_error(err, "omega = 0 rad/s is (numerically) a natural frequency of this configuration: the "
+                             "forced response is unbounded there");
+        fa_fields_free(f);
+        return -1;
+    }
+    fa_lu(H, n, piv);
+    fa_lu_solve(H, n, piv, rhs);
+    for (j = 0; j < n; j++) f->coef[j] = rhs[j];
+    *out = f;
+    return 0;
+}
+
+void fa_output_matrix(const fa_fields *f, const fa_gauges *g, double *C)
+{
+    const fa_config *cfg = &f->cfg;
+    int n = f->n, k;
+    for (k = 0; k < n; k++) {
+        C[0 * n + k] = fa_field_value(f, k, 1, cfg->p.L3, 0);
+        C[1 * n + k] = fa_theta1(f, k);
+        C[2 * n + k] = -g->r2 * fa_field_value(f, k, 0, g->x2, 2);
+        C[3 * n + k] = -g->r3 * fa_field_value(f, k, 1, g->x3, 2);
+        C[4 * n + k] = g->r2_shear * fa_field_value(f, k, 2, g->x2_shear, 1);
+        C[5 * n + k] = cfg->s2 * cfg->p.EI2 * fa_field_value(f, k, 0, 0.0, 2)
+                       + cfg->c2 * cfg->p.GJ2 * fa_field_value(f, k, 2, 0.0, 1);
+    }
+}
+
+int fa_modal_model(const fa_fields *modes, const fa_gauges *g, int static_correction, double *B, double *C,
+                   double *D, double *eta, char *err)
+{
+    int n = modes->n, k, r, rigid = 0;
+    if (fa_check_gauges(g, &modes->cfg.p, err)) return -1;
+    for (k = 0; k < n; k++) {
+        B[k * 2 + 0] = fa_theta1(modes, k);
+        B[k * 2 + 1] = fa_field_value(modes, k, 1, modes->cfg.p.L3, 0);
+        if (eta) eta[k] = fa_field_value(modes, k, 2, modes->cfg.p.L2, 0);
+        if (modes->omega[k] == 0.0) rigid = 1;
+    }
+    fa_output_matrix(modes, g, C);
+    for (r = 0; r < FA_N_OUTPUTS * 2; r++) D[r] = 0.0;
+    if (static_correction && !rigid) {
+        int col;
+        for (col = 0; col < 2; col++) {
+            fa_fields *s;
+            double Gc[FA_N_OUTPUTS];
+            if (fa_static_field(&modes->cfg, col == 0 ? 1.0 : 0.0, col == 1 ? 1.0 : 0.0, &s, err)) return -1;
+            fa_output_matrix(s, g, Gc);
+            fa_fields_free(s);
+            for (r = 0; r < FA_N_OUTPUTS; r++) {
+                double cb = 0.0;
+                for (k = 0; k < n; k++) cb += C[r * n + k] * (B[k * 2 + col] / (modes->omega[k] * modes->omega[k]));
+                D[r * 2 + col] = Gc[r] - cb;
+            }
+        }
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------ exact modal step */
+
+void fa_step_coefficients(int n, const double *w, double zeta, double dt, double *p00, double *p01, double *p10,
+                          double *p11, double *g0, double *g1)
+{
+    int k, fast = zeta < 1.0 && n > 0;
+    for (k = 0; k < n; k++)
+        if (!(w[k] > 0.0)) fast = 0;
+    if (fast) {
+        double rz = sqrt(1.0 - zeta * zeta);
+        for (k = 0; k < n; k++) {
+            double sig = zeta * w[k], wd = w[k] * rz, x = wd * dt, e = exp(-sig * dt), c = cos(x);
+            double sn = sin(x) / wd, half = sin(0.5 * x), w2 = w[k] * w[k];
+            p01[k] = e * sn;
+            p00[k] = e * c + sig * p01[k];
+            p11[k] = e * c - sig * p01[k];
+            p10[k] = -w2 * p01[k];
+            g0[k] = (-expm1(-sig * dt) + 2.0 * e * half * half - sig * p01[k]) / w2;
+            g1[k] = p01[k];
+        }
+        return;
+    }
+    for (k = 0; k < n; k++) { /* modal.response.step_matrices: under-, critically and over-damped */
+        double sig = zeta * w[k], e = exp(-sig * dt), sn, cs, es, ec;
+        double d = 1.0 - zeta * zeta;
+        if (d > 0.0) {
+            double wd = w[k] * sqrt(d), x = wd * dt;
+            sn = x == 0.0 ? dt : sin(x) / wd;
+            cs = cos(x);
+            es = e * sn;
+            ec = e * cs;
+        } else if (d == 0.0) {
+            es = e * dt;
+            ec = e;
+        } else {
+            double wd = w[k] * sqrt(-d), y = wd * dt;
+            /* e sinh(y)/wd and e cosh(y) without overflow */
+            double ep = exp(y - sig * dt), em = exp(-y - sig * dt);
+            es = y == 0.0 ? e * dt : 0.5 * (ep - em) / wd;
+            ec = 0.5 * (ep + em);
+        }
+        p00[k] = ec + sig * es;
+        p01[k] = es;
+        p10[k] = -(w[k] * w[k]) * es;
+        p11[k] = ec - sig * es;
+        if (w[k] == 0.0) {
+            g0[k] = 0.5 * dt * dt;
+            g1[k] = dt;
+        } else {
+            g0[k] = (1.0 - p00[k]) / (w[k] * w[k]);
+            g1[k] = es;
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ dense linear algebra */
+
+int fa_lu(double *A, int n, int *piv)
+{
+    int i, j, k, sg = 1;
+    for (k = 0; k < n; k++) {
+        int p = k;
+        double m = fabs(A[k * n + k]);
+        for (i = k + 1; i < n; i++)
+            if (fabs(A[i * n + k]) > m) {
+                m = fabs(A[i * n + k]);
+                p = i;
+            }
+        piv[k] = p;
+        if (m == 0.0) return 0;
+        if (p != k) {
+            for (j = 0; j < n; j++) {
+                double t = A[k * n + j];
+                A[k * n + j] = A[p * n + j];
+                A[p * n + j] = t;
+            }
+            sg = -sg;
+        }
+        for (i = k + 1; i < n; i++) {
+            double l = A[i * n + k] / A[k * n + k];
+            A[i * n + k] = l;
+            for (j = k + 1; j < n; j++) A[i * n + j] -= l * A[k * n + j];
+        }
+    }
+    return sg;
+}
+
+void fa_lu_solve(const double *LU, int n, const int *piv, double *b)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {
+        int p = piv[i];
+        if (p != i) {
+            double t = b[i];
+            b[i] = b[p];
+            b[p] = t;
+        }
+    }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < i; j++) b[i] -= LU[i * n + j] * b[j];
+    for (i = n - 1; i >= 0; i--) {
+        for (j = i + 1; j < n; j++) b[i] -= LU[i * n + j] * b[j];
+        b[i] /= LU[i * n + i];
+    }
+}
+
+/* One-sided (Hestenes) Jacobi SVD of a square matrix: A V = U Sigma. sigma descending, V[:, j] its vector. */
+void fa_svd_jacobi(double *A, int n, double *sigma, double *V)
+{
+    int i, j, k, sweep;
+    int order[64];
+    double tmpV[64 * 64], tmps[64];
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) V[i * n + j] = (i == j) ? 1.0 : 0.0;
+    for (sweep = 0; sweep < 80; sweep++) {
+        int rotated = 0;
+        for (i = 0; i < n - 1; i++)
+            for (j = i + 1; j < n; j++) {
+                double alpha = 0, beta = 0, gamma = 0, zeta, t, c, s;
+                for (k = 0; k < n; k++) {
+                    double ai = A[k * n + i], aj = A[k * n + j];
+                    alpha += ai * ai;
+                    beta += aj * aj;
+                    gamma += ai * aj;
+                }
+                if (gamma == 0.0 || fabs(gamma) <= EPS * sqrt(alpha * beta)) continue;
+                rotated = 1;
+                zeta = (beta - alpha) / (2.0 * gamma);
+                t = (zeta >= 0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                c = 1.0 / sqrt(1.0 + t * t);
+                s = c * t;
+                for (k = 0; k < n; k++) {
+                    double ai = A[k * n + i], aj = A[k * n + j];
+                    A[k * n + i] = c * ai - s * aj;
+                    A[k * n + j] = s * ai + c * aj;
+                    ai = V[k * n + i];
+                    aj = V[k * n + j];
+                    V[k * n + i] = c * ai - s * aj;
+                    V[k * n + j] = s * ai + c * aj;
+                }
+            }
+        if (!rotated) break;
+    }
+    for (j = 0; j < n; j++) {
+        double s = 0;
+        for (k = 0; k < n; k++) s += A[k * n + j] * A[k * n + j];
+        tmps[j] = sqrt(s);
+        order[j] = j;
+    }
+    for (i = 1; i < n; i++) { /* insertion sort, descending */
+        int o = order[i];
+        j = i - 1;
+        while (j >= 0 && tmps[order[j]] < tmps[o]) {
+            order[j + 1] = order[j];
+            j--;
+        }
+        order[j + 1] = o;
+    }
+    memcpy(tmpV, V, sizeof(double) * n * n);
+    for (j = 0; j < n; j++) {
+        sigma[j] = tmps[order[j]];
+        for (k = 0; k < n; k++) V[k * n + j] = tmpV[k * n + order[j]];
+    }
+}
+
+/* Cyclic Jacobi eigen-solver of a symmetric matrix: evals ascending, V[:, j] the eigenvectors. */
+void fa_eigh_jacobi(double *A, int n, double *evals, double *V)
+{
+    int i, j, k, sweep, order[64];
+    double tmpV[64 * 64], ev[64];
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) V[i * n + j] = (i == j) ? 1.0 : 0.0;
+    for (sweep = 0; sweep < 100; sweep++) {
+        double off = 0.0, diag = 0.0;
+        for (i = 0; i < n; i++)
+            for (j = 0; j < n; j++) {
+                if (i != j) off += A[i * n + j] * A[i * n + j];
+                else diag += A[i * n + j] * A[i * n + j];
+            }
+        if (off <= 1e-32 * diag || off == 0.0) break;
+        for (i = 0; i < n - 1; i++)
+            for (j = i + 1; j < n; j++) {
+                double apq = A[i * n + j], theta, t, c, s;
+                if (apq == 0.0) continue;
+                theta = (A[j * n + j] - A[i * n + i]) / (2.0 * apq);
+                t = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+                c = 1.0 / sqrt(t * t + 1.0);
+                s = t * c;
+                for (k = 0; k < n; k++) { /* A = J^T A J */
+                    double aki = A[k * n + i], akj = A[k * n + j];
+                    A[k * n + i] = c * aki - s * akj;
+                    A[k * n + j] = s * aki + c * akj;
+                }
+                for (k = 0; k < n; k++) {
+                    double aik = A[i * n + k], ajk = A[j * n + k];
+                    A[i * n + k] = c * aik - s * ajk;
+                    A[j * n + k] = s * aik + c * ajk;
+                }
+                for (k = 0; k < n; k++) {
+                    double vki = V[k * n + i], vkj = V[k * n + j];
+                    V[k * n + i] = c * vki - s * vkj;
+                    V[k * n + j] = s * vki + c * vkj;
+                }
+            }
+    }
+    for (i = 0; i < n; i++) {
+        ev[i] = A[i * n + i];
+        order[i] = i;
+    }
+    for (i = 1; i < n; i++) {
+        int o = order[i];
+        j = i - 1;
+        while (j >= 0 && ev[order[j]] > ev[o]) {
+            order[j + 1] = order[j];
+            j--;
+        }
+        order[j + 1] = o;
+    }
+    memcpy(tmpV, V, sizeof(double) * n * n);
+    for (j = 0; j < n; j++) {
+        evals[j] = ev[order[j]];
+        for (k = 0; k < n; k++) V[k * n + j] = tmpV[k * n + order[j]];
+    }
+}

@@ -1,0 +1,452 @@
+"""The FlexArmHorizontal FMI 2.0 co-simulation slave (pythonfmu): variables, validation, state.
+
+:class:`FlexArmHorizontalBase` holds everything; the script a build generates only names a
+subclass of it (see :mod:`fmu.build`). The numerics are in :mod:`fmu.engine`.
+
+Errors never raise out of an FMI call (pythonfmu turns any exception into fmi2Fatal and
+destroys the instance): a bad value is stored, logged at once with status fmi2Error naming the
+variable, its value and the accepted range, and the next ``fmi2DoStep`` returns fmi2Discard
+(the state is not advanced) until the input is corrected. Bad parameters make every step
+discard until the instance is reset.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import partial
+from pathlib import Path
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
+from pythonfmu.variables import Boolean, Integer, Real
+
+from . import variables as _vars
+from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, Gauges, PinnedSpring, SIN_THETA2_MIN
+from .engine import ModalEngine, ModelSpec, THETA3_LIMITS, theta2_limits
+
+__all__ = ["FlexArmHorizontalBase", "load_table"]
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+_THETA1_LIMIT = 2.0 * math.pi
+_INPUT, _OUTPUT, _PARAM, _LOCAL = range(4)
+_KIND = {"input": _INPUT, "output": _OUTPUT, "parameter": _PARAM, "local": _LOCAL}
+
+
+def load_table() -> tuple:
+    """The variable table: the one a build resolved into ``variables.json`` next to this module
+    (inside an FMU), else :func:`fmu.variables.variable_table` with the "paper" preset."""
+    resolved = Path(__file__).with_name("variables.json")
+    if resolved.is_file():
+        return _vars.table_from_dicts(json.loads(resolved.read_text(encoding="utf-8")))
+    return _vars.variable_table()
+
+
+def _unit(var) -> str:
+    return f" {var.unit}" if var.unit and var.unit != "1" else ""
+
+
+class FlexArmHorizontalBase(Fmi2Slave):
+    """FMI 2.0 co-simulation slave of the horizontal flexible-arm modal model.
+
+    Variables are those of :func:`fmu.variables.variable_table`, value references in table
+    order. Parameters are read at ``fmi2ExitInitializationMode``; the configuration at that
+    moment (theta2, theta3) is the origin of the configuration grid and modelled exactly.
+    """
+
+    author = "flexarm"
+    description = ("Horizontal (out-of-plane) bending-torsion vibration of a two-link flexible arm: exact "
+                   "system modes, exact modal steps, static correction, modes following theta2/theta3")
+    version = "0.1.0"
+    license = "MIT"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.modelName = _vars.MODEL_NAME
+        table = load_table()
+        self._table = table
+        self._index = {v.name: k for k, v in enumerate(table)}
+        self._kind = [_KIND[v.causality] for v in table]
+        self._type = [v.type for v in table]
+        self._v = [self._default(v) for v in table]
+        for k, var in enumerate(table):
+            sv = _TYPES[var.type](
+                var.name,
+                causality=Fmi2Causality[var.causality],
+                variability=Fmi2Variability[var.variability],
+                initial=Fmi2Initial[var.initial] if var.initial else None,
+                description=var.description,
+                getter=partial(self._value, k),
+                setter=partial(self._set_value, k),
+            )
+            self.register_variable(sv)
+        ix = self._index
+        self._in = tuple(ix[n] for n in _vars.INPUTS)
+        self._out0 = ix[_vars.OUTPUTS[0]]
+        self._out1 = ix[_vars.OUTPUTS[-1]] + 1
+        if [ix[n] for n in _vars.OUTPUTS] != list(range(self._out0, self._out1)):
+            raise RuntimeError("outputs must have consecutive value references")  # table invariant
+        self._energy_vr = ix.get("energy")
+        self._real_vrs = frozenset(k for k, t in enumerate(self._type) if t == "Real")
+        self._initialized = False
+        self._error: str | None = None  # bad parameters: every step discards
+        self._pending: list[str] = []  # rejected sets: the next step discards once
+        self._engine: ModalEngine | None = None
+        self._spec = None
+        self._time = 0.0
+        self._geom = None
+        self._fcache = (0.0, 0.0, 0.0)
+        self._t1cache = (None, 1.0, 0.0)
+        self._lim2 = (0.0, math.pi)
+        self._set_input_limits()
+
+    def _set_input_limits(self) -> None:
+        """Quick accept ranges of the inputs (a value outside gets the detailed check)."""
+        big = 1e300
+        self._input_limits = dict(zip(self._in, ((-_THETA1_LIMIT, _THETA1_LIMIT), self._lim2, THETA3_LIMITS,
+                                                 (-big, big), (-big, big))))
+
+    @staticmethod
+    def _default(var):
+        if var.start is not None:
+            return var.start
+        return 0.0 if var.type == "Real" else (0 if var.type == "Integer" else False)
+
+    # --- variable access -------------------------------------------------------------------
+    def _value(self, vr: int):
+        if vr == self._energy_vr:
+            return self._engine.energy() if self._engine is not None else 0.0
+        return self._v[vr]
+
+    def _set_value(self, vr: int, value) -> None:
+        kind = self._kind[vr]
+        name = self._table[vr].name
+        if kind == _INPUT:
+            self._v[vr] = value
+            self._check_input_now(vr)
+        elif kind == _PARAM:
+            if self._initialized:
+                self._reject(f"{name} is a fixed parameter: it can only be set before "
+                             f"fmi2ExitInitializationMode (value {value!r} ignored; reset the instance to change it)")
+            else:
+                self._v[vr] = value
+        else:
+            self._reject(f"{name} is an {self._table[vr].causality}: it cannot be set (value {value!r} ignored)")
+
+    def _reject(self, msg: str) -> None:
+        self._pending.append(msg)
+        self.log(msg, Fmi2Status.error)
+
+    def _check_input_now(self, vr: int) -> None:
+        msg = self._input_problem(vr)
+        if msg is not None:
+            self.log(msg + " (the next step will be discarded unless it is corrected)", Fmi2Status.error)
+
+    def _bad_vr(self, vr, expected: str) -> bool:
+        if not (isinstance(vr, int) and 0 <= vr < len(self._type)):
+            self.log(f"value reference {vr!r} does not exist (0..{len(self._type) - 1})", Fmi2Status.error)
+            return True
+        if self._type[vr] != expected:
+            self.log(f"value reference {vr} ({self._table[vr].name}) is a {self._type[vr]}, not a {expected}",
+                     Fmi2Status.error)
+            return True
+        return False
+
+    def get_real(self, vrs):
+        if not self._real_vrs.issuperset(vrs):
+            return [float("nan") if self._bad_vr(vr, "Real") else float(self._value(vr)) for vr in vrs]
+        v = self._v
+        if self._energy_vr in vrs:
+            return [self._value(vr) for vr in vrs]
+        return [v[vr] for vr in vrs]
+
+    def set_real(self, vrs, values):
+        lim = self._input_limits
+        v = self._v
+        for vr, x in zip(vrs, values):
+            b = lim.get(vr)
+            if b is not None:  # an input: store it, and log at once if it is out of range or not finite
+                v[vr] = x
+                if not b[0] <= x <= b[1]:
+                    self._check_input_now(vr)
+            elif not self._bad_vr(vr, "Real"):
+                self._set_value(vr, x)
+
+    def get_integer(self, vrs):
+        return [0 if self._bad_vr(vr, "Integer") else int(self._v[vr]) for vr in vrs]
+
+    def set_integer(self, vrs, values):
+        for vr, x in zip(vrs, values):
+            if not self._bad_vr(vr, "Integer"):
+                self._set_value(vr, int(x))
+
+    def get_boolean(self, vrs):
+        return [False if self._bad_vr(vr, "Boolean") else bool(self._v[vr]) for vr in vrs]
+
+    def set_boolean(self, vrs, values):
+        for vr, x in zip(vrs, values):
+            if not self._bad_vr(vr, "Boolean"):
+                self._set_value(vr, bool(x))
+
+    def get_string(self, vrs):
+        for vr in vrs:
+            self.log(f"value reference {vr!r} is not a String (this FMU has none)", Fmi2Status.error)
+        return ["" for _ in vrs]
+
+    def set_string(self, vrs, values):
+        for vr in vrs:
+            self.log(f"value reference {vr!r} is not a String (this FMU has none)", Fmi2Status.error)
+
+    # --- model description -----------------------------------------------------------------
+    def to_xml(self, model_options=None):
+        """pythonfmu's model description plus units, bounds, unit definitions and initial unknowns."""
+        root = super().to_xml({} if model_options is None else model_options)
+        return _vars.annotate_model_description(root, self._table)
+
+    # --- validation ------------------------------------------------------------------------
+    def _param(self, name: str):
+        return self._v[self._index[name]]
+
+    def _range_msg(self, name: str, value, lo, hi, extra: str = "") -> str:
+        var = self._table[self._index[name]]
+        u = _unit(var)
+        return f"{name} = {value!r}{u} is out of range: it must lie in [{lo:.6g}, {hi:.6g}]{u}{extra}"
+
+    def _build_spec(self):
+        """Validate the parameters; return (spec, damping_ratio, grid_step) or raise ValueError."""
+        g = self._param
+        joint = g("joint")
+        if joint not in (0, 1):
+            raise ValueError(f"joint = {joint!r} is out of range: it must be 0 (clamped) or 1 (pinned-spring)")
+        K1 = g("K1")
+        if not (math.isfinite(K1) and K1 >= 0.0):
+            raise ValueError(f"K1 = {K1!r} N.m/rad is not allowed: it must be finite and >= 0 (a negative "
+                             "stiffness has no equilibrium)")
+        vals = {}
+        for name in _vars.ARM_PARAMETER_FIELDS:
+            x = g(name)
+            var = self._table[self._index[name]]
+            if not math.isfinite(x):
+                raise ValueError(f"{name} = {x!r}{_unit(var)} is not allowed: it must be a finite number")
+            if name in _vars.POSITIVE_FIELDS and not x > 0.0:
+                raise ValueError(f"{name} = {x!r}{_unit(var)} is not allowed: it must be > 0")
+            if var.min is not None and x < var.min:
+                raise ValueError(f"{name} = {x!r}{_unit(var)} is not allowed: it must be >= {var.min:g}")
+            vals[name] = float(x)
+        params = ArmParameters(**vals)  # final authority (e.g. Jc0 + Jc_sin2 >= 0); its message names the field
+        n_modes = g("n_modes")
+        nv = self._table[self._index["n_modes"]]
+        if not nv.min <= n_modes <= nv.max:
+            raise ValueError(f"n_modes = {n_modes!r} is out of range: it must be an integer in [{nv.min}, {nv.max}]")
+        zeta = g("damping_ratio")
+        if not (0.0 <= zeta <= MAX_DAMPING_RATIO):
+            raise ValueError(self._range_msg("damping_ratio", zeta, 0.0, MAX_DAMPING_RATIO))
+        gx = {}
+        for name, L, Lname in (("gauge_x2", params.L2, "L2"), ("gauge_x3", params.L3, "L3"),
+                               ("gauge_x2_shear", params.L2, "L2")):
+            x = g(name)
+            if not (0.0 <= x <= L):
+                raise ValueError(self._range_msg(name, x, 0.0, L, f" (0..{Lname})"))
+            gx[name] = float(x)
+        for name in ("gauge_r2", "gauge_r3", "gauge_r2_shear"):
+            x = g(name)
+            if not (math.isfinite(x) and x >= 0.0):
+                raise ValueError(f"{name} = {x!r} m is not allowed: it must be finite and >= 0")
+            gx[name] = float(x)
+        gauges = Gauges(x2=gx["gauge_x2"], r2=gx["gauge_r2"], x3=gx["gauge_x3"], r3=gx["gauge_r3"],
+                        x2_shear=gx["gauge_x2_shear"], r2_shear=gx["gauge_r2_shear"])
+        torsion, root_twist, static = bool(g("torsion")), bool(g("root_twist")), bool(g("static_correction"))
+        if root_twist and (joint != 1 or not torsion):
+            raise ValueError("root_twist = true is not allowed here: it needs the pinned-spring joint (joint = 1) "
+                             "and torsion = true")
+        step = g("config_grid_step")
+        sv = self._table[self._index["config_grid_step"]]
+        if not (sv.min <= step <= sv.max):
+            raise ValueError(self._range_msg("config_grid_step", step, sv.min, sv.max))
+        jt = PinnedSpring(K1=float(K1), root_twist=root_twist) if joint == 1 else Clamped()
+        if static and joint == 1 and K1 == 0.0:
+            self.log("static_correction is not available with a free joint (K1 = 0): the model runs without it",
+                     Fmi2Status.warning)
+        spec = ModelSpec(params, jt, int(n_modes), torsion, gauges, static)
+        return spec, float(zeta), float(step)
+
+    def _input_problem(self, vr: int) -> str | None:
+        """A message if input ``vr``'s current value is not accepted, else None."""
+        var = self._table[vr]
+        x = self._v[vr]
+        name = var.name
+        if not isinstance(x, float) or not math.isfinite(x):
+            return f"{name} = {x!r}{_unit(var)} is not allowed: it must be a finite number"
+        if name == "theta1" and not (-_THETA1_LIMIT <= x <= _THETA1_LIMIT):
+            return self._range_msg(name, x, -_THETA1_LIMIT, _THETA1_LIMIT)
+        if name == "theta3" and not (THETA3_LIMITS[0] <= x <= THETA3_LIMITS[1]):
+            return self._range_msg(name, x, *THETA3_LIMITS)
+        if name == "theta2":
+            if not (0.0 <= x <= math.pi):
+                return self._range_msg(name, x, 0.0, math.pi)
+            if self._param("joint") == 1 and math.sin(x) < SIN_THETA2_MIN:
+                lo, hi = theta2_limits(PinnedSpring(K1=1.0))
+                return (f"theta2 = {x!r} rad is not allowed with the pinned-spring joint (joint = 1): sin(theta2) = "
+                        f"{math.sin(x):.3g} must be >= {SIN_THETA2_MIN:g}, i.e. theta2 in [{lo:.6g}, {hi:.6g}] rad "
+                        "(the joint moment is EI2 sin(theta2) y2''(0))")
+        return None
+
+    # --- FMI life cycle --------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._time = float(start_time)
+
+    def exit_initialization_mode(self):
+        self._initialized = True
+        try:
+            self._spec, self._zeta, self._grid_step = self._build_spec()
+        except (ValueError, TypeError) as exc:
+            self._error = f"bad parameter: {exc}"
+            self.log(self._error + " (every step will be discarded; reset the instance)", Fmi2Status.error)
+            return
+        except Exception as exc:  # never let an exception become fmi2Fatal
+            self._error = f"internal error while reading the parameters: {exc!r}"
+            self.log(self._error, Fmi2Status.error)
+            return
+        self._lim2 = theta2_limits(self._spec.joint)
+        self._set_input_limits()
+        problems = [m for m in (self._input_problem(vr) for vr in self._in) if m]
+        if problems:
+            for m in problems:
+                self.log(m + " (the model is built at the first step with valid inputs)", Fmi2Status.error)
+            return
+        self._start_engine()
+
+    def _start_engine(self) -> bool:
+        v = self._v
+        t2, t3 = v[self._in[1]], v[self._in[2]]
+        try:
+            self._engine = ModalEngine(self._spec, t2, t3, damping_ratio=self._zeta, grid_step=self._grid_step)
+        except Exception as exc:  # e.g. a configuration the solver cannot handle
+            self.log(f"the model cannot be built at theta2 = {t2!r}, theta3 = {t3!r} rad: {exc}", Fmi2Status.error)
+            self._engine = None
+            return False
+        self._config_changed()
+        self._write_outputs(self._engine.outputs(v[self._in[3]], v[self._in[4]]))
+        self._drain()
+        return True
+
+    def _config_changed(self) -> None:
+        eng = self._engine
+        p = self._spec.params
+        a3 = eng.t2 - eng.t3
+        self._geom = (p.L2 * math.sin(eng.t2) + p.L3 * math.sin(a3), p.L2 * math.cos(eng.t2) + p.L3 * math.cos(a3))
+        f = eng.frequencies_hz
+        self._fcache = (float(f[0]), float(f[1]), float(f[2]))
+
+    def _write_outputs(self, y) -> None:
+        t1 = self._v[self._in[0]]
+        tc = self._t1cache
+        if tc[0] != t1:
+            tc = self._t1cache = (t1, math.cos(t1), math.sin(t1))
+        r, z = self._geom
+        ys = y.tolist()
+        d = ys[0]
+        self._v[self._out0:self._out1] = ys + [r * tc[1] - d * tc[2], r * tc[2] + d * tc[1], z] + list(self._fcache)
+
+    def _drain(self) -> None:
+        msgs = self._engine.grid.messages
+        while msgs:
+            self.log(msgs.pop(0), Fmi2Status.warning)
+
+    def do_step(self, current_time, step_size):
+        eng = self._engine
+        v = self._v
+        i = self._in
+        t1, t2, t3, tau, F = v[i[0]], v[i[1]], v[i[2]], v[i[3]], v[i[4]]
+        lo2, hi2 = self._lim2
+        if (eng is None or self._pending or not (
+                -_THETA1_LIMIT <= t1 <= _THETA1_LIMIT and lo2 <= t2 <= hi2 and -math.pi <= t3 <= math.pi
+                and -1e300 < tau < 1e300 and -1e300 < F < 1e300 and 0.0 < step_size < 1e300)):
+            if not self._step_allowed(step_size):
+                return False
+            eng = self._engine
+        try:
+            if t2 != eng.t2 or t3 != eng.t3:
+                eng.set_configuration(t2, t3)
+                self._config_changed()
+                if eng.grid.messages:
+                    self._drain()
+            self._write_outputs(eng.advance(step_size, tau, F))
+        except Exception as exc:  # never let an exception become fmi2Fatal
+            self.log(f"internal error in the step from t = {current_time!r} s: {exc!r}", Fmi2Status.error)
+            return False
+        self._time = current_time + step_size
+        return True
+
+    def _step_allowed(self, step_size) -> bool:
+        """Slow path of :meth:`do_step`: log why the step is discarded, or build a missing model."""
+        if self._pending:
+            for m in self._pending:
+                self.log(f"step discarded: {m}", Fmi2Status.discard)
+            self._pending.clear()
+            return False
+        if self._error is not None:
+            self.log(f"step discarded: {self._error}", Fmi2Status.discard)
+            return False
+        if not self._initialized:
+            self.log("step discarded: fmi2DoStep before fmi2ExitInitializationMode", Fmi2Status.discard)
+            return False
+        problems = [m for m in (self._input_problem(vr) for vr in self._in) if m]
+        if not (isinstance(step_size, float) and math.isfinite(step_size) and step_size > 0.0):
+            problems.append(f"communication step size = {step_size!r} s is not allowed: it must be finite and > 0")
+        if problems:
+            for m in problems:
+                self.log(f"step discarded: {m}", Fmi2Status.discard)
+            return False
+        if self._engine is None:
+            return self._start_engine()
+        return True
+
+    # --- FMU state -------------------------------------------------------------------------
+    def _get_fmu_state(self):
+        eng = self._engine
+        return {
+            "values": list(self._v),
+            "initialized": self._initialized,
+            "error": self._error,
+            "pending": list(self._pending),
+            "time": self._time,
+            "engine": None if eng is None else {"origin": list(eng.origin), "state": eng.get_state()},
+        }
+
+    def _set_fmu_state(self, state):
+        try:
+            self._restore(state)
+        except Exception as exc:  # never let an exception become fmi2Fatal
+            self._error = f"the FMU state could not be restored: {exc!r}"
+            self.log(self._error, Fmi2Status.error)
+
+    def _restore(self, state) -> None:
+        values = list(state["values"])
+        if len(values) != len(self._table):
+            raise ValueError(f"the state has {len(values)} values, this FMU {len(self._table)} variables")
+        self._v = values
+        self._initialized = bool(state["initialized"])
+        self._error = state["error"]
+        self._pending = list(state["pending"])
+        self._time = float(state["time"])
+        es = state["engine"]
+        if not self._initialized or self._error is not None:
+            self._engine = None
+            return
+        self._spec, self._zeta, self._grid_step = self._build_spec()
+        self._lim2 = theta2_limits(self._spec.joint)
+        self._set_input_limits()
+        if es is None:
+            self._engine = None
+            return
+        origin = (float(es["origin"][0]), float(es["origin"][1]))
+        eng = self._engine
+        if (eng is None or eng.spec != self._spec or eng.origin != origin or eng.zeta != self._zeta
+                or eng.grid_step != self._grid_step):
+            eng = self._engine = ModalEngine(self._spec, *origin, damping_ratio=self._zeta, grid_step=self._grid_step)
+        eng.set_state(es["state"])
+        self._config_changed()
+        self._t1cache = (None, 1.0, 0.0)
