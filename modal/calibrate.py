@@ -104,7 +104,7 @@ def calibrate() -> Calibration:
         p = dataclasses.replace(base, Jc0=Jc0, Jc_sin2=float(x[0]))
         return _f3(p, Clamped(), th2) - f3_2
 
-    fit2 = least_squares(res2, x0=[Jc0], bounds=([-Jc0], [np.inf]), x_scale=[Jc0], xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    fit2 = least_squares(res2, x0=[Jc0], bounds=([-Jc0], [np.inf]), x_scale=[Jc0], xtol=1e-14, ftol=None, gtol=None)
     Jc_sin2 = float(fit2.x[0])
     clamped = dataclasses.replace(base, Jc0=Jc0, Jc_sin2=Jc_sin2)
 
@@ -117,7 +117,7 @@ def calibrate() -> Calibration:
         return np.concatenate([_f3(p, PinnedSpring(K1=k1), th4) for k1, _ in cols]) - target4
 
     J1_0 = base.J1 / 2.0
-    fit4 = least_squares(res4, x0=[J1_0], bounds=([0.0], [np.inf]), x_scale=[J1_0], xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    fit4 = least_squares(res4, x0=[J1_0], bounds=([0.0], [np.inf]), x_scale=[J1_0], xtol=1e-14, ftol=None, gtol=None)
     J1 = float(fit4.x[0])
     paper = dataclasses.replace(clamped, J1=J1)
     table1 = dataclasses.replace(clamped, J1=base.J1)
