@@ -31,9 +31,18 @@ _HERE = Path(__file__).resolve().parent
 
 _SCRIPT = '''"""{model} co-simulation FMU, build {tag}: the model lives in the bundled package {pkg}."""
 
-# pythonfmu's binary finds the slave class by matching the text "class <Name>(Fmi2Slave):" in this
-# file, so the base class is imported under that name; it derives from pythonfmu's Fmi2Slave.
-from {pkg}.slave import FlexArmHorizontalBase as Fmi2Slave
+import ctypes as _ctypes
+
+# pythonfmu 0.7's binary re-executes this file (with this module's dict as globals) on every
+# fmi2Instantiate and then releases a reference to that dict it never owned: without this
+# compensating reference, taken once per execution, the module's dict is freed after a few
+# instances and the next fmi2Instantiate fails or crashes the host.
+_ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
+
+# pythonfmu's binary takes the class with "Fmi2Slave" deepest in its MRO; the class statement
+# below keeps the conventional "class <Name>(Fmi2Slave):" form, so the base class (which derives
+# from pythonfmu's Fmi2Slave) is imported under that name.
+from {pkg}.slave import FlexArmHorizontalBase as Fmi2Slave  # noqa: E402
 
 
 class {model}(Fmi2Slave):

@@ -48,7 +48,6 @@ from ._modal import (
     ModalModel,
     PinnedSpring,
     solve_modes,
-    step_matrices,
 )
 
 __all__ = [
@@ -114,9 +113,10 @@ def step_coefficients(omega: np.ndarray, zeta: float, dt: float) -> tuple[np.nda
     """Exact zero-order-hold step of ``q'' + 2 zeta w q' + w^2 q = Q`` per mode.
 
     Returns ``(p00, p01, p10, p11, g0, g1)``: ``q+ = p00 q + p01 q' + g0 Q``,
-    ``q'+ = p10 q + p11 q' + g1 Q`` (arrays may be shared between entries: do not modify). Underdamped modes use a closed form written to keep
-    ``1 - cos`` accurate for small ``w dt``; rigid or (over)critically damped modes use
-    :func:`modal.response.step_matrices`.
+    ``q'+ = p10 q + p11 q' + g1 Q`` (arrays may be shared between entries: do not modify).
+    Closed forms for under-, critically and over-damped modes and for rigid modes (w = 0),
+    written without overflow for large ``w dt`` and without cancellation in ``1 - p00`` for small
+    ``w dt``.
 
     Parameters
     ----------
@@ -138,7 +138,14 @@ def step_coefficients(omega: np.ndarray, zeta: float, dt: float) -> tuple[np.nda
 
 
 def _coefficients(w: np.ndarray, zeta: float, dt: float, positive: bool) -> tuple[np.ndarray, ...]:
-    if zeta == 0.0 and positive:
+    if not positive:  # rigid modes: q'' = Q
+        rigid = w == 0.0
+        wf = np.where(rigid, 1.0, w)
+        out = _coefficients(wf, zeta, dt, True)
+        ones, zeros = np.ones_like(w), np.zeros_like(w)
+        fill = (ones, ones * dt, zeros, ones, ones * (0.5 * dt * dt), ones * dt)
+        return tuple(np.where(rigid, f, o) for f, o in zip(fill, out))
+    if zeta == 0.0:
         x = w * dt
         c = np.cos(x)
         sn = np.sin(x)
@@ -146,25 +153,34 @@ def _coefficients(w: np.ndarray, zeta: float, dt: float, positive: bool) -> tupl
         p01 = sn / w
         g0 = 2.0 * (half / w) ** 2  # (1 - cos x) / w^2 without cancellation
         return c, p01, -w * sn, c, g0, p01
-    if zeta < 1.0 and positive:
-        sig = zeta * w
+    sig = zeta * w
+    w2 = w * w
+    if zeta < 1.0:
         wd = w * math.sqrt(1.0 - zeta * zeta)
         x = wd * dt
         e = np.exp(-sig * dt)
         c = np.cos(x)
-        sn = np.sin(x) / wd
-        p01 = e * sn
-        p00 = e * c + sig * p01
-        p11 = e * c - sig * p01
-        w2 = w * w
-        p10 = -w2 * p01
+        p01 = e * np.sin(x) / wd
         half = np.sin(0.5 * x)
         one_minus_p00 = -np.expm1(-sig * dt) + 2.0 * e * half * half - sig * p01
-        g0 = one_minus_p00 / w2
-        return p00, p01, p10, p11, g0, p01
-    Phi, Gam = step_matrices(w, zeta, dt)
-    return (Phi[:, 0, 0].copy(), Phi[:, 0, 1].copy(), Phi[:, 1, 0].copy(), Phi[:, 1, 1].copy(),
-            Gam[:, 0].copy(), Gam[:, 1].copy())
+        p00 = 1.0 - one_minus_p00
+        p11 = e * c - sig * p01
+    elif zeta == 1.0:
+        e = np.exp(-w * dt)
+        p01 = e * dt
+        one_minus_p00 = -np.expm1(-w * dt) - w * p01
+        p00 = 1.0 - one_minus_p00
+        p11 = e - w * p01
+    else:  # overdamped: roots r1 = -w / (zeta + sqrt(zeta^2 - 1)) and r2 = -w (zeta + sqrt(zeta^2 - 1))
+        k = zeta + math.sqrt(zeta * zeta - 1.0)
+        r1, r2 = -w / k, -w * k
+        e1, e2 = np.exp(r1 * dt), np.exp(r2 * dt)
+        d = r2 - r1
+        p01 = (e1 - e2) / (-d)
+        one_minus_p00 = (-r2 * np.expm1(r1 * dt) + r1 * np.expm1(r2 * dt)) / d
+        p00 = 1.0 - one_minus_p00
+        p11 = (r2 * e2 - r1 * e1) / d
+    return p00, p01, -w2 * p01, p11, one_minus_p00 / w2, p01
 
 
 class _Layout:

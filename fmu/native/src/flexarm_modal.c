@@ -25,12 +25,33 @@ void fa_format_error(char *err, const char *fmt, ...)
     va_end(ap);
 }
 
+/* Python's repr of a float: the shortest string that reads back to the same double ("5.0", "1e-05", "nan"). */
+void fa_repr(double x, char *out)
+{
+    int p;
+    if (isnan(x)) {
+        strcpy(out, "nan");
+        return;
+    }
+    if (isinf(x)) {
+        strcpy(out, x > 0 ? "inf" : "-inf");
+        return;
+    }
+    for (p = 1; p <= 17; p++) {
+        snprintf(out, 32, "%.*g", p, x);
+        if (strtod(out, NULL) == x) break;
+    }
+    if (!strpbrk(out, ".en")) strcat(out, ".0");
+}
+
 /* ------------------------------------------------------------------ validation */
 
 static int check_positive(const char *name, double v, char *err)
 {
     if (!(isfinite(v) && v > 0.0)) {
-        fa_format_error(err, "%s = %.17g is not allowed: it must be finite and > 0", name, v);
+        char r[40];
+        fa_repr(v, r);
+        fa_format_error(err, "%s = %s is not allowed: it must be finite and > 0", name, r);
         return -1;
     }
     return 0;
@@ -39,7 +60,9 @@ static int check_positive(const char *name, double v, char *err)
 static int check_nonnegative(const char *name, double v, char *err)
 {
     if (!(isfinite(v) && v >= 0.0)) {
-        fa_format_error(err, "%s = %.17g is not allowed: it must be finite and >= 0", name, v);
+        char r[40];
+        fa_repr(v, r);
+        fa_format_error(err, "%s = %s is not allowed: it must be finite and >= 0", name, r);
         return -1;
     }
     return 0;
@@ -48,8 +71,9 @@ static int check_nonnegative(const char *name, double v, char *err)
 static int check_range(const char *name, double v, double lo, double hi, const char *unit, char *err)
 {
     if (!(isfinite(v) && lo <= v && v <= hi)) {
-        fa_format_error(err, "%s = %.17g %s is out of range: it must lie in [%.6g, %.6g] %s", name, v, unit, lo, hi,
-                        unit);
+        char r[40];
+        fa_repr(v, r);
+        fa_format_error(err, "%s = %s %s is out of range: it must lie in [%.6g, %.6g] %s", name, r, unit, lo, hi, unit);
         return -1;
     }
     return 0;
@@ -67,14 +91,19 @@ int fa_check_params(const fa_params *p, char *err)
         || check_nonnegative("Jc0", p->Jc0, err))
         return -1;
     if (!isfinite(p->Jc_sin2)) {
-        fa_format_error(err, "Jc_sin2 = %.17g is not allowed: it must be a finite number", p->Jc_sin2);
+        char r[40];
+        fa_repr(p->Jc_sin2, r);
+        fa_format_error(err, "Jc_sin2 = %s is not allowed: it must be a finite number", r);
         return -1;
     }
     if (p->Jc0 + p->Jc_sin2 < 0.0) {
+        char r[40], r0[40];
+        fa_repr(p->Jc_sin2, r);
+        fa_repr(p->Jc0, r0);
         fa_format_error(err,
-                        "Jc_sin2 = %.17g is not allowed with Jc0 = %.17g: Jc0 + Jc_sin2 must be >= 0 so that "
+                        "Jc_sin2 = %s is not allowed with Jc0 = %s: Jc0 + Jc_sin2 must be >= 0 so that "
                         "Jc(theta3) >= 0 at every elbow angle",
-                        p->Jc_sin2, p->Jc0);
+                        r, r0);
         return -1;
     }
     return 0;
@@ -103,13 +132,15 @@ int fa_config_init(fa_config *cfg, const fa_params *p, double theta2, double the
     if (check_range("theta3", theta3, -M_PI, M_PI, "rad", err)) return -1;
     if (pinned) {
         double s2 = sin(theta2);
+        char r2[40];
+        fa_repr(theta2, r2);
         if (check_nonnegative("K1", K1, err)) return -1;
         if (s2 < FA_SIN_THETA2_MIN) {
             double lo = asin(FA_SIN_THETA2_MIN);
             fa_format_error(err,
-                            "theta2 = %.17g rad is not allowed with the pinned-spring joint: sin(theta2) = %.3g must "
+                            "theta2 = %s rad is not allowed with the pinned-spring joint: sin(theta2) = %.3g must "
                             "be >= %g (theta2 in [%.6g, %.6g] rad), since the joint moment is EI2 sin(theta2) y2''(0)",
-                            theta2, s2, FA_SIN_THETA2_MIN, lo, M_PI - lo);
+                            r2, s2, FA_SIN_THETA2_MIN, lo, M_PI - lo);
             return -1;
         }
         if (root_twist && !torsion) {
@@ -401,7 +432,10 @@ static int member_stiffness(int m, const double *D, const double *F, double *K)
     int piv[4], i, j;
     for (i = 0; i < m; i++)
         for (j = 0; j < m; j++) A[i * m + j] = D[j * m + i]; /* D^T */
-    if (fa_lu(A, m, piv) == 0) return -1;
+    if (fa_lu(A, m, piv) == 0) {
+        for (i = 0; i < m * m; i++) K[i] = NAN;
+        return -1;
+    }
     for (i = 0; i < m; i++) { /* row i of K: solve D^T x = F[i,:]^T */
         for (j = 0; j < m; j++) b[j] = F[i * m + j];
         fa_lu_solve(A, m, piv, b);
@@ -679,7 +713,7 @@ int fa_polish(const fa_config *cfg, double lo, double hi, double *root, char *er
 {
     const double xtol = 1e-14;
     int s2, s3, it;
-    double a, b, c, fa, fb, fc, x, t = 0.5;
+    double a, b, c, fa, fb, fc, t = 0.5;
     series_masks(cfg, hi, &s2, &s3);
     if (lo < hi * 1e-12) lo = hi * 1e-12; /* det H vanishes at omega = 0: start just above */
     a = hi;
@@ -821,36 +855,34 @@ int fa_n_quad(const fa_fields *f)
     return 32 + 4 * (((int)(1.5 * lamL)) / 4);
 }
 
+static double legendre(int n, double x, double *dp)
+{
+    double p0 = 1.0, p1 = x;
+    int j;
+    for (j = 2; j <= n; j++) {
+        double p2 = ((2.0 * j - 1.0) * x * p1 - (j - 1.0) * p0) / j;
+        p0 = p1;
+        p1 = p2;
+    }
+    *dp = n * (x * p1 - p0) / (x * x - 1.0);
+    return p1;
+}
+
+/* Gauss-Legendre nodes (ascending) and weights on [-1, 1], Newton on the three-term recurrence. */
 void fa_gauss_legendre(int n, double *t, double *w)
 {
-    int i, it, j;
+    int i, it;
     for (i = 0; i < (n + 1) / 2; i++) {
-        double x = cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 0.0;
+        double x = cos(M_PI * (i + 0.75) / (n + 0.5)), dp, p;
         for (it = 0; it < 100; it++) {
-            double p0 = 1.0, p1 = x, dx;
-            for (j = 2; j <= n; j++) {
-                double p2 = ((2.0 * j - 1.0) * x * p1 - (j - 1.0) * p0) / j;
-                p0 = p1;
-                p1 = p2;
-            }
-            if (n == 0) p1 = 1.0;
-            dp = n * (x * p1 - p0) / (x * x - 1.0);
-            dx = p1 / dp;
+            double dx;
+            p = legendre(n, x, &dp);
+            dx = p / dp;
             x -= dx;
-            if (fabs(dx) <= 1e-16 * fabs(x) + 1e-300) {
-                if (it > 1) break;
-            }
+            if (fabs(dx) < 1e-15) break;
         }
-        {
-            double p0 = 1.0, p1 = x;
-            for (j = 2; j <= n; j++) {
-                double p2 = ((2.0 * j - 1.0) * x * p1 - (j - 1.0) * p0) / j;
-                p0 = p1;
-                p1 = p2;
-            }
-            dp = n * (x * p1 - p0) / (x * x - 1.0);
-        }
-        /* ascending order */
+        p = legendre(n, x, &dp);
+        (void)p;
         t[n - 1 - i] = x;
         t[i] = -x;
         w[i] = w[n - 1 - i] = 2.0 / ((1.0 - x * x) * dp * dp);
@@ -1201,10 +1233,22 @@ int fa_modal_model(const fa_fields *modes, const fa_gauges *g, int static_correc
 void fa_step_coefficients(int n, const double *w, double zeta, double dt, double *p00, double *p01, double *p10,
                           double *p11, double *g0, double *g1)
 {
-    int k, fast = zeta < 1.0 && n > 0;
+    int k, positive = n > 0;
     for (k = 0; k < n; k++)
-        if (!(w[k] > 0.0)) fast = 0;
-    if (fast) {
+        if (!(w[k] > 0.0)) positive = 0;
+    if (zeta == 0.0 && positive) {
+        for (k = 0; k < n; k++) {
+            double x = w[k] * dt, c = cos(x), sn = sin(x), half = sin(0.5 * x), hw = half / w[k];
+            p00[k] = c;
+            p01[k] = sn / w[k];
+            p10[k] = -w[k] * sn;
+            p11[k] = c;
+            g0[k] = 2.0 * hw * hw; /* (1 - cos x) / w^2 without cancellation */
+            g1[k] = p01[k];
+        }
+        return;
+    }
+    if (zeta < 1.0 && positive) {
         double rz = sqrt(1.0 - zeta * zeta);
         for (k = 0; k < n; k++) {
             double sig = zeta * w[k], wd = w[k] * rz, x = wd * dt, e = exp(-sig * dt), c = cos(x);

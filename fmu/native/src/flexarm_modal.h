@@ -114,6 +114,7 @@ void fa_eigh_jacobi(double *A, int n, double *evals, double *V); /* ascending, V
 void fa_gauss_legendre(int n, double *t, double *w);
 
 void fa_format_error(char *err, const char *fmt, ...);
+void fa_repr(double x, char *out); /* out: >= 32 chars */
 
 #ifdef __cplusplus
 }

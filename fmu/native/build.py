@@ -1,0 +1,375 @@
+"""Build FlexArmHorizontalNative.fmu: the FMU's C sources, a model description and a header generated
+from fmu.variables' table, compiled with gcc through fmpy's CMake helper; no Python inside the FMU.
+
+The FMU ships its sources (``sources/``: the C files, the FMI 2.0 headers, the generated
+``flexarm_model.h`` and a ``CMakeLists.txt``), so it can be compiled for another platform:
+``cmake -S sources -B build && cmake --build build``, then copy the library into
+``binaries/<platform>/`` (see ``sources/README.txt``).
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement, tostring
+
+from .. import variables as _vars
+
+__all__ = [
+    "MODEL_NAME",
+    "FMU_FILENAME",
+    "C_SOURCES",
+    "build_native_fmu",
+    "stage_native_fmu",
+    "compile_binary",
+    "model_header",
+    "model_description",
+    "source_dir",
+]
+
+#: Model name and model identifier of the native FMU.
+MODEL_NAME = f"{_vars.MODEL_NAME}Native"
+#: File name of the built FMU.
+FMU_FILENAME = f"{MODEL_NAME}.fmu"
+#: The C translation units, in compilation order.
+C_SOURCES = ("fmi2_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c")
+#: Headers of this package shipped with the sources.
+C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h")
+#: The FMI 2.0 headers, copied from fmpy's c-code folder (2-clause BSD, Modelica Association).
+FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: Variable names that fmi2_flexarm.c implements; the table must have exactly these.
+IMPLEMENTED = frozenset(
+    _vars.INPUTS + _vars.OUTPUTS + _vars.ARM_PARAMETER_FIELDS
+    + ("joint", "K1", "n_modes", "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear",
+       "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step", "energy"))
+#: The six modal outputs, which the C code writes as one consecutive block.
+MODAL_OUTPUTS = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
+                 "joint1_reaction_torque")
+
+_HERE = Path(__file__).resolve().parent
+_TYPES = {"Real": "FA_T_REAL", "Integer": "FA_T_INTEGER", "Boolean": "FA_T_BOOLEAN"}
+_CAUSALITY = {"input": "FA_C_INPUT", "output": "FA_C_OUTPUT", "parameter": "FA_C_PARAMETER", "local": "FA_C_LOCAL"}
+
+_CMAKELISTS = """\
+# Builds the FlexArmHorizontalNative FMU's shared library from these sources (C99, libm only).
+cmake_minimum_required(VERSION 3.10)
+project(FlexArmHorizontalNative C)
+add_library(FlexArmHorizontalNative SHARED {sources})
+set_target_properties(FlexArmHorizontalNative PROPERTIES PREFIX "" C_STANDARD 99 C_VISIBILITY_PRESET hidden)
+target_include_directories(FlexArmHorizontalNative PRIVATE ${{CMAKE_CURRENT_SOURCE_DIR}})
+if(NOT WIN32)
+  target_link_libraries(FlexArmHorizontalNative PRIVATE m)
+endif()
+"""
+
+_README = """\
+FlexArmHorizontalNative: sources of the FMU's binary (C99, no dependency but libm).
+
+Build for your platform and put the library where FMI 2.0 expects it:
+
+    cmake -S sources -B build -DCMAKE_BUILD_TYPE=Release
+    cmake --build build --config Release
+    # Linux:   build/FlexArmHorizontalNative.so   -> binaries/linux64/
+    # Windows: build/Release/FlexArmHorizontalNative.dll -> binaries/win64/
+    # macOS:   build/FlexArmHorizontalNative.dylib (rename to .dylib) -> binaries/darwin64/
+
+or with gcc directly:
+
+    gcc -O2 -std=c99 -shared -fPIC -fvisibility=hidden -Isources sources/*.c -lm -o FlexArmHorizontalNative.so
+
+fmpy can do the same: fmpy.build.build_platform_binary(<extracted FMU folder>,
+cmake_options={"CMAKE_C_STANDARD_LIBRARIES": "-lm"}) (it reads the file list from the model
+description). flexarm_model.h is generated from the model's variable table and holds the GUID
+of this build: a binary only loads with the modelDescription.xml of the same build.
+"""
+
+
+def source_dir() -> Path:
+    """Folder of the C sources in this package."""
+    return _HERE / "src"
+
+
+def _fmpy_c_code() -> Path:
+    import fmpy
+
+    return Path(fmpy.__file__).resolve().parent / "c-code"
+
+
+def _check_table(table) -> None:
+    names = [v.name for v in table]
+    if len(set(names)) != len(names):
+        raise ValueError("the variable table has duplicate names")
+    if set(names) != IMPLEMENTED:
+        missing, extra = sorted(IMPLEMENTED - set(names)), sorted(set(names) - IMPLEMENTED)
+        raise ValueError(f"the variable table (fmu/variables.py) no longer matches the native FMU's C code: missing "
+                         f"{missing}, new {extra}; update fmu/native/src/fmi2_flexarm.c and IMPLEMENTED")
+    idx = {n: k for k, n in enumerate(names)}
+    if [idx[n] for n in MODAL_OUTPUTS] != list(range(idx[MODAL_OUTPUTS[0]], idx[MODAL_OUTPUTS[0]] + 6)):
+        raise ValueError(f"the outputs {MODAL_OUTPUTS} must have consecutive value references")
+
+
+def _c_double(x) -> str:
+    x = float(x)
+    if x != x or x in (float("inf"), float("-inf")):
+        raise ValueError(f"a table value {x!r} cannot be a C constant")
+    return repr(x)
+
+
+def _c_string(s: str | None) -> str:
+    if s is None:
+        return '""'
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def model_header(table, guid: str) -> str:
+    """Text of ``flexarm_model.h``: the GUID, the variable table and one ``FA_VR_<name>`` per variable."""
+    _check_table(table)
+    lines = [
+        "/* Generated by fmu/native/build.py from fmu/variables.py: this build's GUID and variable table. Do not edit. */",
+        "#ifndef FLEXARM_MODEL_H",
+        "#define FLEXARM_MODEL_H",
+        "",
+        f'#define FA_MODEL_IDENTIFIER "{MODEL_NAME}"',
+        f'#define FA_GUID "{guid}"',
+        f"#define FA_N_VARS {len(table)}",
+        "#define FA_T_REAL 0",
+        "#define FA_T_INTEGER 1",
+        "#define FA_T_BOOLEAN 2",
+        "#define FA_C_INPUT 0",
+        "#define FA_C_OUTPUT 1",
+        "#define FA_C_PARAMETER 2",
+        "#define FA_C_LOCAL 3",
+        "",
+        "typedef struct {",
+        "    const char *name;",
+        "    int type, causality;",
+        "    double start;",
+        "    int has_min;",
+        "    double min;",
+        "    int has_max;",
+        "    double max;",
+        "    const char *unit;",
+        "} fa_variable;",
+        "",
+    ]
+    for k, v in enumerate(table):
+        lines.append(f"#define FA_VR_{v.name} {k}")
+    lines += ["", "static const fa_variable FA_VARIABLES[FA_N_VARS] = {"]
+    for v in table:
+        if v.start is None:
+            start = "0.0"
+        elif isinstance(v.start, bool):
+            start = "1.0" if v.start else "0.0"
+        else:
+            start = _c_double(v.start)
+        lo = (1, _c_double(v.min)) if v.min is not None else (0, "0.0")
+        hi = (1, _c_double(v.max)) if v.max is not None else (0, "0.0")
+        lines.append(f"    {{{_c_string(v.name)}, {_TYPES[v.type]}, {_CAUSALITY[v.causality]}, {start}, {lo[0]}, {lo[1]}, "
+                     f"{hi[0]}, {hi[1]}, {_c_string(v.unit)}}},")
+    lines += ["};", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+def _fmt_start(v) -> str:
+    if isinstance(v.start, bool):
+        return "true" if v.start else "false"
+    if v.type == "Integer":
+        return str(int(v.start))
+    return repr(float(v.start))
+
+
+def model_description(table, guid: str) -> bytes:
+    """``modelDescription.xml`` of the native FMU, with units, bounds and initial unknowns from the table."""
+    _check_table(table)
+    now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+    root = Element("fmiModelDescription", {
+        "fmiVersion": "2.0",
+        "modelName": MODEL_NAME,
+        "guid": guid,
+        "description": ("Horizontal (out-of-plane) bending-torsion vibration of a two-link flexible arm: exact "
+                        "system modes, exact modal steps, static correction, modes following theta2/theta3 "
+                        "(native C, no Python at run time)"),
+        "author": "flexarm",
+        "version": "0.1.0",
+        "license": "MIT",
+        "generationTool": "flexarm fmu.native.build",
+        "generationDateAndTime": now,
+        "variableNamingConvention": "structured",
+        "numberOfEventIndicators": "0",
+    })
+    cs = SubElement(root, "CoSimulation", {
+        "modelIdentifier": MODEL_NAME,
+        "needsExecutionTool": "false",
+        "canHandleVariableCommunicationStepSize": "true",
+        "canInterpolateInputs": "false",
+        "maxOutputDerivativeOrder": "0",
+        "canRunAsynchronuously": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "true",
+        "canGetAndSetFMUstate": "true",
+        "canSerializeFMUstate": "true",
+        "providesDirectionalDerivative": "false",
+    })
+    files = SubElement(cs, "SourceFiles")
+    for name in C_SOURCES:
+        SubElement(files, "File", name=name)
+    cats = SubElement(root, "LogCategories")
+    for name, desc in (("logStatusWarning", "Log messages with fmi2Warning status."),
+                       ("logStatusDiscard", "Log messages with fmi2Discard status."),
+                       ("logStatusError", "Log messages with fmi2Error status."),
+                       ("logStatusFatal", "Log messages with fmi2Fatal status."),
+                       ("logAll", "Log all messages.")):
+        SubElement(cats, "Category", name=name, description=desc)
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="2.0", stepSize="0.001")
+    mv = SubElement(root, "ModelVariables")
+    for k, v in enumerate(table):
+        attrs = {"name": v.name, "valueReference": str(k), "causality": v.causality, "variability": v.variability}
+        if v.initial:
+            attrs["initial"] = v.initial
+        sv = SubElement(mv, "ScalarVariable", attrs)
+        typed = SubElement(sv, v.type)
+        if v.start is not None and v.initial != "calculated":
+            typed.set("start", _fmt_start(v))
+    ms = SubElement(root, "ModelStructure")
+    outs = SubElement(ms, "Outputs")
+    for k, v in enumerate(table):
+        if v.causality == "output":
+            SubElement(outs, "Unknown", index=str(k + 1))
+    _vars.annotate_model_description(root, table)
+    _indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
+
+
+def _indent(elem, level: int = 0) -> None:
+    pad = "\n" + "  " * level
+    if len(elem):
+        if not (elem.text or "").strip():
+            elem.text = pad + "  "
+        for child in elem:
+            _indent(child, level + 1)
+        if not (child.tail or "").strip():
+            child.tail = pad
+    if level and not (elem.tail or "").strip():
+        elem.tail = pad
+
+
+def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | None = None) -> Path:
+    """Write the FMU's folder tree (model description and ``sources/``) into ``unzipdir``, without binaries.
+
+    Parameters
+    ----------
+    unzipdir : path-like
+        An empty or new folder.
+    params : ArmParameters or dict, optional
+        Start values of the arm parameters (default: ``modal``'s "paper" preset).
+    guid : str, optional
+        The build's GUID (default: a new one).
+
+    Returns
+    -------
+    pathlib.Path
+        ``unzipdir``.
+    """
+    root = Path(unzipdir)
+    guid = guid or "{" + str(uuid.uuid4()) + "}"
+    table = _vars.variable_table(params)
+    src = root / "sources"
+    src.mkdir(parents=True, exist_ok=True)
+    for name in C_SOURCES + C_HEADERS:
+        shutil.copy2(source_dir() / name, src / name)
+    for name in FMI_HEADERS:
+        shutil.copy2(_fmpy_c_code() / name, src / name)
+    (src / "flexarm_model.h").write_text(model_header(table, guid), encoding="utf-8")
+    (src / "CMakeLists.txt").write_text(_CMAKELISTS.format(sources=" ".join(C_SOURCES)), encoding="utf-8")
+    (src / "README.txt").write_text(_README, encoding="utf-8")
+    (root / "modelDescription.xml").write_bytes(model_description(table, guid))
+    return root
+
+
+def compile_binary(unzipdir: str | os.PathLike, *, build_dir: str | os.PathLike | None = None,
+                   timeout: float = 300.0) -> Path:
+    """Compile the staged sources into ``binaries/<platform>/`` with fmpy's CMake helper (gcc here).
+
+    Returns
+    -------
+    pathlib.Path
+        The shared library.
+
+    Raises
+    ------
+    RuntimeError
+        If CMake or the compiler fails (their output is in the message).
+    """
+    import fmpy
+    from fmpy.build import create_cmake_settings
+
+    unzipdir = Path(unzipdir)
+    with tempfile.TemporaryDirectory(prefix="flexarm_native_build_") as tmp:
+        bdir = Path(build_dir) if build_dir is not None else Path(tmp)
+        bdir.mkdir(parents=True, exist_ok=True)
+        options = {
+            "CMAKE_C_STANDARD_LIBRARIES": "-lm",  # fmpy's CMakeLists does not link libm
+            "CMAKE_C_FLAGS": "-std=c99 -fvisibility=hidden",
+        }
+        create_cmake_settings(unzipdir, bdir, configuration="Release", cmake_options=options)
+        source = _fmpy_c_code().as_posix()
+        for cmd in (["cmake", "-S", source, "-B", str(bdir)],
+                    ["cmake", "--build", str(bdir), "--target", "install", "--config", "Release"]):
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+            if proc.returncode != 0:
+                raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+    suffix = {"linux": ".so", "darwin": ".dylib", "windows": ".dll"}[fmpy.system]
+    lib = unzipdir / "binaries" / fmpy.platform / f"{MODEL_NAME}{suffix}"
+    if not lib.is_file():
+        raise RuntimeError(f"the build reported success but {lib} is missing")
+    return lib
+
+
+def _zip(unzipdir: Path, fmu: Path) -> None:
+    tmp = fmu.with_name(fmu.name + ".part")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        for path in sorted(unzipdir.rglob("*")):
+            if path.is_file():
+                zf.write(path, path.relative_to(unzipdir).as_posix())
+    os.replace(tmp, fmu)
+
+
+def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: str | None = None) -> Path:
+    """Build ``FlexArmHorizontalNative.fmu`` into ``out_dir``: compiled C, no Python at run time.
+
+    Parameters
+    ----------
+    out_dir : path-like, optional
+        Destination folder (created if needed), default ``out``.
+    params : ArmParameters or dict, optional
+        Start values of the arm parameters (default: ``modal``'s "paper" preset); all
+        parameters stay settable in the FMU.
+    guid : str, optional
+        GUID of the build (default: a new one).
+
+    Returns
+    -------
+    pathlib.Path
+        The FMU file.
+
+    Raises
+    ------
+    RuntimeError
+        If compiling fails.
+    ValueError
+        If the variable table no longer matches the C code.
+    """
+    out = Path(out_dir).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="flexarm_native_fmu_") as tmp:
+        unzipdir = stage_native_fmu(Path(tmp) / "fmu", params=params, guid=guid)
+        compile_binary(unzipdir)
+        fmu = out / FMU_FILENAME
+        _zip(unzipdir, fmu)
+    return fmu

@@ -1,0 +1,44 @@
+/* Declarations of the flat C API of the native solver (flexarm_api.c), used by tests and embedders. */
+#ifndef FLEXARM_API_H
+#define FLEXARM_API_H
+
+#include "flexarm_modal.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define FLEXARM_API_VERSION 1
+
+/* A configuration: the 15 parameters in modal.ArmParameters' field order, angles [rad], joint, torsion, mode count. */
+typedef struct {
+    double params[FA_N_PARAMS];
+    double theta2, theta3, K1;
+    int pinned, root_twist, torsion, n_modes;
+} fa_api_config;
+
+FA_API int flexarm_api_version(void);
+FA_API int flexarm_count(const fa_api_config *a, int m, const double *omega, int *J, char *err);
+FA_API int flexarm_det_h(const fa_api_config *a, int m, const double *omega, double *det, char *err);
+FA_API int flexarm_solve(const fa_api_config *a, const double *gauges, int static_correction, double *omega,
+                         double *B, double *C, double *D, double *eta, char *err);
+FA_API int flexarm_fields(const fa_api_config *a, int which, int deriv, int np, const double *x, double *out,
+                          char *err);
+FA_API int flexarm_products(const fa_api_config *a, double *M, double *K, char *err);
+FA_API int flexarm_cross_product(const fa_api_config *a, const fa_api_config *b, double *P, char *err);
+FA_API int flexarm_static_outputs(const fa_api_config *a, const double *gauges, double tau1, double tip_force,
+                                  double *y, char *err);
+FA_API void flexarm_step_coefficients(int n, const double *omega, double zeta, double dt, double *out);
+FA_API void flexarm_gauss_legendre(int n, double *t, double *w);
+FA_API void *flexarm_engine_create(const fa_api_config *a, const double *gauges, int static_correction, double zeta,
+                                   double grid_step, char *err);
+FA_API int flexarm_engine_move(void *e, double theta2, double theta3, char *err);
+FA_API void flexarm_engine_step(void *e, double dt, double tau1, double tip_force, double *y);
+FA_API void flexarm_engine_info(void *e, double *x, double *omega, int *cell, double *energy, int *solves,
+                                int *nmessages);
+FA_API void flexarm_engine_destroy(void *e);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
