@@ -304,10 +304,12 @@ class FlexArmHorizontalBase(Fmi2Slave):
         except (ValueError, TypeError) as exc:
             self._error = f"bad parameter: {exc}"
             self.log(self._error + " (every step will be discarded; reset the instance)", Fmi2Status.error)
+            self._no_outputs()
             return
         except Exception as exc:  # never let an exception become fmi2Fatal
             self._error = f"internal error while reading the parameters: {exc!r}"
             self.log(self._error, Fmi2Status.error)
+            self._no_outputs()
             return
         self._lim2 = theta2_limits(self._spec.joint)
         self._set_input_limits()
@@ -315,8 +317,13 @@ class FlexArmHorizontalBase(Fmi2Slave):
         if problems:
             for m in problems:
                 self.log(m + " (the model is built at the first step with valid inputs)", Fmi2Status.error)
+            self._no_outputs()
             return
         self._start_engine()
+
+    def _no_outputs(self) -> None:
+        """Outputs of an instance without a model: NaN, so that nobody mistakes them for values."""
+        self._v[self._out0:self._out1] = [math.nan] * (self._out1 - self._out0)
 
     def _start_engine(self) -> bool:
         v = self._v

@@ -246,7 +246,7 @@ def _fmt(x) -> str:
         return "true" if x else "false"
     if isinstance(x, int):
         return str(x)
-    return f"{float(x):.17g}"
+    return repr(float(x))  # shortest string that reads back as the same double
 
 
 def annotate_model_description(root: Element, table: tuple[Variable, ...]) -> Element:
@@ -282,6 +282,8 @@ def annotate_model_description(root: Element, table: tuple[Variable, ...]) -> El
         typed = sv.find(var.type)
         if typed is None:
             raise ValueError(f"variable {var.name!r} is not of type {var.type} in the model description")
+        if var.start is not None and var.type == "Real":
+            typed.set("start", _fmt(var.start))  # pythonfmu writes 16 digits, which may not round-trip
         if var.unit is not None:
             typed.set("unit", var.unit)
         if var.min is not None:

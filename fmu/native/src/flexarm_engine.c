@@ -752,7 +752,7 @@ static void engine_build_step(fa_engine *e, double dt)
 {
     int n = e->n;
     double *c = e->coef;
-    /* omega ascending: closed forms when omega[0] > 0, modal.response.step_matrices otherwise (fmu.engine._coefficients) */
+    /* closed forms per mode, rigid modes included (fmu.engine._coefficients) */
     fa_step_coefficients(n, e->omega, e->zeta, dt, c, c + n, c + 2 * n, c + 3 * n, c + 4 * n, c + 5 * n);
     e->dt = dt;
     e->have_M = 1;

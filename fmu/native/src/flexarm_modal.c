@@ -1230,67 +1230,63 @@ int fa_modal_model(const fa_fields *modes, const fa_gauges *g, int static_correc
 
 /* ------------------------------------------------------------------ exact modal step */
 
+/* One mode with w > 0 (fmu.engine._coefficients): closed forms for every damping, without overflow for large
+   w dt and without cancellation in 1 - p00 for small w dt. */
+static void step_mode(double w, double zeta, double dt, double *p00, double *p01, double *p10, double *p11, double *g0,
+                      double *g1)
+{
+    double w2 = w * w, omp;
+    if (zeta == 0.0) {
+        double x = w * dt, c = cos(x), sn = sin(x), half = sin(0.5 * x), hw = half / w;
+        *p00 = c;
+        *p01 = sn / w;
+        *p10 = -w * sn;
+        *p11 = c;
+        *g0 = 2.0 * (hw * hw); /* (1 - cos x) / w^2 */
+        *g1 = *p01;
+        return;
+    }
+    if (zeta < 1.0) {
+        double sig = zeta * w, wd = w * sqrt(1.0 - zeta * zeta), x = wd * dt, e = exp(-sig * dt), c = cos(x);
+        double half;
+        *p01 = e * sin(x) / wd;
+        half = sin(0.5 * x);
+        omp = -expm1(-sig * dt) + 2.0 * e * half * half - sig * *p01;
+        *p00 = 1.0 - omp;
+        *p11 = e * c - sig * *p01;
+    } else if (zeta == 1.0) {
+        double e = exp(-w * dt);
+        *p01 = e * dt;
+        omp = -expm1(-w * dt) - w * *p01;
+        *p00 = 1.0 - omp;
+        *p11 = e - w * *p01;
+    } else { /* overdamped: roots r1 = -w / k, r2 = -w k with k = zeta + sqrt(zeta^2 - 1) */
+        double k = zeta + sqrt(zeta * zeta - 1.0), r1 = -w / k, r2 = -w * k;
+        double e1 = exp(r1 * dt), e2 = exp(r2 * dt), d = r2 - r1;
+        *p01 = (e1 - e2) / (-d);
+        omp = (-r2 * expm1(r1 * dt) + r1 * expm1(r2 * dt)) / d;
+        *p00 = 1.0 - omp;
+        *p11 = (r2 * e2 - r1 * e1) / d;
+    }
+    *p10 = -w2 * *p01;
+    *g0 = omp / w2;
+    *g1 = *p01;
+}
+
 void fa_step_coefficients(int n, const double *w, double zeta, double dt, double *p00, double *p01, double *p10,
                           double *p11, double *g0, double *g1)
 {
-    int k, positive = n > 0;
-    for (k = 0; k < n; k++)
-        if (!(w[k] > 0.0)) positive = 0;
-    if (zeta == 0.0 && positive) {
-        for (k = 0; k < n; k++) {
-            double x = w[k] * dt, c = cos(x), sn = sin(x), half = sin(0.5 * x), hw = half / w[k];
-            p00[k] = c;
-            p01[k] = sn / w[k];
-            p10[k] = -w[k] * sn;
-            p11[k] = c;
-            g0[k] = 2.0 * hw * hw; /* (1 - cos x) / w^2 without cancellation */
-            g1[k] = p01[k];
-        }
-        return;
-    }
-    if (zeta < 1.0 && positive) {
-        double rz = sqrt(1.0 - zeta * zeta);
-        for (k = 0; k < n; k++) {
-            double sig = zeta * w[k], wd = w[k] * rz, x = wd * dt, e = exp(-sig * dt), c = cos(x);
-            double sn = sin(x) / wd, half = sin(0.5 * x), w2 = w[k] * w[k];
-            p01[k] = e * sn;
-            p00[k] = e * c + sig * p01[k];
-            p11[k] = e * c - sig * p01[k];
-            p10[k] = -w2 * p01[k];
-            g0[k] = (-expm1(-sig * dt) + 2.0 * e * half * half - sig * p01[k]) / w2;
-            g1[k] = p01[k];
-        }
-        return;
-    }
-    for (k = 0; k < n; k++) { /* modal.response.step_matrices: under-, critically and over-damped */
-        double sig = zeta * w[k], e = exp(-sig * dt), sn, cs, es, ec;
-        double d = 1.0 - zeta * zeta;
-        if (d > 0.0) {
-            double wd = w[k] * sqrt(d), x = wd * dt;
-            sn = x == 0.0 ? dt : sin(x) / wd;
-            cs = cos(x);
-            es = e * sn;
-            ec = e * cs;
-        } else if (d == 0.0) {
-            es = e * dt;
-            ec = e;
-        } else {
-            double wd = w[k] * sqrt(-d), y = wd * dt;
-            /* e sinh(y)/wd and e cosh(y) without overflow */
-            double ep = exp(y - sig * dt), em = exp(-y - sig * dt);
-            es = y == 0.0 ? e * dt : 0.5 * (ep - em) / wd;
-            ec = 0.5 * (ep + em);
-        }
-        p00[k] = ec + sig * es;
-        p01[k] = es;
-        p10[k] = -(w[k] * w[k]) * es;
-        p11[k] = ec - sig * es;
-        if (w[k] == 0.0) {
+    int k;
+    for (k = 0; k < n; k++) {
+        if (w[k] == 0.0) { /* rigid mode: q'' = Q */
+            p00[k] = 1.0;
+            p01[k] = dt;
+            p10[k] = 0.0;
+            p11[k] = 1.0;
             g0[k] = 0.5 * dt * dt;
             g1[k] = dt;
         } else {
-            g0[k] = (1.0 - p00[k]) / (w[k] * w[k]);
-            g1[k] = es;
+            step_mode(w[k], zeta, dt, &p00[k], &p01[k], &p10[k], &p11[k], &g0[k], &g1[k]);
         }
     }
 }

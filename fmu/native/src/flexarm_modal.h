@@ -102,7 +102,7 @@ int fa_modal_model(const fa_fields *modes, const fa_gauges *g, int static_correc
                    double *D, double *eta, char *err);
 void fa_output_matrix(const fa_fields *f, const fa_gauges *g, double *C);
 
-/* Exact ZOH step per mode: q+ = p00 q + p01 q' + g0 Q, q'+ = p10 q + p11 q' + g1 Q (fmu.engine.step_coefficients). */
+/* Exact ZOH step per mode: q+ = p00 q + p01 dq + g0 Q, dq+ = p10 q + p11 dq + g1 Q (fmu.engine.step_coefficients). */
 void fa_step_coefficients(int n, const double *omega, double zeta, double dt, double *p00, double *p01,
                           double *p10, double *p11, double *g0, double *g1);
 

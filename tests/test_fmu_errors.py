@@ -1,0 +1,181 @@
+"""Bad input for every variable: a discard/error status and a log message naming it; the host survives."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import extract, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Discard
+
+from fmu.testing import RUNNERS, Slave, built_fmu, input_table
+from modal import ArmParameters
+
+P = ArmParameters.preset("paper")
+NAN, INF = float("nan"), float("inf")
+OUTPUTS = ["tip_deflection", "theta1_elastic", "strain_link2", "f1", "tip_x"]
+
+
+@pytest.fixture(scope="module")
+def fmu_file():
+    return built_fmu()
+
+
+@pytest.fixture(scope="module")
+def unzipped(fmu_file, tmp_path_factory):
+    return extract(str(fmu_file), str(tmp_path_factory.mktemp("fmu")))
+
+
+def _assert_discarded(s, name, value_text):
+    with pytest.raises(FMICallException) as exc:
+        s.step(1e-3)
+    assert exc.value.status == fmi2Discard
+    msgs = [m for m in s.errors() if name in m]
+    assert msgs, s.messages
+    assert any(value_text in m for m in msgs), msgs
+    return msgs
+
+
+BAD_INPUTS = [
+    ("theta1", NAN, "nan"), ("theta1", INF, "inf"), ("theta1", 7.0, "7.0"), ("theta1", -7.0, "-7.0"),
+    ("theta2", NAN, "nan"), ("theta2", -0.1, "-0.1"), ("theta2", 3.2, "3.2"),
+    ("theta2", 0.0, "0.0"), ("theta2", math.pi, repr(math.pi)), ("theta2", 5e-4, "0.0005"),  # sin(theta2) -> 0, pinned
+    ("theta3", NAN, "nan"), ("theta3", 3.2, "3.2"), ("theta3", -3.2, "-3.2"), ("theta3", -INF, "-inf"),
+    ("tau1", NAN, "nan"), ("tau1", INF, "inf"), ("tau1", -INF, "-inf"),
+    ("tip_force", NAN, "nan"), ("tip_force", INF, "inf"),
+]
+
+
+@pytest.mark.parametrize("name, value, text", BAD_INPUTS)
+def test_bad_input_discards_the_step_with_a_message_and_recovers(fmu_file, unzipped, name, value, text):
+    with Slave(fmu_file, unzipdir=unzipped) as s:
+        s.set(tau1=0.5)
+        for _ in range(5):
+            s.step(1e-3)
+        before = s.get(*OUTPUTS)
+        good = s.get(name)
+        s.set(**{name: value})
+        msgs = _assert_discarded(s, name, text)
+        s.time -= 1e-3  # the discarded step did not happen
+        if name.startswith("theta") and math.isfinite(value):
+            assert any("[" in m and "rad" in m for m in msgs), msgs  # the accepted range is stated
+        assert s.get(*OUTPUTS) == before  # the state did not advance
+        s.set(**{name: good})
+        s.step(1e-3)  # recovered
+        assert s.get(*OUTPUTS) != before
+
+
+def test_clamped_joint_accepts_a_vertical_link_2(fmu_file, unzipped):
+    with Slave(fmu_file, {"joint": 0, "theta2": 0.0}, unzipdir=unzipped) as s:
+        s.set(tip_force=1.0)
+        s.step(1e-3)
+        assert s.errors() == [] and s.get("tip_deflection") != 0.0
+
+
+BAD_PARAMETERS = [(n, NAN, "nan") for n in
+                  ["K1", *ArmParameters.field_names(), "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3",
+                   "gauge_r3", "gauge_x2_shear", "gauge_r2_shear", "config_grid_step"]]
+BAD_PARAMETERS += [(n, INF, "inf") for n in ["K1", "EI2", "L3", "Jc_sin2"]]
+BAD_PARAMETERS += [
+    ("K1", -1.0, "-1.0"),  # negative stiffness
+    ("L2", 0.0, "0.0"), ("L3", -1.0, "-1.0"), ("rho2", 0.0, "0.0"), ("rho3", -1.0, "-1.0"),
+    ("Mc", -1.0, "-1.0"), ("Mtip", -1.0, "-1.0"), ("Ic", -1.0, "-1.0"), ("Itip", -1.0, "-1.0"),
+    ("J1", -1.0, "-1.0"), ("EI2", -1.0, "-1.0"), ("EI3", 0.0, "0.0"), ("GJ2", -1.0, "-1.0"),
+    ("b2", -1.0, "-1.0"), ("Jc0", -1.0, "-1.0"), ("Jc_sin2", -1.0, "-1.0"),
+    ("damping_ratio", -0.1, "-0.1"), ("damping_ratio", 10.5, "10.5"),
+    ("gauge_x2", 0.6, "0.6"), ("gauge_x2", -0.01, "-0.01"), ("gauge_r2", -1.0, "-1.0"),
+    ("gauge_x3", 0.6, "0.6"), ("gauge_r3", -1.0, "-1.0"), ("gauge_x2_shear", 0.53, "0.53"),
+    ("gauge_r2_shear", -1.0, "-1.0"), ("config_grid_step", 0.0, "0.0"), ("config_grid_step", 0.5, "0.5"),
+    ("joint", 2, "2"), ("joint", -1, "-1"), ("n_modes", 2, "2"), ("n_modes", 31, "31"),
+]
+
+
+@pytest.mark.parametrize("name, value, text", BAD_PARAMETERS)
+def test_bad_parameter_is_reported_at_initialisation_and_every_step_discards(fmu_file, unzipped, name, value, text):
+    with Slave(fmu_file, {name: value}, unzipdir=unzipped) as s:
+        init_msgs = [m for m in s.errors() if name in m and text in m]
+        assert init_msgs, s.messages
+        for _ in range(2):
+            _assert_discarded(s, name, text)
+
+
+@pytest.mark.parametrize("sv", [{"root_twist": True, "joint": 0}, {"root_twist": True, "torsion": False}])
+def test_inconsistent_switches_are_reported(fmu_file, unzipped, sv):
+    with Slave(fmu_file, sv, unzipdir=unzipped) as s:
+        assert any("root_twist" in m for m in s.errors())
+        _assert_discarded(s, "root_twist", "true")
+
+
+def test_valid_switch_combinations_run(fmu_file, unzipped):
+    for sv in ({"root_twist": True, "theta2": 1.2}, {"torsion": False}, {"static_correction": False},
+               {"joint": 0, "torsion": False}, {"K1": 0.0}):
+        with Slave(fmu_file, sv, unzipdir=unzipped) as s:
+            s.set(tau1=1.0, tip_force=0.1)
+            for _ in range(10):
+                s.step(1e-3)
+            assert all(math.isfinite(x) for x in s.get(*OUTPUTS)), sv
+            assert [m for m in s.errors()] == [], (sv, s.messages)
+
+
+def test_a_pinned_joint_started_with_sin_theta2_zero_runs_once_theta2_is_valid(fmu_file, unzipped):
+    with Slave(fmu_file, {"theta2": 0.0}, unzipdir=unzipped) as s:
+        assert any("theta2" in m and "sin(theta2)" in m for m in s.errors())
+        _assert_discarded(s, "theta2", "0.0")
+        s.time -= 1e-3
+        s.set(theta2=math.pi / 2)
+        s.step(1e-3)
+        assert s.get("f1") > 0
+
+
+def test_setting_a_fixed_parameter_after_initialisation_is_rejected_once(fmu_file, unzipped):
+    with Slave(fmu_file, unzipdir=unzipped) as s:
+        s.set(K1=5.0)
+        assert s.get("K1") == 100.0
+        assert any("K1" in m and "fixed" in m for m in s.errors())
+        _assert_discarded(s, "K1", "5.0")
+        s.time -= 1e-3
+        s.step(1e-3)  # the rejection is reported once
+
+
+def test_setting_an_output_is_rejected(fmu_file, unzipped):
+    with Slave(fmu_file, unzipdir=unzipped) as s:
+        s.set(f1=3.0)
+        assert s.get("f1") != 3.0
+        _assert_discarded(s, "f1", "3.0")
+
+
+@pytest.mark.parametrize("dt, text", [(0.0, "0.0"), (-1e-3, "-0.001"), (NAN, "nan"), (INF, "inf")])
+def test_bad_step_size_is_discarded(fmu_file, unzipped, dt, text):
+    with Slave(fmu_file, unzipdir=unzipped) as s:
+        with pytest.raises(FMICallException) as exc:
+            s.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=dt)
+        assert exc.value.status == fmi2Discard
+        assert any("step size" in m and text in m for m in s.errors()), s.messages
+        s.step(1e-3)
+
+
+def test_wrong_value_references_are_logged_not_fatal(fmu_file, unzipped):
+    with Slave(fmu_file, unzipdir=unzipped) as s:
+        assert math.isnan(s.fmu.getReal([s.vr("joint")])[0])
+        s.fmu.setReal([9999], [1.0])
+        assert any("9999" in m for m in s.errors())
+        s.step(1e-3)
+
+
+def test_simulate_fmu_stops_at_the_discarded_step_and_the_host_carries_on(fmu_file):
+    logs = []
+    r = simulate_fmu(str(fmu_file), stop_time=0.1, start_values={"EI2": -1.0}, debug_logging=True,
+                     logger=lambda env, inst, status, cat, msg: logs.append((status, msg.decode())))
+    assert r["time"][-1] == 0.0 and np.isnan(r["f1"]).all()  # fmpy ends the run at a discard; no model, no values
+    assert any(st == 3 and "EI2" in m and "-1.0" in m and "> 0" in m for st, m in logs)
+    assert any(st == fmi2Discard for st, _ in logs)
+    r = simulate_fmu(str(fmu_file), stop_time=0.01)  # the host carries on
+    assert np.isfinite(r["f1"]).all()
+
+
+def test_libcosim_reports_a_failed_step_instead_of_crashing(fmu_file):
+    table = input_table([0.0, 0.005, 0.005, 1.0], tau1=[0.0, 0.0, NAN, NAN])
+    with pytest.raises(RuntimeError, match="libcosim step"):
+        RUNNERS["libcosim"](fmu_file, start_values={}, dt=1e-3, n_steps=10, outputs=["f1"], table=table)
+    _, Y = RUNNERS["libcosim"](fmu_file, start_values={}, dt=1e-3, n_steps=3, outputs=["f1"])
+    assert np.isfinite(Y[1:]).all()
