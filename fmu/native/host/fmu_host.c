@@ -1,0 +1,248 @@
+/* A plain C FMI 2.0 co-simulation host (no Python): loads an FMU binary, runs a scripted simulation, times steps. */
+#define _POSIX_C_SOURCE 200809L
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+
+/*
+ * Usage: fmu_host LIBRARY GUID RESOURCE_URI SCRIPT OUTPUT
+ *
+ * SCRIPT is a text file of commands, one per line:
+ *   P r|i|b VR VALUE      start value of a variable, set in initialization mode
+ *   I N VR...             value references of the N inputs set before each step
+ *   O M VR...             value references of the M outputs written after initialization and each step
+ *   INIT                  fmi2SetupExperiment(0) / EnterInitializationMode / start values / ExitInitializationMode
+ *   S N DT                N steps of DT seconds; the next N lines hold the N input values of each step
+ *   SAVE                  fmi2GetFMUstate + serialize (kept in memory)
+ *   LOAD                  deserialize the saved bytes + fmi2SetFMUstate; time returns to the saved time
+ *   BENCH N DT MODE       N steps with the current inputs held, timed; MODE 0: fmi2DoStep only,
+ *                         1: set inputs + fmi2DoStep + get outputs; writes "bench NS_PER_STEP" to OUTPUT
+ *   RESET                 fmi2Reset
+ * OUTPUT receives one line "t y1 .. yM" after INIT and after each step, "status K" for a step that did not
+ * return fmi2OK, and, last, "libpython yes|no" (whether the process has a libpython mapped).
+ */
+
+typedef struct {
+    fmi2InstantiateTYPE *instantiate;
+    fmi2FreeInstanceTYPE *freeInstance;
+    fmi2SetupExperimentTYPE *setupExperiment;
+    fmi2EnterInitializationModeTYPE *enterInit;
+    fmi2ExitInitializationModeTYPE *exitInit;
+    fmi2TerminateTYPE *terminate;
+    fmi2ResetTYPE *reset;
+    fmi2SetRealTYPE *setReal;
+    fmi2SetIntegerTYPE *setInteger;
+    fmi2SetBooleanTYPE *setBoolean;
+    fmi2GetRealTYPE *getReal;
+    fmi2DoStepTYPE *doStep;
+    fmi2GetFMUstateTYPE *getState;
+    fmi2SetFMUstateTYPE *setState;
+    fmi2FreeFMUstateTYPE *freeState;
+    fmi2SerializedFMUstateSizeTYPE *stateSize;
+    fmi2SerializeFMUstateTYPE *serialize;
+    fmi2DeSerializeFMUstateTYPE *deserialize;
+} api_t;
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
+{
+    va_list ap;
+    (void)env;
+    fprintf(stderr, "[%s] %d %s: ", name ? name : "", (int)status, category ? category : "");
+    va_start(ap, message);
+    vfprintf(stderr, message, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+static void *sym(void *lib, const char *name)
+{
+    void *p = dlsym(lib, name);
+    if (!p) {
+        fprintf(stderr, "missing symbol %s\n", name);
+        exit(3);
+    }
+    return p;
+}
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e9 + ts.tv_nsec;
+}
+
+static int has_libpython(void)
+{
+    FILE *f = fopen("/proc/self/maps", "r");
+    char line[4096];
+    int found = 0;
+    if (!f) return 0;
+    while (fgets(line, sizeof(line), f))
+        if (strstr(line, "libpython")) found = 1;
+    fclose(f);
+    return found;
+}
+
+#define MAXV 256
+#define MAXP 256
+
+int main(int argc, char **argv)
+{
+    void *lib;
+    api_t a;
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c;
+    FILE *in, *out;
+    char cmd[64];
+    unsigned ivr[MAXV], ovr[MAXV];
+    int ni = 0, no = 0, np = 0, k;
+    struct {
+        char kind;
+        unsigned vr;
+        double value;
+    } start[MAXP];
+    double t = 0.0, tsaved = 0.0, u[MAXV], y[MAXV];
+    fmi2Byte *saved = NULL;
+    size_t nsaved = 0;
+    if (argc != 6) {
+        fprintf(stderr, "usage: %s LIBRARY GUID RESOURCE_URI SCRIPT OUTPUT\n", argv[0]);
+        return 2;
+    }
+    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "dlopen failed: %s\n", dlerror());
+        return 3;
+    }
+    a.instantiate = (fmi2InstantiateTYPE *)sym(lib, "fmi2Instantiate");
+    a.freeInstance = (fmi2FreeInstanceTYPE *)sym(lib, "fmi2FreeInstance");
+    a.setupExperiment = (fmi2SetupExperimentTYPE *)sym(lib, "fmi2SetupExperiment");
+    a.enterInit = (fmi2EnterInitializationModeTYPE *)sym(lib, "fmi2EnterInitializationMode");
+    a.exitInit = (fmi2ExitInitializationModeTYPE *)sym(lib, "fmi2ExitInitializationMode");
+    a.terminate = (fmi2TerminateTYPE *)sym(lib, "fmi2Terminate");
+    a.reset = (fmi2ResetTYPE *)sym(lib, "fmi2Reset");
+    a.setReal = (fmi2SetRealTYPE *)sym(lib, "fmi2SetReal");
+    a.setInteger = (fmi2SetIntegerTYPE *)sym(lib, "fmi2SetInteger");
+    a.setBoolean = (fmi2SetBooleanTYPE *)sym(lib, "fmi2SetBoolean");
+    a.getReal = (fmi2GetRealTYPE *)sym(lib, "fmi2GetReal");
+    a.doStep = (fmi2DoStepTYPE *)sym(lib, "fmi2DoStep");
+    a.getState = (fmi2GetFMUstateTYPE *)sym(lib, "fmi2GetFMUstate");
+    a.setState = (fmi2SetFMUstateTYPE *)sym(lib, "fmi2SetFMUstate");
+    a.freeState = (fmi2FreeFMUstateTYPE *)sym(lib, "fmi2FreeFMUstate");
+    a.stateSize = (fmi2SerializedFMUstateSizeTYPE *)sym(lib, "fmi2SerializedFMUstateSize");
+    a.serialize = (fmi2SerializeFMUstateTYPE *)sym(lib, "fmi2SerializeFMUstate");
+    a.deserialize = (fmi2DeSerializeFMUstateTYPE *)sym(lib, "fmi2DeSerializeFMUstate");
+    c = a.instantiate("host", fmi2CoSimulation, argv[2], argv[3], &cb, fmi2False, fmi2False);
+    if (!c) {
+        fprintf(stderr, "fmi2Instantiate failed\n");
+        return 4;
+    }
+    in = fopen(argv[4], "r");
+    out = fopen(argv[5], "w");
+    if (!in || !out) {
+        fprintf(stderr, "cannot open the script or the output file\n");
+        return 2;
+    }
+    while (fscanf(in, "%63s", cmd) == 1) {
+        if (strcmp(cmd, "P") == 0) {
+            char kind[4];
+            if (np >= MAXP || fscanf(in, "%3s %u %lf", kind, &start[np].vr, &start[np].value) != 3) return 5;
+            start[np++].kind = kind[0];
+        } else if (strcmp(cmd, "I") == 0 || strcmp(cmd, "O") == 0) {
+            int n;
+            unsigned *v = cmd[0] == 'I' ? ivr : ovr;
+            if (fscanf(in, "%d", &n) != 1 || n > MAXV) return 5;
+            for (k = 0; k < n; k++)
+                if (fscanf(in, "%u", &v[k]) != 1) return 5;
+            if (cmd[0] == 'I') ni = n;
+            else no = n;
+        } else if (strcmp(cmd, "INIT") == 0) {
+            int rc = 0;
+            t = 0.0;
+            rc |= a.setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+            rc |= a.enterInit(c);
+            for (k = 0; k < np; k++) {
+                fmi2Real r = start[k].value;
+                fmi2Integer i = (fmi2Integer)start[k].value;
+                fmi2Boolean b = start[k].value != 0.0;
+                if (start[k].kind == 'r') rc |= a.setReal(c, &start[k].vr, 1, &r);
+                else if (start[k].kind == 'i') rc |= a.setInteger(c, &start[k].vr, 1, &i);
+                else rc |= a.setBoolean(c, &start[k].vr, 1, &b);
+            }
+            rc |= a.exitInit(c);
+            if (rc) fprintf(out, "status init %d\n", rc);
+            a.getReal(c, ovr, no, y);
+            fprintf(out, "%.17g", t);
+            for (k = 0; k < no; k++) fprintf(out, " %.17g", y[k]);
+            fputc('\n', out);
+        } else if (strcmp(cmd, "S") == 0) {
+            int n, s;
+            double dt;
+            if (fscanf(in, "%d %lf", &n, &dt) != 2) return 5;
+            for (s = 0; s < n; s++) {
+                fmi2Status st;
+                for (k = 0; k < ni; k++)
+                    if (fscanf(in, "%lf", &u[k]) != 1) return 5;
+                if (ni) a.setReal(c, ivr, ni, u);
+                st = a.doStep(c, t, dt, fmi2True);
+                if (st != fmi2OK) fprintf(out, "status %d\n", (int)st);
+                else t += dt;
+                a.getReal(c, ovr, no, y);
+                fprintf(out, "%.17g", t);
+                for (k = 0; k < no; k++) fprintf(out, " %.17g", y[k]);
+                fputc('\n', out);
+            }
+        } else if (strcmp(cmd, "SAVE") == 0) {
+            fmi2FMUstate st = NULL;
+            if (a.getState(c, &st) != fmi2OK || a.stateSize(c, st, &nsaved) != fmi2OK) return 6;
+            free(saved);
+            saved = (fmi2Byte *)malloc(nsaved);
+            if (!saved || a.serialize(c, st, saved, nsaved) != fmi2OK) return 6;
+            a.freeState(c, &st);
+            tsaved = t;
+        } else if (strcmp(cmd, "LOAD") == 0) {
+            fmi2FMUstate st = NULL;
+            if (!saved || a.deserialize(c, saved, nsaved, &st) != fmi2OK || a.setState(c, st) != fmi2OK) return 6;
+            a.freeState(c, &st);
+            t = tsaved;
+        } else if (strcmp(cmd, "RESET") == 0) {
+            if (a.reset(c) != fmi2OK) return 7;
+        } else if (strcmp(cmd, "BENCH") == 0) {
+            int n, mode, s;
+            double dt, t0, t1;
+            if (fscanf(in, "%d %lf %d", &n, &dt, &mode) != 3) return 5;
+            t0 = now_ns();
+            if (mode == 0) {
+                for (s = 0; s < n; s++) {
+                    a.doStep(c, t, dt, fmi2True);
+                    t += dt;
+                }
+            } else {
+                for (s = 0; s < n; s++) {
+                    a.setReal(c, ivr, ni, u);
+                    a.doStep(c, t, dt, fmi2True);
+                    a.getReal(c, ovr, no, y);
+                    t += dt;
+                }
+            }
+            t1 = now_ns();
+            fprintf(out, "bench %.6g\n", (t1 - t0) / n);
+        } else {
+            fprintf(stderr, "unknown command %s\n", cmd);
+            return 5;
+        }
+    }
+    fprintf(out, "libpython %s\n", has_libpython() ? "yes" : "no");
+    a.terminate(c);
+    a.freeInstance(c);
+    free(saved);
+    fclose(out);
+    fclose(in);
+    dlclose(lib);
+    return 0;
+}

@@ -1,0 +1,328 @@
+"""Helpers for tests and benchmarks of the native FMU: one build per process, ctypes access to the
+solver inside its binary, and the plain C host program (compiled on demand) that runs it without Python."""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import math
+import shutil
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .build import MODEL_NAME, build_native_fmu
+
+__all__ = ["native_fmu", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "c_host",
+           "run_c_host", "host_script", "config_struct", "gauges_vector", "HOST_SOURCE"]
+
+#: Source of the plain C host program.
+HOST_SOURCE = Path(__file__).resolve().parent / "host" / "fmu_host.c"
+
+_CACHE: dict[str, object] = {}
+
+
+def _tmp() -> Path:
+    d = _CACHE.get("tmp")
+    if d is None:
+        d = Path(tempfile.mkdtemp(prefix="flexarm_native_test_"))
+        atexit.register(shutil.rmtree, str(d), True)
+        _CACHE["tmp"] = d
+    return d
+
+
+def native_fmu() -> Path:
+    """Path of a ``FlexArmHorizontalNative.fmu`` built once per process (removed at exit)."""
+    path = _CACHE.get("fmu")
+    if path is None:
+        path = _CACHE["fmu"] = build_native_fmu(_tmp() / "fmu")
+    return path
+
+
+def native_unzipdir() -> Path:
+    """The built FMU, extracted once per process (for ctypes and the C host)."""
+    d = _CACHE.get("unzip")
+    if d is None:
+        d = _tmp() / "unzipped"
+        with zipfile.ZipFile(native_fmu()) as zf:
+            zf.extractall(d)
+        _CACHE["unzip"] = d
+    return d
+
+
+def native_library() -> Path:
+    """The FMU's shared library (linux64)."""
+    import fmpy
+
+    suffix = {"linux": ".so", "darwin": ".dylib", "windows": ".dll"}[fmpy.system]
+    return native_unzipdir() / "binaries" / fmpy.platform / f"{MODEL_NAME}{suffix}"
+
+
+class _Config(ctypes.Structure):
+    _fields_ = [("params", ctypes.c_double * 15), ("theta2", ctypes.c_double), ("theta3", ctypes.c_double),
+                ("K1", ctypes.c_double), ("pinned", ctypes.c_int), ("root_twist", ctypes.c_int),
+                ("torsion", ctypes.c_int), ("n_modes", ctypes.c_int)]
+
+
+def config_struct(params, theta2: float, theta3: float, joint, n_modes: int = 4, torsion: bool = True) -> _Config:
+    """The C API's configuration struct from ``modal`` objects."""
+    from modal import ArmParameters, PinnedSpring
+
+    c = _Config()
+    c.params[:] = [float(getattr(params, f)) for f in ArmParameters.field_names()]
+    c.theta2, c.theta3 = float(theta2), float(theta3)
+    c.pinned = int(isinstance(joint, PinnedSpring))
+    c.K1 = float(joint.K1) if c.pinned else 0.0
+    c.root_twist = int(bool(getattr(joint, "root_twist", False)))
+    c.torsion = int(bool(torsion))
+    c.n_modes = int(n_modes)
+    return c
+
+
+def gauges_vector(g=None) -> np.ndarray:
+    """``modal.response.Gauges`` as the C API's array ``[x2, r2, x3, r3, x2_shear, r2_shear]``."""
+    from modal.response import Gauges
+
+    g = Gauges() if g is None else g
+    return np.array([g.x2, g.r2, g.x3, g.r3, g.x2_shear, g.r2_shear], dtype=float)
+
+
+def _ptr(a: np.ndarray):
+    return a.ctypes.data_as(ctypes.c_void_p)
+
+
+class NativeError(ValueError):
+    """A configuration the C solver rejected; the message is the C side's."""
+
+
+class NativeSolver:
+    """ctypes access to the flat C API (``flexarm_api.h``) exported by a native FMU binary."""
+
+    def __init__(self, library: str | Path | None = None):
+        self.lib = lib = ctypes.CDLL(str(native_library() if library is None else library))
+        vp, d, i = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
+        lib.flexarm_api_version.restype = i
+        for name, args in (("flexarm_count", [vp, i, vp, vp, vp]), ("flexarm_det_h", [vp, i, vp, vp, vp]),
+                           ("flexarm_solve", [vp, vp, i, vp, vp, vp, vp, vp, vp]),
+                           ("flexarm_fields", [vp, i, i, i, vp, vp, vp]), ("flexarm_products", [vp, vp, vp, vp]),
+                           ("flexarm_cross_product", [vp, vp, vp, vp]),
+                           ("flexarm_static_outputs", [vp, vp, d, d, vp, vp]),
+                           ("flexarm_engine_move", [vp, d, d, vp])):
+            f = getattr(lib, name)
+            f.argtypes, f.restype = args, i
+        lib.flexarm_step_coefficients.argtypes = [i, vp, d, d, vp]
+        lib.flexarm_step_coefficients.restype = None
+        lib.flexarm_gauss_legendre.argtypes = [i, vp, vp]
+        lib.flexarm_gauss_legendre.restype = None
+        lib.flexarm_engine_create.argtypes = [vp, vp, i, d, d, vp]
+        lib.flexarm_engine_create.restype = vp
+        lib.flexarm_engine_step.argtypes = [vp, d, d, d, vp]
+        lib.flexarm_engine_step.restype = None
+        lib.flexarm_engine_info.argtypes = [vp] * 7
+        lib.flexarm_engine_info.restype = None
+        lib.flexarm_engine_destroy.argtypes = [vp]
+        lib.flexarm_engine_destroy.restype = None
+
+    @staticmethod
+    def _check(rc: int, err) -> None:
+        if rc != 0:
+            raise NativeError(err.value.decode())
+
+    def count(self, cfg: _Config, omega) -> np.ndarray:
+        """Wittrick-Williams counts J(omega)."""
+        w = np.ascontiguousarray(omega, dtype=float)
+        J = np.zeros(w.size, dtype=np.intc)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_count(ctypes.byref(cfg), w.size, _ptr(w), _ptr(J), err), err)
+        return J.astype(int)
+
+    def det_h(self, cfg: _Config, omega) -> np.ndarray:
+        """Row-equilibrated det H(omega), basis chosen by lambda L."""
+        w = np.ascontiguousarray(omega, dtype=float)
+        out = np.zeros(w.size)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_det_h(ctypes.byref(cfg), w.size, _ptr(w), _ptr(out), err), err)
+        return out
+
+    def solve(self, cfg: _Config, gauges=None, static_correction: bool = True) -> dict:
+        """``omega``, ``B`` (n, 2), ``C`` (6, n), ``D`` (6, 2), ``eta`` (n,): the modal model of one configuration."""
+        n = cfg.n_modes
+        out = {"omega": np.zeros(n), "B": np.zeros((n, 2)), "C": np.zeros((6, n)), "D": np.zeros((6, 2)),
+               "eta": np.zeros(n)}
+        g = gauges_vector(gauges)
+        err = ctypes.create_string_buffer(512)
+        rc = self.lib.flexarm_solve(ctypes.byref(cfg), _ptr(g), int(static_correction), _ptr(out["omega"]),
+                                    _ptr(out["B"]), _ptr(out["C"]), _ptr(out["D"]), _ptr(out["eta"]), err)
+        self._check(rc, err)
+        return out
+
+    def fields(self, cfg: _Config, which: int, x, derivative: int = 0) -> np.ndarray:
+        """Mode shapes at points: which 0 = y2 (phi), 1 = y3 (psi), 2 = T2 (eta); shape (n, len(x))."""
+        x = np.ascontiguousarray(x, dtype=float)
+        out = np.zeros((cfg.n_modes, x.size))
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_fields(ctypes.byref(cfg), which, derivative, x.size, _ptr(x), _ptr(out), err),
+                    err)
+        return out
+
+    def products(self, cfg: _Config) -> tuple[np.ndarray, np.ndarray]:
+        """The C side's own modal mass (Eq. (37)) and stiffness matrices."""
+        n = cfg.n_modes
+        M, K = np.zeros((n, n)), np.zeros((n, n))
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_products(ctypes.byref(cfg), _ptr(M), _ptr(K), err), err)
+        return M, K
+
+    def cross_product(self, old: _Config, new: _Config) -> np.ndarray:
+        """``<new_i, old_j>`` with the new configuration's weights (the state-transfer projection)."""
+        P = np.zeros((new.n_modes, old.n_modes))
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_cross_product(ctypes.byref(old), ctypes.byref(new), _ptr(P), err), err)
+        return P
+
+    def static_outputs(self, cfg: _Config, tau1: float, tip_force: float, gauges=None) -> np.ndarray:
+        """The six outputs of the exact static deflection (solved at omega = 0)."""
+        y = np.zeros(6)
+        g = gauges_vector(gauges)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_static_outputs(ctypes.byref(cfg), _ptr(g), tau1, tip_force, _ptr(y), err), err)
+        return y
+
+    def step_coefficients(self, omega, zeta: float, dt: float) -> tuple[np.ndarray, ...]:
+        """``(p00, p01, p10, p11, g0, g1)`` as ``fmu.engine.step_coefficients``."""
+        w = np.ascontiguousarray(omega, dtype=float)
+        out = np.zeros(6 * w.size)
+        self.lib.flexarm_step_coefficients(w.size, _ptr(w), zeta, dt, _ptr(out))
+        return tuple(out.reshape(6, w.size))
+
+    def gauss_legendre(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Gauss-Legendre nodes and weights on [-1, 1]."""
+        t, w = np.zeros(n), np.zeros(n)
+        self.lib.flexarm_gauss_legendre(n, _ptr(t), _ptr(w))
+        return t, w
+
+    def engine(self, cfg: _Config, *, gauges=None, static_correction: bool = True, damping_ratio: float = 0.0,
+               grid_step: float = math.radians(1.0)) -> "NativeEngine":
+        """The C port of ``fmu.engine.ModalEngine`` at ``cfg``'s configuration."""
+        return NativeEngine(self, cfg, gauges_vector(gauges), static_correction, damping_ratio, grid_step)
+
+
+class NativeEngine:
+    """One C engine (see :meth:`NativeSolver.engine`); freed with :meth:`close` or on garbage collection."""
+
+    def __init__(self, solver: NativeSolver, cfg: _Config, gauges: np.ndarray, static_correction: bool,
+                 damping_ratio: float, grid_step: float):
+        self._lib = solver.lib
+        self.n = cfg.n_modes
+        err = ctypes.create_string_buffer(512)
+        self._h = self._lib.flexarm_engine_create(ctypes.byref(cfg), _ptr(gauges), int(static_correction),
+                                                  damping_ratio, grid_step, err)
+        if not self._h:
+            raise NativeError(err.value.decode())
+        self._y = np.zeros(6)
+
+    def set_configuration(self, theta2: float, theta3: float) -> None:
+        err = ctypes.create_string_buffer(512)
+        NativeSolver._check(self._lib.flexarm_engine_move(self._h, theta2, theta3, err), err)
+
+    def advance(self, dt: float, tau1: float, tip_force: float) -> np.ndarray:
+        self._lib.flexarm_engine_step(self._h, dt, tau1, tip_force, _ptr(self._y))
+        return self._y.copy()
+
+    def info(self) -> dict:
+        """``x`` (2n), ``omega`` (n), ``cell``, ``energy``, ``solves``, ``messages`` (queued warnings)."""
+        x, w = np.zeros(2 * self.n), np.zeros(self.n)
+        cell = np.zeros(2, dtype=np.intc)
+        e = ctypes.c_double()
+        s, m = ctypes.c_int(), ctypes.c_int()
+        self._lib.flexarm_engine_info(self._h, _ptr(x), _ptr(w), _ptr(cell), ctypes.byref(e), ctypes.byref(s),
+                                      ctypes.byref(m))
+        return {"x": x, "omega": w, "cell": (int(cell[0]), int(cell[1])), "energy": e.value, "solves": s.value,
+                "messages": m.value}
+
+    def close(self) -> None:
+        if self._h:
+            self._lib.flexarm_engine_destroy(self._h)
+            self._h = None
+
+    def __del__(self):
+        self.close()
+
+
+def c_host() -> Path:
+    """The plain C host program, compiled once per process with gcc (no Python, links only libdl)."""
+    exe = _CACHE.get("host")
+    if exe is None:
+        exe = _tmp() / "fmu_host"
+        inc = native_unzipdir() / "sources"
+        cmd = ["gcc", "-O2", "-std=c99", "-Wall", "-I", str(inc), str(HOST_SOURCE), "-o", str(exe), "-ldl"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        if proc.returncode != 0:
+            raise RuntimeError(f"compiling the C host failed:\n{proc.stderr}")
+        _CACHE["host"] = exe
+    return exe
+
+
+def _guid(unzipdir: Path) -> str:
+    from fmpy import read_model_description
+
+    return read_model_description(str(unzipdir)).guid
+
+
+def run_c_host(commands: list[str], *, library: str | Path | None = None, guid: str | None = None,
+               timeout: float = 120.0) -> dict:
+    """Run the C host on a command script (see ``host/fmu_host.c``).
+
+    Returns
+    -------
+    dict
+        ``rows`` (numpy array: t and outputs after INIT and each step), ``status`` (lines of
+        non-OK steps), ``bench`` (ns per step of each BENCH), ``libpython`` (bool), ``stderr``
+        (the FMU's log), ``returncode``.
+    """
+    tmp = Path(tempfile.mkdtemp(dir=_tmp()))
+    script, out = tmp / "script.txt", tmp / "out.txt"
+    script.write_text("\n".join(commands) + "\n", encoding="utf-8")
+    lib = native_library() if library is None else Path(library)
+    guid = _guid(native_unzipdir()) if guid is None else guid
+    uri = (native_unzipdir() / "resources").as_uri()
+    proc = subprocess.run([str(c_host()), str(lib), guid, uri, str(script), str(out)], capture_output=True,
+                          text=True, timeout=timeout, env={"PATH": "/usr/bin:/bin"})
+    rows, status, bench, libpython = [], [], [], None
+    if out.is_file():
+        for line in out.read_text(encoding="utf-8").splitlines():
+            parts = line.split()
+            if parts[0] == "status":
+                status.append(line)
+            elif parts[0] == "bench":
+                bench.append(float(parts[1]))
+            elif parts[0] == "libpython":
+                libpython = parts[1] == "yes"
+            else:
+                rows.append([float(p) for p in parts])
+    shutil.rmtree(tmp, ignore_errors=True)
+    return {"rows": np.array(rows), "status": status, "bench": bench, "libpython": libpython,
+            "stderr": proc.stderr, "returncode": proc.returncode}
+
+
+def host_script(variables: dict, *, start_values: dict, inputs: list[str], outputs: list[str],
+                steps: np.ndarray | None = None, dt: float = 1e-3) -> list[str]:
+    """Commands for :func:`run_c_host`: start values, INIT, then one S block with the rows of ``steps``.
+
+    ``variables`` is ``{name: fmpy ModelVariable}``; ``steps`` has one row of input values per step.
+    """
+    kinds = {"Real": "r", "Integer": "i", "Boolean": "b"}
+    cmds = []
+    for name, value in start_values.items():
+        var = variables[name]
+        cmds.append(f"P {kinds[var.type]} {var.valueReference} {float(value)!r}")
+    cmds.append(f"I {len(inputs)} " + " ".join(str(variables[n].valueReference) for n in inputs))
+    cmds.append(f"O {len(outputs)} " + " ".join(str(variables[n].valueReference) for n in outputs))
+    cmds.append("INIT")
+    if steps is not None and len(steps):
+        cmds.append(f"S {len(steps)} {dt!r}")
+        cmds += [" ".join(repr(float(v)) for v in row) for row in np.atleast_2d(steps)]
+    return cmds
