@@ -1,0 +1,273 @@
+"""The ``flexarm fe-check`` subcommand: FE-vs-analytic tables and figures (wired into ``flexarm.cli``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
+
+from .compare import BOUNDS, Case, CaseResult, analytic_joint, compare_case, standard_cases
+from .modes import solve_fe_modes
+from .transient import DEFAULT_STEP, PulseResponse, compare_pulse, simulate_fe_pulse, standard_pulses
+
+__all__ = ["add_arguments", "run", "format_table", "TIME_BOUND"]
+
+#: Issue 3's bound on the time responses: max |FE - analytic| over 2 s / peak tip deflection.
+TIME_BOUND = 0.01
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``fe-check`` options to ``parser``.
+
+    Examples
+    --------
+    >>> p = argparse.ArgumentParser()
+    >>> add_arguments(p)
+    >>> a = p.parse_args(["--quick", "--out", "x"])
+    >>> a.quick, a.out, a.theta2, a.step
+    (True, 'x', 90.0, 0.0005)
+    """
+    parser.add_argument("--quick", action="store_true",
+                        help="a representative subset of the configurations, no step-size study (~30 s)")
+    parser.add_argument("--out", default="out", help="output directory (default: out); files go to OUT/fe_check/")
+    parser.add_argument("--presets", nargs="+", choices=ArmParameters.preset_names(), default=None,
+                        help="parameter presets to compare (default: all; --quick: the first)")
+    parser.add_argument("--theta2", type=float, default=90.0,
+                        help="shoulder angle of the frequency-vs-theta3 figure [deg] (default 90)")
+    parser.add_argument("--theta3-step", type=float, default=None,
+                        help="theta3 spacing of the FE points in that figure [deg] (default 5; --quick 15)")
+    parser.add_argument("--step", type=float, default=DEFAULT_STEP,
+                        help=f"FE time step of the pulse responses [s] (default {DEFAULT_STEP:g})")
+    parser.add_argument("--elements", type=int, default=32,
+                        help="elements per link of the figures and time responses (default 32)")
+    parser.add_argument("--no-time", action="store_true", help="skip the time-domain comparison")
+
+
+def _fmt(x: float) -> str:
+    return f"{x:9.2e}"
+
+
+def format_table(results: list[CaseResult]) -> str:
+    """The frequency/MAC/orthogonality comparison as a fixed-width text table.
+
+    Columns: analytic f1..f4 [Hz]; f_FE/f - 1 at 32 elements per link for each mode; the
+    largest |error| at 16 and 64; the largest |error| after Richardson extrapolation (32, 64);
+    the smallest observed order; the smallest MAC diagonal and largest off-diagonal; the
+    largest normalized orthogonality off-diagonal; and the failed criteria.
+    """
+    n = results[0].f_analytic.size if results else 0
+    head = (f"{'case':44s} {'f_analytic [Hz]':>{8 * n}s}  {'f_FE/f-1 at 32 el, per mode':>{10 * n}s}  "
+            f"{'max|e|16':>9s} {'max|e|64':>9s} {'Richardson':>10s} {'order':>5s} {'MACdiag':>9s} "
+            f"{'MACoff':>8s} {'orth_off':>8s}  failed")
+    lines = [head, "-" * len(head)]
+    for r in results:
+        checks = r.checks()
+        failed = ",".join(k for k, v in checks.items() if not v) or "-"
+        if "freq32" in checks and not checks["freq32"]:
+            modes = [str(i + 1) for i, e in enumerate(r.error_at(32)) if abs(e) > BOUNDS["freq32"]]
+            failed = failed.replace("freq32", f"freq32(mode {'+'.join(modes)})")
+        e16 = np.abs(r.errors[0]).max()
+        e64 = np.abs(r.errors[-1]).max()
+        lines.append(
+            f"{r.case.label:44s} {''.join(f'{f:8.4f}' for f in r.f_analytic)}  "
+            f"{''.join(f'{e:10.2e}' for e in r.error_at(32))}  {_fmt(e16)} {_fmt(e64)} "
+            f"{np.abs(r.richardson_errors).max():10.2e} {np.nanmin(r.order):5.2f} {np.diag(r.mac).min():9.6f} "
+            f"{r.mac_off_diagonal:8.1e} {r.orthogonality_off_diagonal:8.1e}  {failed}")
+    return "\n".join(lines)
+
+
+def _sweep(theta2: float, theta3_grid: np.ndarray, theta3_fine: np.ndarray, joint, elements: int,
+           preset: str) -> dict[str, np.ndarray]:
+    p = ArmParameters.preset(preset)
+    aj = analytic_joint(joint, theta2, True)
+    fine = np.array([solve_modes(p, theta2=theta2, theta3=t3, joint=aj, n_modes=4).frequencies_hz for t3 in theta3_fine])
+    an = np.array([solve_modes(p, theta2=theta2, theta3=t3, joint=aj, n_modes=4).frequencies_hz for t3 in theta3_grid])
+    fe = np.array([solve_fe_modes(p, theta2=theta2, theta3=t3, joint=joint, n_modes=4,
+                                  elements_per_link=elements).frequencies_hz for t3 in theta3_grid])
+    return {"theta3_fine": theta3_fine, "f_fine": fine, "theta3": theta3_grid, "f_analytic": an, "f_fe": fe}
+
+
+def _plot_frequencies(sweeps: dict[str, dict], theta2_deg: float, elements: int, path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(sweeps), figsize=(6.0 * len(sweeps), 7.5), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 2]}, squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for col, (title, s) in enumerate(sweeps.items()):
+        ax, ax_e = axes[0, col], axes[1, col]
+        for k in range(4):
+            c = colors[k % len(colors)]
+            ax.plot(np.degrees(s["theta3_fine"]), s["f_fine"][:, k], "-", color=c, lw=1.2,
+                    label=f"f{k + 1} analytic" if col == 0 else None)
+            ax.plot(np.degrees(s["theta3"]), s["f_fe"][:, k], "o", color=c, mfc="none", ms=6,
+                    label=f"f{k + 1} FE ({elements} el/link)" if col == 0 else None)
+            ax_e.plot(np.degrees(s["theta3"]), 1e4 * (s["f_fe"][:, k] / s["f_analytic"][:, k] - 1.0), "o-",
+                      color=c, ms=4, label=f"mode {k + 1}")
+        ax.set_title(f"{title}, theta2 = {theta2_deg:g} deg")
+        ax.set_ylabel("natural frequency [Hz]")
+        ax.grid(True, alpha=0.3)
+        ax_e.axhline(1e4 * BOUNDS["freq32"], color="k", ls="--", lw=0.8)
+        ax_e.axhline(-1e4 * BOUNDS["freq32"], color="k", ls="--", lw=0.8)
+        ax_e.set_xlabel("elbow angle theta3 [deg]")
+        ax_e.set_ylabel("f_FE / f_analytic - 1  [1e-4]")
+        ax_e.grid(True, alpha=0.3)
+        ax_e.legend(fontsize=8, ncol=4)
+    axes[0, 0].legend(fontsize=8, ncol=2)
+    fig.suptitle("Horizontal modes: exudyn FE model vs the analytic (exact) model")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _plot_time(responses: list[PulseResponse], path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(responses), figsize=(6.5 * len(responses), 6.5), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 1.4]}, squeeze=False)
+    for col, r in enumerate(responses):
+        ax, ax_d = axes[0, col], axes[1, col]
+        ax.plot(r.t, 1e3 * r.analytic, "-", lw=1.6, label="analytic modal (modal.response)")
+        ax.plot(r.t, 1e3 * r.fe, "--", lw=1.0, label=f"exudyn FE, h = {r.step:g} s")
+        ax.set_title(r.pulse.label, fontsize=10)
+        ax.set_ylabel("tip deflection y3(L3) [mm]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        ax_d.plot(r.t, 100.0 * (r.fe - r.analytic) / r.peak, "-", lw=0.8, color="C3")
+        ax_d.axhline(100 * TIME_BOUND, color="k", ls="--", lw=0.8)
+        ax_d.axhline(-100 * TIME_BOUND, color="k", ls="--", lw=0.8)
+        ax_d.set_ylabel("(FE - analytic) / peak [%]")
+        ax_d.set_xlabel("time [s]")
+        ax_d.grid(True, alpha=0.3)
+    fig.suptitle("Half-sine pulses, zero damping: exudyn dynamic solver vs analytic modal response")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the comparison, print the tables, write ``OUT/fe_check/`` (text, JSON, two PNGs).
+
+    Returns
+    -------
+    int
+        0 if every case meets every bound of issue 3 (:data:`compare.BOUNDS`,
+        :data:`TIME_BOUND`), 1 otherwise (the failed criteria are listed).
+    """
+    t_start = time.perf_counter()
+    for name, v, lo, hi in (("--theta2", args.theta2, 0.0, 180.0),):
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise ValueError(f"{name} = {v!r} deg is out of range: it must lie in [{lo:g}, {hi:g}] deg")
+    if not (isinstance(args.step, (int, float)) and math.isfinite(args.step) and 0.0 < args.step <= 0.01):
+        raise ValueError(f"--step = {args.step!r} s is out of range: it must lie in (0, 0.01] s")
+    theta3_step = args.theta3_step if args.theta3_step is not None else (15.0 if args.quick else 5.0)
+    if not (math.isfinite(theta3_step) and 0.5 <= theta3_step <= 90.0):
+        raise ValueError(f"--theta3-step = {theta3_step!r} deg is out of range: it must lie in [0.5, 90] deg")
+    out = pathlib.Path(args.out) / "fe_check"
+    out.mkdir(parents=True, exist_ok=True)
+    presets = tuple(args.presets) if args.presets else None
+    if args.quick and presets is None:
+        presets = ArmParameters.preset_names()[:1]
+
+    cases = standard_cases(quick=args.quick, presets=presets) if not args.quick else \
+        tuple(c for name in presets for c in standard_cases(quick=True, presets=(name,)))
+    results = [compare_case(c) for c in cases]
+    table = format_table(results)
+    print("FE (exudyn) vs analytic horizontal modes; meshes 16/32/64 elements per link; MAC and orthogonality at 32")
+    print(table)
+
+    # frequency-vs-theta3 figure
+    theta2 = math.radians(args.theta2)
+    grid = np.radians(np.arange(0.0, 90.0 + 1e-9, theta3_step))
+    fine = np.radians(np.linspace(0.0, 90.0, 91))
+    preset0 = (presets or ArmParameters.preset_names())[0]
+    sweeps = {"clamped": _sweep(theta2, grid, fine, Clamped(), args.elements, preset0),
+              "pinned-spring K1 = 100 N m/rad": _sweep(theta2, grid, fine, PinnedSpring(100.0), args.elements, preset0)}
+    fig_f = out / "fe_vs_analytic_frequencies.png"
+    _plot_frequencies(sweeps, args.theta2, args.elements, fig_f)
+
+    # time domain
+    responses: list[PulseResponse] = []
+    step_study = []
+    if not args.no_time:
+        for pulse in standard_pulses():
+            r = compare_pulse(pulse, step=args.step, elements_per_link=args.elements)
+            responses.append(r)
+            if not args.quick:
+                _, y_half = simulate_fe_pulse(pulse, step=0.5 * args.step, elements_per_link=args.elements)
+                step_study.append(float(np.abs(r.fe - y_half[::2]).max() / r.peak))
+        fig_t = out / "fe_time_responses.png"
+        _plot_time(responses, fig_t)
+        print()
+        print(f"Time responses over 2 s, {args.elements} elements per link, generalized-alpha h = {args.step:g} s, "
+              "zero damping; analytic: modal.response.ModalModel, 20 modes, static correction")
+        for k, r in enumerate(responses):
+            extra = (f"; FE at h vs h/2: {100 * step_study[k]:.3f} % of peak" if step_study else "")
+            print(f"  {r.pulse.label:60s} peak {1e3 * r.peak:7.4f} mm  max|FE-analytic| {100 * r.error:6.3f} % of peak"
+                  f"  ({r.seconds:.1f} s){extra}")
+
+    # verdict
+    failures = []
+    for r in results:
+        for k, ok in r.checks().items():
+            if not ok:
+                failures.append((r.case.label, k))
+    for r in responses:
+        if not r.error <= TIME_BOUND:
+            failures.append((r.pulse.label, "time"))
+    summary = {}
+    for _, k in failures:
+        summary[k] = summary.get(k, 0) + 1
+    print()
+    print("Bounds: " + ", ".join(f"{k} {v:g}" for k, v in BOUNDS.items()) + f", time {TIME_BOUND:g}")
+    if failures:
+        print("FAILED: " + ", ".join(f"{k} in {v} of {len(results) if k != 'time' else len(responses)}"
+                                     for k, v in summary.items()))
+    else:
+        print("All bounds met.")
+
+    (out / "fe_check.txt").write_text(table + "\n", encoding="utf-8")
+    record = {
+        "bounds": dict(BOUNDS, time=TIME_BOUND),
+        "cases": [{
+            "label": r.case.label, "preset": r.case.preset, "theta2_deg": math.degrees(r.case.theta2),
+            "theta3_deg": math.degrees(r.case.theta3), "joint": repr(r.case.joint), "torsion": r.case.torsion,
+            "meshes": list(r.meshes), "f_analytic_hz": r.f_analytic.tolist(), "f_fe_hz": r.f_fe.tolist(),
+            "errors": r.errors.tolist(), "richardson_errors": r.richardson_errors.tolist(),
+            "order": r.order.tolist(), "mac": r.mac.tolist(), "orthogonality": r.orthogonality.tolist(),
+            "checks": r.checks(),
+        } for r in results],
+        "time_responses": [{"label": r.pulse.label, "step_s": r.step, "peak_m": r.peak, "error": r.error,
+                            "fe_seconds": r.seconds,
+                            "step_halving_difference": step_study[k] if step_study else None}
+                           for k, r in enumerate(responses)],
+        "failures": [list(f) for f in failures],
+        "seconds": time.perf_counter() - t_start,
+    }
+    (out / "fe_check.json").write_text(json.dumps(record, indent=1), encoding="utf-8")
+    print(f"wrote {out / 'fe_check.txt'}, {out / 'fe_check.json'}, {fig_f}"
+          + (f", {out / 'fe_time_responses.png'}" if responses else "")
+          + f"  ({time.perf_counter() - t_start:.0f} s)")
+    return 1 if failures else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry point: ``python -m fe_reference.cli [--quick] [--out DIR]``."""
+    parser = argparse.ArgumentParser(prog="fe-check", description=__doc__)
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
