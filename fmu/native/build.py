@@ -112,6 +112,9 @@ def _check_table(table) -> None:
     idx = {n: k for k, n in enumerate(names)}
     if [idx[n] for n in MODAL_OUTPUTS] != list(range(idx[MODAL_OUTPUTS[0]], idx[MODAL_OUTPUTS[0]] + 6)):
         raise ValueError(f"the outputs {MODAL_OUTPUTS} must have consecutive value references")
+    outs = [idx[n] for n in _vars.OUTPUTS]
+    if outs != list(range(idx["tip_deflection"], idx["f3"] + 1)):
+        raise ValueError("the outputs must have consecutive value references from tip_deflection to f3")
 
 
 def _c_double(x) -> str:

@@ -309,10 +309,11 @@ def run_c_host(commands: list[str], *, library: str | Path | None = None, guid: 
 
 
 def host_script(variables: dict, *, start_values: dict, inputs: list[str], outputs: list[str],
-                steps: np.ndarray | None = None, dt: float = 1e-3) -> list[str]:
-    """Commands for :func:`run_c_host`: start values, INIT, then one S block with the rows of ``steps``.
+                steps: np.ndarray | None = None, dt=1e-3) -> list[str]:
+    """Commands for :func:`run_c_host`: start values, INIT, then the steps with the rows of ``steps``.
 
-    ``variables`` is ``{name: fmpy ModelVariable}``; ``steps`` has one row of input values per step.
+    ``variables`` is ``{name: fmpy ModelVariable}``; ``steps`` has one row of input values per
+    step; ``dt`` is one step size or one per step.
     """
     kinds = {"Real": "r", "Integer": "i", "Boolean": "b"}
     cmds = []
@@ -323,6 +324,11 @@ def host_script(variables: dict, *, start_values: dict, inputs: list[str], outpu
     cmds.append(f"O {len(outputs)} " + " ".join(str(variables[n].valueReference) for n in outputs))
     cmds.append("INIT")
     if steps is not None and len(steps):
-        cmds.append(f"S {len(steps)} {dt!r}")
-        cmds += [" ".join(repr(float(v)) for v in row) for row in np.atleast_2d(steps)]
+        rows = np.atleast_2d(steps)
+        if np.ndim(dt) == 0:
+            cmds.append(f"S {len(rows)} {float(dt)!r}")
+            cmds += [" ".join(repr(float(v)) for v in row) for row in rows]
+        else:
+            cmds.append(f"T {len(rows)}")
+            cmds += [" ".join(repr(float(v)) for v in (h, *row)) for h, row in zip(dt, rows)]
     return cmds

@@ -18,6 +18,7 @@
  *   O M VR...             value references of the M outputs written after initialization and each step
  *   INIT                  fmi2SetupExperiment(0) / EnterInitializationMode / start values / ExitInitializationMode
  *   S N DT                N steps of DT seconds; the next N lines hold the N input values of each step
+ *   T N                   N steps; each of the next N lines holds the step size, then the N input values
  *   SAVE                  fmi2GetFMUstate + serialize (kept in memory)
  *   LOAD                  deserialize the saved bytes + fmi2SetFMUstate; time returns to the saved time
  *   BENCH N DT MODE       N steps with the current inputs held, timed; MODE 0: fmi2DoStep only,
@@ -180,12 +181,13 @@ int main(int argc, char **argv)
             fprintf(out, "%.17g", t);
             for (k = 0; k < no; k++) fprintf(out, " %.17g", y[k]);
             fputc('\n', out);
-        } else if (strcmp(cmd, "S") == 0) {
-            int n, s;
-            double dt;
-            if (fscanf(in, "%d %lf", &n, &dt) != 2) return 5;
+        } else if (strcmp(cmd, "S") == 0 || strcmp(cmd, "T") == 0) {
+            int n, s, own = cmd[0] == 'T';
+            double dt = 0.0;
+            if (fscanf(in, "%d", &n) != 1 || (!own && fscanf(in, "%lf", &dt) != 1)) return 5;
             for (s = 0; s < n; s++) {
                 fmi2Status st;
+                if (own && fscanf(in, "%lf", &dt) != 1) return 5;
                 for (k = 0; k < ni; k++)
                     if (fscanf(in, "%lf", &u[k]) != 1) return 5;
                 if (ni) a.setReal(c, ivr, ni, u);

@@ -340,6 +340,13 @@ static void drain(Instance *c)
     }
 }
 
+/* Outputs of an instance without a model: NaN, so that nobody mistakes them for values. */
+static void no_outputs(Instance *c)
+{
+    int k;
+    for (k = FA_VR_tip_deflection; k <= FA_VR_f3; k++) c->v[k] = NAN;
+}
+
 static int start_engine(Instance *c)
 {
     double t2 = c->v[FA_VR_theta2], t3 = c->v[FA_VR_theta3], y[FA_N_OUTPUTS];
@@ -494,6 +501,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
         c->has_error = 1;
         snprintf(c->error, FA_ERRLEN, "bad parameter: %s", err);
         logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
+        no_outputs(c);
         return fmi2OK;
     }
     fa_theta2_limits(c->spec.pinned, &c->lim2[0], &c->lim2[1]);
@@ -502,7 +510,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
             logmsg(c, fmi2Error, "%s (the model is built at the first step with valid inputs)", msg);
             problems = 1;
         }
-    if (!problems) start_engine(c);
+    if (problems) no_outputs(c);
+    else start_engine(c);
     return fmi2OK;
 }
 

@@ -1,0 +1,309 @@
+"""FlexArmHorizontalNative.fmu against the pythonfmu FMU (same variables, outputs, bad-input behaviour),
+in fmpy, libcosim and a plain C host without libpython; FMU state, reset, and its shipped sources."""
+
+import math
+import shutil
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from fmu.native.build import MODEL_NAME
+from fmu.native.testing import host_script, native_fmu, native_library, native_unzipdir, run_c_host
+from fmu.testing import RUNNERS, Slave, built_fmu, input_table, read_variables
+from modal import ArmParameters
+
+P = ArmParameters.preset("paper")
+R = math.radians
+INPUTS = ["theta1", "theta2", "theta3", "tau1", "tip_force"]
+OUTPUTS = ["tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
+           "joint1_reaction_torque", "tip_x", "tip_y", "tip_z", "f1", "f2", "f3", "energy"]
+
+
+@pytest.fixture(scope="module")
+def nat():
+    return native_fmu()
+
+
+@pytest.fixture(scope="module")
+def pyfmu():
+    return built_fmu()
+
+
+def test_validate_fmu_reports_no_problems(nat):
+    assert validate_fmu(str(nat)) == []
+
+
+def test_no_python_inside(nat):
+    names = zipfile.ZipFile(nat).namelist()
+    assert not [n for n in names if n.endswith((".py", ".pyc"))]
+    assert f"binaries/linux64/{MODEL_NAME}.so" in names
+    for src in ("sources/CMakeLists.txt", "sources/flexarm_modal.c", "sources/fmi2_flexarm.c",
+                "sources/flexarm_model.h", "sources/fmi2Functions.h"):
+        assert src in names
+    needed = subprocess.run(["readelf", "-d", str(native_library())], capture_output=True, text=True).stdout
+    libs = [ln.split("[")[1].rstrip("]") for ln in needed.splitlines() if "(NEEDED)" in ln]
+    assert libs and all(lib.startswith(("libm.", "libc.")) for lib in libs), libs
+    md = read_model_description(str(nat))
+    assert md.coSimulation.modelIdentifier == MODEL_NAME and not md.coSimulation.needsExecutionTool
+
+
+def test_variables_are_the_pythonfmu_fmus(nat, pyfmu):
+    """Names, value references, causality, variability, initial, type, unit, bounds, start and description."""
+    a, b = read_model_description(str(nat)).modelVariables, read_model_description(str(pyfmu)).modelVariables
+    assert [v.name for v in a] == [v.name for v in b]
+    for va, vb in zip(a, b):
+        for attr in ("valueReference", "causality", "variability", "initial", "type", "unit", "min", "max",
+                     "description"):
+            assert getattr(va, attr) == getattr(vb, attr), (va.name, attr)
+        assert va.start == vb.start, va.name
+
+
+def _random_scenario(seed):
+    """Random parameters (x0.7..x1.4 of the preset), joint, switches, configuration and smooth input histories."""
+    rng = np.random.default_rng(seed)
+    sv = {k: v * float(rng.uniform(0.7, 1.4)) for k, v in P.as_dict().items()}
+    joint = int(rng.integers(0, 2))
+    sv.update(joint=joint, n_modes=int(rng.integers(3, 8)), damping_ratio=float(rng.choice([0.0, 0.01, 0.05, 1.3])))
+    if joint == 1:
+        sv["K1"] = float(rng.uniform(10.0, 300.0))
+        sv["root_twist"] = bool(rng.random() < 0.4)
+    sv["gauge_x2"] = float(rng.uniform(0.0, sv["L2"]))
+    sv["gauge_x3"] = float(rng.uniform(0.0, sv["L3"]))
+    th2, th3 = float(rng.uniform(0.4, math.pi - 0.4)), float(rng.uniform(-2.8, 2.8))
+    moving = seed % 2 == 1
+    T = 0.5
+    t = np.linspace(0.0, T, 26)
+    f = rng.uniform(1.0, 4.0, 5)
+    cols = {
+        "theta1": 0.6 * np.sin(2 * np.pi * f[0] * t),
+        "theta2": th2 + (0.12 * np.sin(2 * np.pi * f[1] * t) if moving else 0.0 * t),
+        "theta3": th3 + (0.25 * np.sin(2 * np.pi * f[2] * t + 1.0) if moving else 0.0 * t),
+        "tau1": rng.normal(0.0, 1.0) + np.sin(2 * np.pi * f[3] * t),
+        "tip_force": 0.3 * np.cos(2 * np.pi * f[4] * t),
+    }
+    return sv, input_table(t, **cols)
+
+
+def _range_scale(Y):
+    return np.maximum(np.nanmax(Y, axis=0) - np.nanmin(Y, axis=0), np.nanmax(np.abs(Y), axis=0))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_outputs_agree_with_the_pythonfmu_fmu(nat, pyfmu, seed):
+    """Same start values and input histories (fmpy loop): outputs agree to 1e-6 of their range (exact port)."""
+    sv, table = _random_scenario(seed)
+    kw = dict(start_values=sv, dt=1e-3, n_steps=500, outputs=OUTPUTS, table=table)
+    _, Yp = RUNNERS["fmpy_loop"](pyfmu, **kw)
+    _, Yn = RUNNERS["fmpy_loop"](nat, **kw)
+    scale = _range_scale(Yp)
+    err = np.abs(Yn - Yp)
+    assert np.all(err <= 1e-6 * scale), (err.max(axis=0) / np.where(scale > 0, scale, 1.0))
+    assert np.all(np.isfinite(Yn))
+
+
+def test_the_c_host_runs_it_without_libpython_bit_identical_to_fmpy(nat):
+    sv, table = _random_scenario(1)
+    n = 300
+    t, Y = RUNNERS["fmpy_loop"](nat, start_values=sv, dt=1e-3, n_steps=n, outputs=OUTPUTS, table=table)
+    from fmu.testing import table_value
+
+    steps = np.array([[table_value(table, name, tk) for name in INPUTS] for tk in t[:-1]])
+    start = dict(sv)
+    start.update({name: steps[0, k] for k, name in enumerate(INPUTS)})
+    r = run_c_host(host_script(read_variables(nat), start_values=start, inputs=INPUTS, outputs=OUTPUTS, steps=steps,
+                               dt=np.diff(t)))  # fmpy's step sizes, to the last bit
+    assert r["returncode"] == 0, r["stderr"]
+    assert r["libpython"] is False
+    assert r["status"] == []
+    np.testing.assert_array_equal(r["rows"][:, 1:], Y)
+
+
+def test_libcosim_and_simulate_fmu_run_it_like_the_fmpy_loop(nat):
+    sv, table = _random_scenario(3)
+    kw = dict(start_values=sv, dt=1e-3, n_steps=300, outputs=OUTPUTS, table=table)
+    _, Y = RUNNERS["fmpy_loop"](nat, **kw)
+    for runner in ("libcosim", "simulate_fmu"):
+        _, Yr = RUNNERS[runner](nat, **kw)
+        scale = _range_scale(Y)
+        first = 1 if runner == "libcosim" else 0  # libcosim's outputs after initialisation are not observable
+        assert np.all(np.abs(Yr[first:] - Y[first:]) <= 1e-12 * scale), runner
+
+
+def test_fmu_state_round_trip_is_bit_exact(nat):
+    """get/set and serialize/deserialize in the middle of a moving-arm run: replay gives the same bits."""
+    sv, table = _random_scenario(5)
+    from fmu.testing import table_value
+
+    vals = lambda tk: [table_value(table, n, tk) for n in INPUTS]  # noqa: E731
+    with Slave(nat, start_values=sv) as s:
+        ivr, ovr = [s.vr(n) for n in INPUTS], [s.vr(n) for n in OUTPUTS]
+        for k in range(150):
+            s.fmu.setReal(ivr, vals(k * 1e-3))
+            s.fmu.doStep(k * 1e-3, 1e-3)
+        state = s.fmu.getFMUstate()
+        blob = s.fmu.serializeFMUstate(state)
+
+        def rest():
+            out = []
+            for k in range(150, 300):
+                s.fmu.setReal(ivr, vals(k * 1e-3))
+                s.fmu.doStep(k * 1e-3, 1e-3)
+                out.append(s.fmu.getReal(ovr))
+            return np.array(out)
+
+        first = rest()
+        s.fmu.setFMUstate(state)
+        np.testing.assert_array_equal(rest(), first)
+        s.fmu.setFMUstate(s.fmu.deSerializeFMUstate(blob))
+        np.testing.assert_array_equal(rest(), first)
+        s.fmu.freeFMUstate(state)
+        assert s.errors() == []
+    # a state moves across instances (a fresh instance with other start values takes it whole)
+    with Slave(nat, start_values={"n_modes": 3}) as s2:
+        s2.fmu.setFMUstate(s2.fmu.deSerializeFMUstate(blob))
+        ivr, ovr = [s2.vr(n) for n in INPUTS], [s2.vr(n) for n in OUTPUTS]
+        out = []
+        for k in range(150, 300):
+            s2.fmu.setReal(ivr, vals(k * 1e-3))
+            s2.fmu.doStep(k * 1e-3, 1e-3)
+            out.append(s2.fmu.getReal(ovr))
+        np.testing.assert_array_equal(np.array(out), first)
+
+
+def test_state_round_trip_in_the_c_host(nat):
+    V = read_variables(nat)
+    steps = np.tile([0.1, R(80), R(20), 1.0, 0.2], (50, 1))
+    steps[:, 2] += np.linspace(0.0, 0.05, 50)
+    cmds = host_script(V, start_values={"damping_ratio": 0.02}, inputs=INPUTS, outputs=OUTPUTS, steps=steps[:25])
+    tail = [f"S 25 {1e-3!r}"] + [" ".join(repr(float(v)) for v in row) for row in steps[25:]]
+    r = run_c_host(cmds + ["SAVE"] + tail + ["LOAD"] + tail)
+    assert r["returncode"] == 0 and r["status"] == []
+    rows = r["rows"]
+    np.testing.assert_array_equal(rows[26:51], rows[51:76])
+
+
+def test_reset_returns_to_the_defaults(nat):
+    with Slave(nat, start_values={"K1": 50.0, "theta3": 0.1}) as s:
+        s.set(tau1=1.0)
+        for _ in range(10):
+            s.step(1e-3)
+        s.fmu.reset()
+        assert s.get("K1") == 100.0 and s.get("theta3") == pytest.approx(math.pi / 6, rel=1e-15)
+        s.initialize()
+        s.set(tau1=1.0)
+        for _ in range(10):
+            s.step(1e-3)
+        a = s.get(*OUTPUTS)
+    with Slave(nat) as s:
+        s.set(tau1=1.0)
+        for _ in range(10):
+            s.step(1e-3)
+        assert s.get(*OUTPUTS) == a
+
+
+def test_instances_are_independent(nat):
+    with Slave(nat, {"K1": 50.0}, instance_name="a") as a, Slave(nat, {"joint": 0}, instance_name="b") as b:
+        for s in (a, b):
+            s.set(tau1=1.0, tip_force=0.1)
+        for _ in range(20):
+            a.step(1e-3)
+            b.step(1e-3)
+        assert a.get("theta1_elastic") != 0.0 and b.get("theta1_elastic") == 0.0
+        assert a.get("f1") < b.get("f1")
+
+
+def test_a_binary_refuses_another_builds_model_description(nat, tmp_path):
+    r = run_c_host(["INIT"], guid="{00000000-0000-0000-0000-000000000000}")
+    assert r["returncode"] == 4 and "does not match" in r["stderr"]
+
+
+# ---------------------------------------------------------------- bad input, as the pythonfmu FMU handles it
+
+NAN, INF = float("nan"), float("inf")
+# (start values, actions); an action is ("set", name, value), ("step", dt) or ("getreal", name)
+BAD = [
+    ({}, [("set", "theta3", 3.5), ("step", 1e-3), ("set", "theta3", 0.2), ("step", 1e-3)]),
+    ({}, [("set", "theta2", NAN), ("step", 1e-3), ("set", "theta2", 1.0), ("step", 1e-3)]),
+    ({}, [("set", "theta2", 5e-4), ("step", 1e-3), ("set", "theta2", 1.0), ("step", 1e-3)]),
+    ({}, [("set", "theta1", -7.0), ("set", "tau1", INF), ("step", 1e-3), ("set", "theta1", 0.0),
+          ("set", "tau1", 1.0), ("step", 1e-3)]),
+    ({}, [("set", "tip_force", -INF), ("step", 1e-3), ("set", "tip_force", 0.0), ("step", 1e-3)]),
+    ({}, [("set", "K1", 5.0), ("step", 1e-3), ("step", 1e-3)]),
+    ({}, [("set", "f1", 3.0), ("set", "energy", 1.0), ("step", 1e-3), ("step", 1e-3)]),
+    ({}, [("step", 0.0), ("step", -1e-3), ("step", NAN), ("step", 1e-3)]),
+    ({}, [("getreal", "joint"), ("getreal", "n_modes"), ("step", 1e-3)]),
+    ({"theta2": 0.0}, [("step", 1e-3), ("set", "theta2", 1.2), ("step", 1e-3)]),
+    ({"EI2": -1.0}, [("step", 1e-3), ("step", 1e-3)]),
+    ({"Jc_sin2": -1.0}, [("step", 1e-3)]),
+    ({"L3": NAN}, [("step", 1e-3)]),
+    ({"K1": -1.0}, [("step", 1e-3)]),
+    ({"n_modes": 2}, [("step", 1e-3)]),
+    ({"joint": 2}, [("step", 1e-3)]),
+    ({"damping_ratio": 10.5}, [("step", 1e-3)]),
+    ({"gauge_x2": 0.6}, [("step", 1e-3)]),
+    ({"gauge_r3": -1.0}, [("step", 1e-3)]),
+    ({"config_grid_step": 0.5}, [("step", 1e-3)]),
+    ({"root_twist": True, "joint": 0}, [("step", 1e-3)]),
+    ({"root_twist": True, "torsion": False}, [("step", 1e-3)]),
+    ({"K1": 0.0}, [("set", "tau1", 1.0), ("step", 1e-3)]),  # a warning: no static correction with a free joint
+]
+
+
+def _play(fmu, start, actions):
+    """Statuses of every action and the FMU's log (status, message)."""
+    from fmpy.fmi2 import fmi2OK
+
+    out = []
+    with Slave(fmu, start_values=start) as s:
+        t = 0.0
+        for act in actions:
+            status = fmi2OK
+            try:
+                if act[0] == "set":
+                    s.set(**{act[1]: act[2]})
+                elif act[0] == "getreal":
+                    v = s.fmu.getReal([s.vr(act[1])])[0]
+                    out.append(("value", repr(v)))
+                else:
+                    s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=act[1])
+                    t += act[1]
+            except FMICallException as exc:
+                status = exc.status
+            out.append((act[0], status))
+        out.append(("outputs", tuple(repr(round(x, 9)) for x in s.get(*OUTPUTS[:6]))))  # repr: nan == nan
+        return out, [(st, m) for st, _, m in s.messages]
+
+
+@pytest.mark.parametrize("case", range(len(BAD)))
+def test_bad_input_is_handled_exactly_as_by_the_pythonfmu_fmu(nat, pyfmu, case):
+    start, actions = BAD[case]
+    res_p, log_p = _play(pyfmu, start, actions)
+    res_n, log_n = _play(nat, start, actions)
+    assert res_n == res_p
+    assert log_n == log_p
+    assert any(st >= 1 for st, _ in log_n)  # something was reported
+
+
+def test_the_shipped_sources_compile_with_their_cmakelists(nat, tmp_path):
+    """What a user does on another platform: cmake on sources/, then the library runs in the C host."""
+    src = tmp_path / "fmu"
+    with zipfile.ZipFile(nat) as zf:
+        zf.extractall(src)
+    build = tmp_path / "build"
+    for cmd in (["cmake", "-S", str(src / "sources"), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release"],
+                ["cmake", "--build", str(build), "-j", "1"]):
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+    lib = build / f"{MODEL_NAME}.so"
+    V = read_variables(nat)
+    steps = np.tile([0.0, R(90), R(30), 1.0, 0.0], (40, 1))
+    cmds = host_script(V, start_values={}, inputs=INPUTS, outputs=OUTPUTS, steps=steps)
+    mine, shipped = run_c_host(cmds, library=lib), run_c_host(cmds)
+    assert mine["returncode"] == 0 and mine["libpython"] is False
+    np.testing.assert_allclose(mine["rows"], shipped["rows"], rtol=1e-12, atol=1e-300)
+    shutil.rmtree(build, ignore_errors=True)

@@ -1,0 +1,192 @@
+"""The native FMU's C solver, called in its own binary, held to modal/ (the reference) and to invariants."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fmu.engine import step_coefficients as python_step_coefficients
+from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
+from modal.frequency import FrequencyEquation
+from modal.response import Gauges, ModalModel, static_deflection, output_matrix
+from fmu.native.testing import NativeError, NativeSolver, config_struct
+
+P = ArmParameters.preset("paper")
+
+
+@pytest.fixture(scope="module")
+def native():
+    return NativeSolver()
+
+
+def random_case(rng):
+    """A random arm, joint, configuration and mode count (parameters within x0.6..x1.6 of the preset)."""
+    vals = {k: v * float(rng.uniform(0.6, 1.6)) for k, v in P.as_dict().items()}
+    params = ArmParameters(**vals)
+    kind = rng.integers(0, 4)
+    torsion = bool(rng.random() < 0.85)
+    if kind == 0:
+        joint = Clamped()
+    elif kind == 1 and torsion:
+        joint = PinnedSpring(K1=float(rng.uniform(5.0, 400.0)), root_twist=True)
+    elif kind == 2:
+        joint = PinnedSpring(K1=0.0)
+    else:
+        joint = PinnedSpring(K1=float(rng.uniform(5.0, 400.0)))
+    theta2 = float(rng.uniform(0.05, math.pi - 0.05))
+    theta3 = float(rng.uniform(-math.pi, math.pi))
+    n = int(rng.integers(3, 9))
+    gauges = Gauges(x2=float(rng.uniform(0, params.L2)), r2=0.003, x3=float(rng.uniform(0, params.L3)), r3=0.002,
+                    x2_shear=float(rng.uniform(0, params.L2)), r2_shear=0.003)
+    return params, joint, theta2, theta3, n, torsion, gauges
+
+
+CASES = [random_case(np.random.default_rng(seed)) for seed in range(24)] + [
+    (P, Clamped(), math.pi / 2, 0.0, 6, True, Gauges()),  # theta3 = 0: link-2 torsion decouples exactly
+    (P, PinnedSpring(K1=100.0), math.pi / 2, math.pi, 4, True, Gauges()),  # links folded back
+    (P, PinnedSpring(K1=100.0), 1e-3 * 1.5, 0.3, 4, True, Gauges()),  # sin(theta2) near its lower limit
+    (P, Clamped(), 0.0, 1.0, 5, False, Gauges()),  # clamped, link 2 vertical, no torsion
+    (P, PinnedSpring(K1=100.0), math.pi / 2, 0.4, 30, True, Gauges()),  # the FMU's largest n_modes
+]
+
+
+def _scale(a, axis=None):
+    return np.maximum(np.abs(a).max(axis=axis, keepdims=axis is not None), 1e-300)
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+def test_modal_model_equals_python(native, case):
+    """omega, B, C, D and eta(L2) of every mode (deterministic signs) as modal/ computes them."""
+    params, joint, th2, th3, n, torsion, gauges = CASES[case]
+    modes = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=n, torsion=torsion)
+    ref = ModalModel(modes, gauges=gauges)
+    c = native.solve(config_struct(params, th2, th3, joint, n, torsion), gauges)
+    np.testing.assert_allclose(c["omega"], modes.omega, rtol=1e-12, atol=1e-9)
+    # per output row / input column, relative to the largest entry (a mode's shape is fixed to ~1e-13)
+    assert np.all(np.abs(c["B"] - ref.B) <= 1e-10 * _scale(ref.B, 0))
+    assert np.all(np.abs(c["C"] - ref.C) <= 1e-10 * _scale(ref.C, 1) + 1e-300)
+    eta = modes.eta([params.L2])[:, 0]
+    assert np.all(np.abs(c["eta"] - eta) <= 1e-10 * _scale(eta))
+    # D = G - C W^-2 B cancels most of G: hold each entry to its output's scale per unit input
+    if ref.G is None:
+        np.testing.assert_array_equal(c["D"], 0.0)
+    else:
+        per_input = np.outer(np.abs(ref.C).max(axis=1), (np.abs(ref.B) / modes.omega[:, None] ** 2).max(axis=0))
+        assert np.all(np.abs(c["D"] - ref.D) <= 1e-10 * np.maximum(np.abs(ref.G), per_input))
+
+
+def mode_scale(modes, x2, x3):
+    """Each mode's size in metres: the largest of its fields and their derivatives times length^d."""
+    p = modes.params
+    parts = [np.abs(modes.phi(x2, derivative=d)).max(axis=1) * p.L2**d for d in range(4)]
+    parts += [np.abs(modes.psi(x3, derivative=d)).max(axis=1) * p.L3**d for d in range(4)]
+    parts += [np.abs(modes.eta(x2, derivative=d)).max(axis=1) * p.L2 ** (d + 1) for d in range(2)]
+    return np.max(parts, axis=0)[:, None]
+
+
+@pytest.mark.parametrize("case", [0, 3, 7, 11, 24, 27])
+def test_mode_shapes_equal_python(native, case):
+    params, joint, th2, th3, n, torsion, _ = CASES[case]
+    modes = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=n, torsion=torsion)
+    cfg = config_struct(params, th2, th3, joint, n, torsion)
+    x2 = np.linspace(0.0, params.L2, 7)
+    x3 = np.linspace(0.0, params.L3, 7)
+    size = mode_scale(modes, x2, x3)  # a rigid or a pure-torsion mode has bending parts at round-off
+    for d in range(4):
+        for which, x, ref, L in ((0, x2, modes.phi(x2, derivative=d), params.L2),
+                                 (1, x3, modes.psi(x3, derivative=d), params.L3)):
+            got = native.fields(cfg, which, x, d)
+            assert np.all(np.abs(got - ref) * L**d <= 1e-10 * size)
+    for d in range(2):
+        got = native.fields(cfg, 2, x2, d)
+        assert np.all(np.abs(got - modes.eta(x2, derivative=d)) * params.L2 ** (d + 1) <= 1e-10 * size)
+
+
+@pytest.mark.parametrize("case", range(0, len(CASES), 3))
+def test_wittrick_williams_count_equals_python(native, case):
+    params, joint, th2, th3, n, torsion, _ = CASES[case]
+    eq = FrequencyEquation(params, th2, th3, joint, torsion=torsion)
+    w = eq.frequency_scale() * np.exp(np.random.default_rng(case).uniform(-5.0, 4.5, 200))
+    np.testing.assert_array_equal(native.count(config_struct(params, th2, th3, joint, n, torsion), w), eq.count(w))
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+def test_modes_are_orthonormal_in_eq37_and_their_stiffness_is_omega_squared(native, case):
+    """Invariants the C side checks on itself (physics.md): <i,j> = delta_ij, stiffness = w_i^2 delta_ij."""
+    params, joint, th2, th3, n, torsion, _ = CASES[case]
+    cfg = config_struct(params, th2, th3, joint, n, torsion)
+    w = native.solve(cfg)["omega"]
+    M, K = native.products(cfg)
+    np.testing.assert_allclose(M, np.eye(n), atol=1e-9)
+    np.testing.assert_allclose(K, np.diag(w**2), atol=1e-8 * max(w.max() ** 2, 1.0))
+
+
+@pytest.mark.parametrize("case", [1, 5, 9, 28])
+def test_state_transfer_projection_equals_python(native, case):
+    params, joint, th2, th3, n, torsion, _ = CASES[case]
+    old = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=n, torsion=torsion)
+    t2n = min(max(th2 + 0.02, 0.01), math.pi - 0.01)
+    t3n = th3 - 0.03 if th3 > 0 else th3 + 0.03
+    new = solve_modes(params, theta2=t2n, theta3=t3n, joint=joint, n_modes=n, torsion=torsion)
+    got = native.cross_product(config_struct(params, th2, th3, joint, n, torsion),
+                               config_struct(params, t2n, t3n, joint, n, torsion))
+    np.testing.assert_allclose(got, new.inner_product(old), atol=1e-10)
+
+
+@pytest.mark.parametrize("theta2, theta3", [(math.pi / 2, 0.0), (math.pi / 2, 0.7), (1.1, -2.0), (2.9, 3.0)])
+def test_static_rigid_turn_is_the_closed_form(native, theta2, theta3):
+    """physics.md: under a constant tau1 the pinned arm turns rigidly (T2(0) = 0): no strain."""
+    K1, tau1 = 80.0, 1.7
+    y = native.static_outputs(config_struct(P, theta2, theta3, PinnedSpring(K1=K1)), tau1, 0.0)
+    tip = tau1 * math.sin(theta2) * (P.L2 + P.L3 * math.cos(theta3)) / K1
+    assert y[0] == pytest.approx(tip, rel=1e-12, abs=1e-15)
+    assert y[1] == pytest.approx(tau1 / K1, rel=1e-12)
+    assert np.all(np.abs(y[2:5]) < 1e-14)
+    ref = output_matrix(static_deflection(P, theta2=theta2, theta3=theta3, joint=PinnedSpring(K1=K1), tau1=tau1))
+    np.testing.assert_allclose(y, ref[:, 0], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.03, 0.9, 1.0, 2.0, 10.0])
+@pytest.mark.parametrize("dt", [1e-4, 1e-3, 0.37])
+def test_step_coefficients_equal_python(native, zeta, dt):
+    w = np.array([0.0, 0.8, 7.9, 150.0, 2100.0, 9e4])
+    got = native.step_coefficients(w, zeta, dt)
+    ref = python_step_coefficients(w, zeta, dt)
+    for g, r in zip(got, ref):
+        np.testing.assert_allclose(g, r, rtol=1e-12, atol=1e-300)
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 32, 36, 120])
+def test_gauss_legendre_is_exact_for_its_polynomial_degree(native, n):
+    t, w = native.gauss_legendre(n)
+    for deg in range(0, 2 * n, 2):
+        assert w @ t**deg == pytest.approx(2.0 / (deg + 1), rel=2e-13)
+    np.testing.assert_allclose(t, -t[::-1], atol=1e-16)
+    # numpy's leggauss (used by modal/) is itself accurate to ~1e-12 in the weights at n = 120
+    tr, wr = np.polynomial.legendre.leggauss(n)
+    np.testing.assert_allclose(t, tr, atol=2e-15)
+    np.testing.assert_allclose(w, wr, rtol=5e-11)
+
+
+@pytest.mark.parametrize("params, theta2, theta3, joint, n, torsion, words", [
+    (P, 0.0, 0.1, PinnedSpring(K1=1.0), 4, True, ["theta2 = 0.0 rad", "sin(theta2)", "[0.001, 3.14059]"]),
+    (P, 1.0, 3.5, Clamped(), 4, True, ["theta3 = 3.5 rad", "[-3.14159, 3.14159]"]),
+    (P, 1.0, 0.1, PinnedSpring(K1=1.0, root_twist=True), 4, False, ["root_twist", "torsion"]),
+    (P, 1.0, 0.1, Clamped(), 0, True, ["n_modes = 0", "[1, 60]"]),
+])
+def test_bad_configuration_is_rejected_with_a_message(native, params, theta2, theta3, joint, n, torsion, words):
+    with pytest.raises(NativeError) as exc:
+        native.solve(config_struct(params, theta2, theta3, joint, n, torsion))
+    for w in words:
+        assert w in str(exc.value)
+
+
+def test_bad_parameters_are_rejected_naming_them(native):
+    cfg = config_struct(P, 1.0, 0.1, Clamped())
+    cfg.params[9] = -24.4  # EI2
+    with pytest.raises(NativeError, match=r"EI2 = -24.4 is not allowed: it must be finite and > 0"):
+        native.solve(cfg)
+    cfg = config_struct(P, 1.0, 0.1, Clamped())
+    cfg.params[14] = -1.0  # Jc_sin2 below -Jc0
+    with pytest.raises(NativeError, match=r"Jc_sin2 = -1.0 is not allowed with Jc0"):
+        native.solve(cfg)
