@@ -509,6 +509,7 @@ class ModalEngine:
         self.eta = vec[L.eta]
         self._positive = bool(self.omega[0] > 0.0)  # omega ascending
         self._M = None
+        self._moved = True
 
     def _build_step(self, dt: float) -> None:
         n = self.n
@@ -621,7 +622,11 @@ class ModalEngine:
         The outputs (``modal.response.OUTPUT_NAMES`` order) use the inputs of the step for the
         feedthrough ``D u``.
         """
-        if self._M is None or abs(dt - self._dt) > 1e-9 * self._dt:
+        M = self._M
+        if M is None or abs(dt - self._dt) > 1e-9 * self._dt:
+            if self._moved:  # the model changed for this step only (a moving arm): no matrix to build
+                self._moved = False
+                return self._advance_once(dt, tau1, tip_force)
             self._build_step(dt)
         z = self._z
         n2 = 2 * self.n
@@ -631,6 +636,20 @@ class ModalEngine:
         r = self._M @ z
         self.x = r[:n2]
         self.y = r[n2:]
+        return self.y
+
+    def _advance_once(self, dt: float, tau1: float, tip_force: float) -> np.ndarray:
+        n = self.n
+        p00, p01, p10, p11, g0, g1 = _coefficients(self.omega, self.zeta, dt, self._positive)
+        B = self.B
+        Q = B[:, 0] * tau1 + B[:, 1] * tip_force
+        q, v = self.x[:n], self.x[n:]
+        qn = p00 * q + p01 * v + g0 * Q
+        x = np.empty(2 * n)
+        x[:n] = qn
+        x[n:] = p10 * q + p11 * v + g1 * Q
+        self.x = x
+        self.y = self.C @ qn + self.D[:, 0] * tau1 + self.D[:, 1] * tip_force
         return self.y
 
     def outputs(self, tau1: float, tip_force: float) -> np.ndarray:
@@ -651,7 +670,8 @@ class ModalEngine:
     def get_state(self) -> dict:
         """The whole mutable state, as plain Python values (JSON-able; floats round-trip exactly)."""
         return {"x": self.x.tolist(), "y": self.y.tolist(), "t2": self.t2, "t3": self.t3,
-                "cell": list(self.cell_index), "dt": self._dt}
+                "cell": list(self.cell_index), "dt": self._dt if self._M is not None else None,
+                "moved": self._moved}
 
     def set_state(self, state: dict) -> None:
         """Restore :meth:`get_state`'s dict (same spec and origin)."""
@@ -665,6 +685,7 @@ class ModalEngine:
         self._dt = None
         if state["dt"] is not None:
             self._build_step(float(state["dt"]))
+        self._moved = bool(state["moved"])
 
 
 def _transport(x: np.ndarray, X: np.ndarray, n: int) -> np.ndarray:
