@@ -66,9 +66,11 @@ class FEOptions:
         Axial stiffness [N]; default ``E pi r**2`` (physical; in-plane, no effect on the
         horizontal modes).
     GA2, GA3 : float, optional
-        Shear stiffness [N]; default ``1e9`` N, about 350 times a steel rod's, so that the
-        Timoshenko shear correction ``~ EI k**2 / (2 GA)`` is below 1e-7 for the modes compared
-        while the penalty it represents stays far from round-off trouble (see the README).
+        Shear stiffness [N]; default ``1e8`` N, about 36 times a steel rod's kappa G A, so that
+        the Timoshenko (shear) lowering of the first four frequencies is below 5e-6 while the
+        round-off this penalty brings into the linearization (which grows like GA / h) stays
+        near 1e-6 at 64 elements per link; a steel rod's own GA would lower f4 by ~1e-4 (see
+        the README).
     GJ3 : float, optional
         Link-3 torsional rigidity [N m^2]; default ``EI3 / (1 + nu)`` (steel rod). With no polar
         inertia along link 3 or at the tip about link 3's axis, link 3 carries no torque
@@ -77,7 +79,7 @@ class FEOptions:
         Polar mass moment per length of link 3 [kg m]; default 0 (as the analytic model).
     rotary_inertia2, rotary_inertia3 : float, optional
         Bending rotary inertia of the sections per length [kg m]; default 0: the analytic model
-        is Euler-Bernoulli (a steel rod's ``rho r**2 / 4`` would shift f4 by ~1e-5..1e-4).
+        is Euler-Bernoulli (a steel rod's ``rho r**2 / 4`` would lower f4 by ~2e-5).
     tip_axial_inertia : float, optional
         Tip body's inertia about link 3's axis [kg m^2]; default 0 (link-3 torsion neglected).
     elbow_inplane_inertia, tip_inplane_inertia : float, optional
@@ -85,8 +87,8 @@ class FEOptions:
         (in-plane rotation) [kg m^2]; default Ic and Itip. In-plane motion is decoupled from
         the horizontal modes, so their value does not matter.
     torsion_off_factor : float, optional
-        ``torsion=False`` multiplies GJ2 by this (>= 1); default 1e4 (T2 -> 0, as the paper's
-        Table 3 model).
+        ``torsion=False`` multiplies GJ2 by this (>= 1); default 1e6 (T2 -> 0, as the paper's
+        Table 3 model; the remaining twist lowers the frequencies by < 1e-6).
 
     Raises
     ------
