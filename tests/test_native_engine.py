@@ -131,3 +131,14 @@ def test_static_tip_under_tau1_after_moving_is_the_rigid_turn(native):
     # configuration (70, 40) deg is a node of the 1-degree grid anchored at (90, 0) deg
     assert y[0] == pytest.approx(tip, rel=1e-9)
     assert abs(y[2]) < 1e-12 and abs(y[3]) < 1e-12
+
+
+def test_undamped_free_vibration_keeps_its_energy(native):
+    """Exact modal steps: after a load pulse, an undamped arm at a fixed configuration keeps its energy."""
+    eng = native.engine(config_struct(P, R(90), R(30), PinnedSpring(K1=100.0), 6), damping_ratio=0.0)
+    for _ in range(30):
+        eng.advance(1e-3, 1.0, 0.3)
+    e0 = eng.info()["energy"]
+    for _ in range(100000):
+        eng.advance(1e-3, 0.0, 0.0)
+    assert e0 > 0 and eng.info()["energy"] == pytest.approx(e0, rel=1e-10)

@@ -26,6 +26,7 @@ __all__ = [
     "FMU_FILENAME",
     "C_SOURCES",
     "build_native_fmu",
+    "build_and_validate",
     "stage_native_fmu",
     "compile_binary",
     "model_header",
@@ -376,3 +377,26 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
         fmu = out / FMU_FILENAME
         _zip(unzipdir, fmu)
     return fmu
+
+
+def build_and_validate(out_dir: str | os.PathLike = "out") -> int:
+    """What ``flexarm build-fmu --native`` does: build, validate with fmpy, print; 0 on success."""
+    import sys
+
+    from fmpy.validation import validate_fmu
+
+    path = build_native_fmu(out_dir)
+    problems = validate_fmu(str(path))
+    print(f"built {path}")
+    for p in problems:
+        print(f"  fmpy validation: {p}", file=sys.stderr)
+    return 1 if problems else 0
+
+
+def main(argv=None) -> int:
+    """``python -m fmu.native [-o DIR]``."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=f"build {FMU_FILENAME} (compiled C, no Python at run time)")
+    ap.add_argument("-o", "--out", default="out", help=f"folder for {FMU_FILENAME} (default: out)")
+    return build_and_validate(ap.parse_args(argv).out)

@@ -23,6 +23,8 @@
  *   LOAD                  deserialize the saved bytes + fmi2SetFMUstate; time returns to the saved time
  *   BENCH N DT MODE       N steps with the current inputs held, timed; MODE 0: fmi2DoStep only,
  *                         1: set inputs + fmi2DoStep + get outputs; writes "bench NS_PER_STEP" to OUTPUT
+ *   BENCHRAMP N DT K A B  N timed steps of set inputs + fmi2DoStep + get outputs, input K ramping from A to B
+ *                         (reached at the last step); writes "bench NS_PER_STEP"
  *   RESET                 fmi2Reset
  * OUTPUT receives one line "t y1 .. yM" after INIT and after each step, "status K" for a step that did not
  * return fmi2OK, and, last, "libpython yes|no" (whether the process has a libpython mapped).
@@ -108,7 +110,7 @@ int main(int argc, char **argv)
         unsigned vr;
         double value;
     } start[MAXP];
-    double t = 0.0, tsaved = 0.0, u[MAXV], y[MAXV];
+    double t = 0.0, tsaved = 0.0, u[MAXV] = {0}, y[MAXV];
     fmi2Byte *saved = NULL;
     size_t nsaved = 0;
     if (argc != 6) {
@@ -231,6 +233,20 @@ int main(int argc, char **argv)
                     a.getReal(c, ovr, no, y);
                     t += dt;
                 }
+            }
+            t1 = now_ns();
+            fprintf(out, "bench %.6g\n", (t1 - t0) / n);
+        } else if (strcmp(cmd, "BENCHRAMP") == 0) {
+            int n, kk, s;
+            double dt, ua, ub, t0, t1;
+            if (fscanf(in, "%d %lf %d %lf %lf", &n, &dt, &kk, &ua, &ub) != 5 || kk < 0 || kk >= ni) return 5;
+            t0 = now_ns();
+            for (s = 0; s < n; s++) {
+                u[kk] = ua + (ub - ua) * (s + 1) / n;
+                a.setReal(c, ivr, ni, u);
+                a.doStep(c, t, dt, fmi2True);
+                a.getReal(c, ovr, no, y);
+                t += dt;
             }
             t1 = now_ns();
             fprintf(out, "bench %.6g\n", (t1 - t0) / n);
