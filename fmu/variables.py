@@ -29,6 +29,7 @@ __all__ = [
     "annotate_model_description",
     "table_to_dicts",
     "table_from_dicts",
+    "markdown_table",
 ]
 
 #: The FMU's model name and model identifier.
@@ -313,3 +314,33 @@ def table_to_dicts(table: tuple[Variable, ...]) -> list[dict]:
 def table_from_dicts(rows: list[dict]) -> tuple[Variable, ...]:
     """Inverse of :func:`table_to_dicts`."""
     return tuple(Variable(**r) for r in rows)
+
+
+def _md_num(x) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, bool):
+        return "true" if x else "false"
+    if isinstance(x, int):
+        return str(x)
+    for k, name in ((1, "pi"), (2, "2 pi"), (0.5, "pi/2"), (1 / 6, "pi/6")):
+        if abs(abs(x) - k * math.pi) < 1e-15:
+            return ("-" if x < 0 else "") + name
+    return f"{x:.6g}"
+
+
+def markdown_table(table: tuple[Variable, ...]) -> str:
+    """The variables as a Markdown table (the README's, generated so it cannot drift).
+
+    >>> markdown_table(variable_table()).splitlines()[0]
+    '| name | causality | type | unit | min | max | start | meaning |'
+    """
+    lines = ["| name | causality | type | unit | min | max | start | meaning |",
+             "|---|---|---|---|---|---|---|---|"]
+    for v in table:
+        start = "" if v.causality in ("output", "local") else _md_num(v.start)
+        if v.name in ARM_PARAMETER_FIELDS:
+            start = "preset"  # the "paper" preset's value at build time
+        lines.append(f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | {_md_num(v.min)} | "
+                     f"{_md_num(v.max)} | {start} | {v.description.replace('|', '/')} |")
+    return "\n".join(lines)

@@ -60,18 +60,18 @@ def test_origin_is_solved_exactly():
     assert np.array_equal(eng.C, mm.C) and np.array_equal(eng.D, mm.D) and np.array_equal(eng.B, mm.B)
 
 
-def _exact_reference(joint, th2, steps, n, dt):
+def _exact_reference(joint, steps, n, dt):
     """Re-solve and project (transfer_state) at every step, then step exactly: the definition."""
-    m = solve_modes(P, theta2=th2, theta3=steps[0][2], joint=joint, n_modes=n)
+    m = solve_modes(P, theta2=steps[0][2], theta3=steps[0][3], joint=joint, n_modes=n)
     mm = ModalModel(m)
     q, v = np.zeros(n), np.zeros(n)
-    cur = steps[0][2]
+    cur = steps[0][2:]
     ys, fs = [], []
-    for tau, F, t3 in steps:
-        if t3 != cur:
-            m2 = solve_modes(P, theta2=th2, theta3=t3, joint=joint, n_modes=n, guess=m.omega)
+    for tau, F, t2, t3 in steps:
+        if (t2, t3) != cur:
+            m2 = solve_modes(P, theta2=t2, theta3=t3, joint=joint, n_modes=n, guess=m.omega)
             q, v = transfer_state(m, m2, q, v)
-            m, mm, cur = m2, ModalModel(m2), t3
+            m, mm, cur = m2, ModalModel(m2), (t2, t3)
         Phi, Gam = step_matrices(m.omega, 0.0, dt)
         u = np.array([tau, F])
         Qm = mm.B @ u
@@ -81,37 +81,40 @@ def _exact_reference(joint, th2, steps, n, dt):
     return np.array(ys), np.array(fs)
 
 
-def _engine_run(joint, th2, steps, n, dt, h):
-    eng = ModalEngine(ModelSpec(P, joint, n), th2, steps[0][2], grid_step=h, shared=False)
+def _engine_run(joint, steps, n, dt, h):
+    eng = ModalEngine(ModelSpec(P, joint, n), steps[0][2], steps[0][3], grid_step=h, shared=False)
     ys, fs = [], []
-    for tau, F, t3 in steps:
-        eng.set_configuration(th2, t3)
+    for tau, F, t2, t3 in steps:
+        eng.set_configuration(t2, t3)
         ys.append(eng.advance(dt, tau, F).copy())
         fs.append(eng.frequencies_hz[:3].copy())
     return np.array(ys), np.array(fs), eng
 
 
-def _ramp_steps(a_deg, b_deg, n_ramp):
-    a, b = R(a_deg), R(b_deg)
-    steps = [(1.0, 0.0, a)] * 50 + [(0.0, 0.5, a)] * 50
-    steps += [(0.0, 0.5, a + (b - a) * (k + 1) / n_ramp) for k in range(n_ramp)]
-    return steps + [(0.0, 0.5, b)] * 100
+def _ramp_steps(a, b, n_ramp):
+    """A pulse, then a tip force held while (theta2, theta3) moves from a to b [deg]."""
+    a, b = np.radians(a), np.radians(b)
+    steps = [(1.0, 0.0, *a)] * 50 + [(0.0, 0.5, *a)] * 50
+    steps += [(0.0, 0.5, *(a + (b - a) * (k + 1) / n_ramp)) for k in range(n_ramp)]
+    return steps + [(0.0, 0.5, *b)] * 100
 
 
-def test_moving_configuration_matches_resolving_and_projecting_every_step():
+@pytest.mark.parametrize("a, b", [((90, 30), (90, 40)), ((90, 30), (80, 30)), ((90, 30), (82, 40))],
+                         ids=["theta3", "theta2", "both"])
+def test_moving_configuration_matches_resolving_and_projecting_every_step(a, b):
     """Grid interpolation + transported state against the exact per-step re-solve and Eq. (37) projection.
 
     The differences are the grid's interpolation error: second order in the spacing.
     """
-    steps = _ramp_steps(30, 40, 500)
-    Yr, Fr = _exact_reference(PINNED, R(90), steps, 4, 1e-3)
+    steps = _ramp_steps(a, b, 500)
+    Yr, Fr = _exact_reference(PINNED, steps, 4, 1e-3)
     errs = {}
     for h_deg in (2.0, 1.0, 0.5):
-        Y, F, eng = _engine_run(PINNED, R(90), steps, 4, 1e-3, R(h_deg))
+        Y, F, eng = _engine_run(PINNED, steps, 4, 1e-3, R(h_deg))
         errs[h_deg] = np.abs(Y - Yr).max(0) / np.abs(Yr).max(0)  # per output, relative to its peak
-        assert np.abs(F / Fr - 1).max() < 1e-5 * h_deg**2  # frequencies: measured 7.6e-6 at 1 deg
+        assert np.abs(F / Fr - 1).max() < 3e-5 * h_deg**2  # frequencies: measured <= 2.5e-5 at 1 deg
         assert eng.grid.messages == []
-    assert errs[1.0].max() < 2e-4  # measured 1.3e-4 (shear strain; the other outputs 2-4e-5)
+    assert errs[1.0].max() < 3e-4  # measured 1.3e-4 (theta3), 2.5e-4 (theta2, both)
     assert np.all(errs[2.0] / errs[0.5] > 8.0)  # second order in the spacing: 16 ideally
 
 
