@@ -1,0 +1,36 @@
+"""fmu/README.md stays true: its variable table is the FMU's, its fmpy snippet runs; module hygiene."""
+
+import importlib
+import inspect
+import re
+from pathlib import Path
+
+import pytest
+
+from fmu.testing import built_fmu
+from fmu.variables import markdown_table, variable_table
+
+README = Path(__file__).resolve().parent.parent / "fmu" / "README.md"
+MODULES = ["fmu.engine", "fmu.variables", "fmu.slave", "fmu.build", "fmu.testing", "fmu.reference", "fmu.cli",
+           "fmu._modal"]
+
+
+def test_readme_variable_table_is_the_fmus():
+    assert markdown_table(variable_table()) in README.read_text()
+
+
+def test_readme_fmpy_snippet_runs():
+    text = README.read_text()
+    code = re.search(r"## Use from fmpy\s+```python\n(.*?)```", text, re.S).group(1)
+    code = code.replace('"out/FlexArmHorizontal.fmu"', repr(str(built_fmu())))
+    exec(compile(code, "README snippet", "exec"), {})
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_modules_have_a_docstring_and_all_and_no_camelcase_functions(name):
+    mod = importlib.import_module(name)
+    assert mod.__doc__ and mod.__doc__.strip()
+    assert isinstance(mod.__all__, list) and all(hasattr(mod, n) for n in mod.__all__)
+    for n, obj in vars(mod).items():
+        if inspect.isfunction(obj) and obj.__module__ == name:
+            assert n == n.lower(), n
