@@ -60,6 +60,20 @@ def format_table(results: list[CaseResult]) -> str:
     largest |error| at 16 and 64; the largest |error| after Richardson extrapolation (32, 64);
     the smallest observed order; the smallest MAC diagonal and largest off-diagonal; the
     largest normalized orthogonality off-diagonal; and the failed criteria.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> r = compare_case(Case(math.pi / 2, 0.0, PinnedSpring(100.0)), n_modes=2, meshes=(8, 16, 32))
+    >>> print(format_table([r]).splitlines()[2][:44].rstrip())
+    paper pinned K1=100 th2=90 th3=0
     """
     n = results[0].f_analytic.size if results else 0
     head = (f"{'case':44s} {'f_analytic [Hz]':>{8 * n}s}  {'f_FE/f-1 at 32 el, per mode':>{10 * n}s}  "
@@ -159,11 +173,29 @@ def _plot_time(responses: list[PulseResponse], path: pathlib.Path) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the comparison, print the tables, write ``OUT/fe_check/`` (text, JSON, two PNGs).
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed by a parser given :func:`add_arguments` (angles in degrees, step in s).
+
     Returns
     -------
     int
         0 if every case meets every bound of issue 3 (:data:`compare.BOUNDS`,
         :data:`TIME_BOUND`), 1 otherwise (the failed criteria are listed).
+
+    Raises
+    ------
+    ValueError
+        For an option out of range, naming it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> p = argparse.ArgumentParser()
+    >>> add_arguments(p)
+    >>> with tempfile.TemporaryDirectory() as d:                      # doctest: +SKIP
+    ...     rc = run(p.parse_args(["--quick", "--no-time", "--out", d]))
     """
     t_start = time.perf_counter()
     for name, v, lo, hi in (("--theta2", args.theta2, 0.0, 180.0),):

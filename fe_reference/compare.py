@@ -156,6 +156,16 @@ def analytic_joint(joint, theta2: float, torsion: bool):
 def frequency_errors(fe: FEModes, analytic: ModeSet) -> np.ndarray:
     """``f_FE / f_analytic - 1`` per mode (the first ``min(n_FE, n_analytic)`` modes).
 
+    Parameters
+    ----------
+    fe : FEModes
+    analytic : ModeSet
+
+    Returns
+    -------
+    numpy.ndarray
+        Relative errors; for an analytic 0 Hz (rigid) mode, the FE frequency itself [Hz].
+
     Examples
     --------
     >>> from modal import solve_modes
@@ -173,10 +183,25 @@ def frequency_errors(fe: FEModes, analytic: ModeSet) -> np.ndarray:
 def analytic_at_nodes(analytic: ModeSet, fe: FEModes) -> dict[str, np.ndarray]:
     """The analytic modes sampled at the FE nodes, with the same names as :class:`FEModes`.
 
+    Parameters
+    ----------
+    analytic : ModeSet
+        Modes of :func:`modal.solve_modes`.
+    fe : FEModes
+        Supplies the node positions ``fe.x2``, ``fe.x3`` [m].
+
     Returns
     -------
     dict
         ``y2, slope2, T2`` (n, len(x2)), ``y3, slope3`` (n, len(x3)), ``theta1`` (n,).
+
+    Examples
+    --------
+    >>> p = ArmParameters.preset()
+    >>> an = solve_modes(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=2)
+    >>> fe = solve_fe_modes(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=2, elements_per_link=4)
+    >>> analytic_at_nodes(an, fe)["y3"].shape
+    (2, 5)
     """
     x2, x3 = fe.x2, fe.x3
     return {
@@ -215,9 +240,24 @@ def mac_matrix(fe: FEModes, analytic: ModeSet) -> np.ndarray:
     the weights of Eq. (37) under trapezoidal quadrature: a mass-weighted MAC, so that the
     pure-torsion modes (no deflection) have a well-defined MAC.
 
+    Parameters
+    ----------
+    fe : FEModes
+    analytic : ModeSet
+        Of the same configuration.
+
     Returns
     -------
     numpy.ndarray, shape (n_FE, n_analytic)
+
+    Examples
+    --------
+    >>> p = ArmParameters.preset()
+    >>> an = solve_modes(p, theta2=math.pi / 2, theta3=0.5, joint=Clamped(), n_modes=3)
+    >>> fe = solve_fe_modes(p, theta2=math.pi / 2, theta3=0.5, joint=Clamped(), n_modes=3, elements_per_link=16)
+    >>> mac = mac_matrix(fe, an)
+    >>> bool(np.diag(mac).min() > 0.999), bool((mac - np.diag(np.diag(mac))).max() < 0.01)
+    (True, True)
     """
     pinned = isinstance(fe.model.joint, PinnedSpring)
     a, w = _sample_vector({k: getattr(fe, k) for k in ("y2", "slope2", "T2", "y3", "slope3", "theta1")},
@@ -308,6 +348,15 @@ def richardson(f_coarse: np.ndarray, f_fine: np.ndarray, *, ratio: float = 2.0, 
     order : float, optional
         Convergence order of the discretization (2 for these elements).
 
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ValueError
+        If ``ratio <= 1`` or ``order <= 0``.
+
     Examples
     --------
     >>> float(richardson(1.0 + 4e-4, 1.0 + 1e-4))   # exact for a pure h^2 error
@@ -323,6 +372,18 @@ def richardson(f_coarse: np.ndarray, f_fine: np.ndarray, *, ratio: float = 2.0, 
 
 def observed_order(f_h: np.ndarray, f_h2: np.ndarray, f_h4: np.ndarray, *, ratio: float = 2.0) -> np.ndarray:
     """Observed convergence order from three meshes h, h/ratio, h/ratio**2 (no exact value needed).
+
+    Parameters
+    ----------
+    f_h, f_h2, f_h4 : array_like
+        Results on the three meshes, coarse to fine.
+    ratio : float, optional
+        Refinement ratio.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``log(|f_h - f_h2| / |f_h2 - f_h4|) / log(ratio)``.
 
     Examples
     --------
@@ -416,6 +477,11 @@ def compare_case(case: Case, *, n_modes: int = 4, meshes: tuple = (16, 32, 64), 
     Returns
     -------
     CaseResult
+
+    Raises
+    ------
+    ValueError
+        If ``meshes`` is not a doubling sequence of >= 2 element counts.
 
     Examples
     --------

@@ -46,7 +46,16 @@ class HorizontalSystem:
         self.stiffness_matrix = stiffness_matrix
 
     def expand(self, reduced: np.ndarray) -> np.ndarray:
-        """Full ODE2 coordinate vectors (rows) from reduced ones (rows), in-plane parts zero."""
+        """Full ODE2 coordinate vectors (rows) from reduced ones (rows), in-plane parts zero.
+
+        Parameters
+        ----------
+        reduced : array_like, shape (n, n_free) or (n_free,)
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, n_coordinates)
+        """
         reduced = np.atleast_2d(reduced)
         full = np.zeros((reduced.shape[0], self.M.shape[0]))
         full[:, self.oop] = reduced @ self.null_space.T
@@ -212,6 +221,14 @@ class FEModes:
         ------
         RuntimeError
             Naming the mode that fails.
+
+        Examples
+        --------
+        >>> import math
+        >>> from modal import ArmParameters, Clamped
+        >>> fe = solve_fe_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.3, joint=Clamped(),
+        ...                     n_modes=2, elements_per_link=4)
+        >>> fe.check_out_of_plane()   # passes silently (solve_fe_modes already ran it)
         """
         s = self.system
         k_norm, m_norm = np.linalg.norm(s.K), np.linalg.norm(s.M)  # Frobenius: cheap bounds of the 2-norms

@@ -36,6 +36,21 @@ _LOADS = ("tau1", "tip_force")
 def half_sine(t, amplitude: float, duration: float) -> np.ndarray:
     """Half-sine pulse ``amplitude sin(pi t / duration)`` for ``0 <= t <= duration``, else 0.
 
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    amplitude : float
+        Peak value.
+    duration : float
+        Pulse length [s].
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Examples
+    --------
     >>> half_sine(np.array([0.0, 0.05, 0.1, 0.2]), 2.0, 0.1).round(12).tolist()
     [0.0, 2.0, 0.0, 0.0]
     """
@@ -147,6 +162,13 @@ def simulate_fe_pulse(pulse: Pulse, *, step: float = DEFAULT_STEP, elements_per_
         (high-frequency, e.g. massless-rotation) dynamics.
     options : FEOptions, optional
 
+    Raises
+    ------
+    ValueError
+        For a bad step or spectral radius.
+    RuntimeError
+        If exudyn's solver fails.
+
     Returns
     -------
     t : numpy.ndarray, shape (N + 1,)
@@ -230,10 +252,19 @@ def simulate_modal_pulse(pulse: Pulse, times: np.ndarray, *, n_modes: int = 20, 
     substeps : int, optional
         Modal steps per output interval.
 
+    torsion : bool, optional
+
     Returns
     -------
     numpy.ndarray
         Tip deflection y3(L3) [m] at ``times``.
+
+    Examples
+    --------
+    >>> p = Pulse("tip_force", 1.0, 0.02, math.pi / 2, 0.0, Clamped(), t_end=0.1)
+    >>> y = simulate_modal_pulse(p, np.linspace(0.0, 0.1, 101), n_modes=6)
+    >>> y.shape, bool(y[0] == 0.0), bool(y.max() > 0)
+    ((101,), True, True)
     """
     times = np.asarray(times, dtype=float)
     params = ArmParameters.preset(pulse.preset)
@@ -284,6 +315,16 @@ class PulseResponse:
 def compare_pulse(pulse: Pulse, *, step: float = DEFAULT_STEP, elements_per_link: int = 32, n_modes: int = 20,
                   options: FEOptions | None = None) -> PulseResponse:
     """Run the FE simulation of ``pulse`` and compare it with the analytic modal response.
+
+    Parameters
+    ----------
+    pulse : Pulse
+    step : float, optional
+        FE time step [s].
+    elements_per_link : int, optional
+    n_modes : int, optional
+        Modes of the analytic model.
+    options : FEOptions, optional
 
     Returns
     -------

@@ -87,10 +87,12 @@ def test_half_sine_pulse_shape():
 @pytest.mark.parametrize("pulse", standard_pulses(), ids=lambda p: p.load)
 def test_step_size_study(pulse):
     """Generalized-alpha is second order: halving h from 1 ms quarters the FE-FE difference, and at
-    the default 0.5 ms the integration error (h vs h/2) is a small part of the 1 % budget."""
-    t1, y1 = simulate_fe_pulse(pulse, step=2 * DEFAULT_STEP, elements_per_link=32)
-    t2, y2 = simulate_fe_pulse(pulse, step=DEFAULT_STEP, elements_per_link=32)
-    t3, y3 = simulate_fe_pulse(pulse, step=DEFAULT_STEP / 2, elements_per_link=32)
+    the default 0.5 ms the integration error (h vs h/2) is a small part of the 1 % budget.
+    16 elements per link: the integration error depends on the frequencies, which 16 and 32
+    elements give alike to < 1e-3."""
+    t1, y1 = simulate_fe_pulse(pulse, step=2 * DEFAULT_STEP, elements_per_link=16)
+    t2, y2 = simulate_fe_pulse(pulse, step=DEFAULT_STEP, elements_per_link=16)
+    t3, y3 = simulate_fe_pulse(pulse, step=DEFAULT_STEP / 2, elements_per_link=16)
     peak = np.abs(y3).max()
     d12 = np.abs(y1 - y2[::2]).max() / peak
     d23 = np.abs(y2 - y3[::2]).max() / peak
