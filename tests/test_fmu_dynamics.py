@@ -171,3 +171,34 @@ def test_the_importers_agree_on_the_ramp(fmu_file):
     assert np.array_equal(a[1:], b[1:])  # same inputs, same step sizes: bit-identical
     # libcosim's step is 1e6 ns exactly, fmpy's jitters by ~1e-16 relative
     assert (np.abs(a[1:] - c[1:]).max(0) <= 1e-9 * np.abs(a[1:]).max(0)).all()
+
+
+def test_undamped_free_vibration_keeps_its_energy_in_libcosim(fmu_file):
+    """The same through libcosim's C++ engine, 10^5 steps in one call (its observer reads every
+    variable after every step, about 60 us per step here; the million steps run above)."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    from fmu.testing import read_variables
+
+    log_output_level(CosimLogLevel.ERROR)
+    V = {k: v.valueReference for k, v in read_variables(fmu_file).items()}
+    ex = CosimExecution.from_step_size(1_000_000)  # 1 ms
+    i = ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmu_file), instance_name="arm"))
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    man = CosimManipulator.create_override()
+    ex.add_manipulator(man)
+    assert ex.real_initial_value(i, V["damping_ratio"], 0.0)
+    man.slave_real_values(i, [V["tau1"], V["tip_force"]], [1.0, 0.3])
+    assert ex.step(30)
+    man.slave_real_values(i, [V["tau1"], V["tip_force"]], [0.0, 0.0])
+    assert ex.step(1)
+    e0 = obs.last_real_values(i, [V["energy"]])[0]
+    assert ex.step(100_000)
+    e1 = obs.last_real_values(i, [V["energy"]])[0]
+    assert e0 > 1e-6
+    assert abs(e1 / e0 - 1) < 1e-9
