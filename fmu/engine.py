@@ -83,7 +83,12 @@ def theta2_limits(joint) -> tuple[float, float]:
     """
     if isinstance(joint, PinnedSpring):
         lo = math.asin(SIN_THETA2_MIN)
-        return lo, math.pi - lo
+        hi = math.pi - lo
+        while math.sin(lo) < SIN_THETA2_MIN:  # round inwards, so that modal accepts both ends
+            lo = math.nextafter(lo, math.pi)
+        while math.sin(hi) < SIN_THETA2_MIN:
+            hi = math.nextafter(hi, 0.0)
+        return lo, hi
     return 0.0, math.pi
 
 

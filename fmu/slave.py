@@ -40,6 +40,8 @@ def load_table() -> tuple:
     resolved = Path(__file__).with_name("variables.json")
     if resolved.is_file():
         return _vars.table_from_dicts(json.loads(resolved.read_text(encoding="utf-8")))
+    if (__package__ or "").startswith("flexarm_fmu_"):  # inside an FMU: never fall back on the host's modal
+        raise RuntimeError(f"{resolved} is missing: the FMU is incomplete")
     return _vars.variable_table()
 
 
