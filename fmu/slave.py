@@ -34,9 +34,22 @@ _INPUT, _OUTPUT, _PARAM, _LOCAL = range(4)
 _KIND = {"input": _INPUT, "output": _OUTPUT, "parameter": _PARAM, "local": _LOCAL}
 
 
+_TABLE: list = []
+
+
 def load_table() -> tuple:
     """The variable table: the one a build resolved into ``variables.json`` next to this module
-    (inside an FMU), else :func:`fmu.variables.variable_table` with the "paper" preset."""
+    (inside an FMU), else :func:`fmu.variables.variable_table` with the "paper" preset.
+
+    Read once per process: hosts such as ``fmpy.simulate_fmu`` delete the extracted FMU after a
+    run while this module stays imported for the next instance.
+    """
+    if not _TABLE:
+        _TABLE.append(_read_table())
+    return _TABLE[0]
+
+
+def _read_table() -> tuple:
     resolved = Path(__file__).with_name("variables.json")
     if resolved.is_file():
         return _vars.table_from_dicts(json.loads(resolved.read_text(encoding="utf-8")))
@@ -459,3 +472,6 @@ class FlexArmHorizontalBase(Fmi2Slave):
         eng.set_state(es["state"])
         self._config_changed()
         self._t1cache = (None, 1.0, 0.0)
+
+
+load_table()  # at import, while the FMU's resources are certainly on disk

@@ -224,3 +224,16 @@ def test_the_fmu_imports_no_scipy(fmu_file, tmp_path):
         json.dump({{"scipy": sorted(m for m in sys.modules if m.split(".")[0] == "scipy")}}, open(@OUT@, "w"))
     """)
     assert _run_in_clean_process(code, tmp_path) == {"scipy": []}
+
+
+def test_many_runs_in_one_process(fmu_file, tmp_path):
+    """pythonfmu 0.7 re-executes the slave script at each instantiation and over-releases its
+    module dictionary, and fmpy deletes each run's extracted copy: repeated runs must still work."""
+    code = textwrap.dedent(f"""
+        import json
+        from fmpy import simulate_fmu
+        f1 = [float(simulate_fmu({str(fmu_file)!r}, stop_time=0.01, output=["f1"])["f1"][-1]) for _ in range(25)]
+        json.dump({{"f1": f1}}, open(@OUT@, "w"))
+    """)
+    f1 = _run_in_clean_process(code, tmp_path)["f1"]
+    assert len(f1) == 25 and len(set(f1)) == 1 and f1[0] > 0
