@@ -15,7 +15,8 @@ from fmpy.validation import validate_fmu
 from fmu.native.build import MODEL_NAME
 from fmu.native.testing import host_script, native_fmu, native_library, native_unzipdir, run_c_host
 from fmu.testing import RUNNERS, Slave, built_fmu, input_table, read_variables
-from modal import ArmParameters
+from fmu.engine import theta2_limits
+from modal import ArmParameters, PinnedSpring
 
 P = ArmParameters.preset("paper")
 R = math.radians
@@ -76,6 +77,8 @@ def _random_scenario(seed):
     sv["gauge_x3"] = float(rng.uniform(0.0, sv["L3"]))
     th2, th3 = float(rng.uniform(0.4, math.pi - 0.4)), float(rng.uniform(-2.8, 2.8))
     moving = seed % 2 == 1
+    if moving:
+        sv["config_grid_step"] = float(rng.uniform(R(0.8), R(3.0)))
     T = 0.5
     t = np.linspace(0.0, T, 26)
     f = rng.uniform(1.0, 4.0, 5)
@@ -225,6 +228,7 @@ def test_a_binary_refuses_another_builds_model_description(nat, tmp_path):
 # ---------------------------------------------------------------- bad input, as the pythonfmu FMU handles it
 
 NAN, INF = float("nan"), float("inf")
+LO2, HI2 = theta2_limits(PinnedSpring(K1=1.0))  # the pinned joint's accepted theta2, to the last bit
 # (start values, actions); an action is ("set", name, value), ("step", dt) or ("getreal", name)
 BAD = [
     ({}, [("set", "theta3", 3.5), ("step", 1e-3), ("set", "theta3", 0.2), ("step", 1e-3)]),
@@ -251,6 +255,8 @@ BAD = [
     ({"root_twist": True, "joint": 0}, [("step", 1e-3)]),
     ({"root_twist": True, "torsion": False}, [("step", 1e-3)]),
     ({"K1": 0.0}, [("set", "tau1", 1.0), ("step", 1e-3)]),  # a warning: no static correction with a free joint
+    ({}, [("set", "theta2", HI2), ("step", 1e-3), ("set", "theta2", math.nextafter(HI2, 4.0)), ("step", 1e-3),
+          ("set", "theta2", LO2), ("step", 1e-3), ("set", "theta2", math.nextafter(LO2, 0.0)), ("step", 1e-3)]),
 ]
 
 

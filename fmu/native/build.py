@@ -317,10 +317,10 @@ def compile_binary(unzipdir: str | os.PathLike, *, build_dir: str | os.PathLike 
     with tempfile.TemporaryDirectory(prefix="flexarm_native_build_") as tmp:
         bdir = Path(build_dir) if build_dir is not None else Path(tmp)
         bdir.mkdir(parents=True, exist_ok=True)
-        options = {
-            "CMAKE_C_STANDARD_LIBRARIES": "-lm",  # fmpy's CMakeLists does not link libm
-            "CMAKE_C_FLAGS": "-std=c99 -fvisibility=hidden",
-        }
+        options = {}
+        if fmpy.system != "windows":
+            options["CMAKE_C_STANDARD_LIBRARIES"] = "-lm"  # fmpy's CMakeLists does not link libm
+            options["CMAKE_C_FLAGS"] = "-std=c99 -fvisibility=hidden"  # export only fmi2* and flexarm_*
         create_cmake_settings(unzipdir, bdir, configuration="Release", cmake_options=options)
         source = _fmpy_c_code().as_posix()
         for cmd in (["cmake", "-S", source, "-B", str(bdir)],

@@ -36,9 +36,11 @@ static const int EDGE_B[4] = {1, 3, 2, 3};
 
 void fa_theta2_limits(int pinned, double *lo, double *hi)
 {
-    if (pinned) {
+    if (pinned) { /* rounded inwards, so that the solver accepts both ends (fmu.engine.theta2_limits) */
         *lo = asin(FA_SIN_THETA2_MIN);
         *hi = M_PI - *lo;
+        while (sin(*lo) < FA_SIN_THETA2_MIN) *lo = nextafter(*lo, M_PI);
+        while (sin(*hi) < FA_SIN_THETA2_MIN) *hi = nextafter(*hi, 0.0);
     } else {
         *lo = 0.0;
         *hi = M_PI;

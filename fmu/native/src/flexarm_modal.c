@@ -218,21 +218,16 @@ int fa_config_init(fa_config *cfg, const fa_params *p, double theta2, double the
 
 /* ------------------------------------------------------------------ bases (modal/basis.py) */
 
-static double COEF[N_TERMS][4];
-static int coef_ready = 0;
-
-static void init_coef(void)
-{
-    int k, j, i;
-    if (coef_ready) return;
-    for (k = 0; k < N_TERMS; k++)
-        for (j = 0; j < 4; j++) {
-            double f = 1.0;
-            for (i = 2; i <= 4 * k + j; i++) f *= (double)i;
-            COEF[k][j] = 1.0 / f;
-        }
-    coef_ready = 1; /* idempotent: concurrent first calls write identical values */
-}
+/* COEF[k][j] = 1 / (4k + j)!, correctly rounded (as modal.basis._COEF) */
+static const double COEF[N_TERMS][4] = {
+    {1.0, 1.0, 0.5, 0.16666666666666666},
+    {0.041666666666666664, 0.008333333333333333, 0.001388888888888889, 0.0001984126984126984},
+    {2.48015873015873e-05, 2.7557319223985893e-06, 2.755731922398589e-07, 2.505210838544172e-08},
+    {2.08767569878681e-09, 1.6059043836821613e-10, 1.1470745597729725e-11, 7.647163731819816e-13},
+    {4.779477332387385e-14, 2.8114572543455206e-15, 1.5619206968586225e-16, 8.22063524662433e-18},
+    {4.110317623312165e-19, 1.9572941063391263e-20, 8.896791392450574e-22, 3.8681701706306835e-23},
+    {1.6117375710961184e-24, 6.446950284384474e-26, 2.4795962632247972e-27, 9.183689863795546e-29},
+    {3.279889237069838e-30, 1.1309962886447718e-31, 3.7699876288159054e-33, 1.2161250415535181e-34}};
 
 void fa_wavenumbers(const fa_config *cfg, double omega, double *lam, double *mu, double *kap)
 {
@@ -258,7 +253,6 @@ static void bending_basis(double lam, double x, double L, int series, int nd, do
         double l4 = lam * lam * lam * lam;
         double z4 = l4 * (x * x * x * x);
         double B[4], zk = 1.0, xj = 1.0;
-        init_coef();
         for (j = 0; j < 4; j++) B[j] = 0.0;
         for (k = 0; k < N_TERMS; k++) {
             for (j = 0; j < 4; j++) B[j] += zk * COEF[k][j];
