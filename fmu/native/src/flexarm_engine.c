@@ -164,6 +164,14 @@ static void grid_free(fa_grid *g)
     free(g);
 }
 
+/* Whether the caches exceed FA_MAX_NODES nodes or FA_GRID_BUDGET bytes (checked between configuration moves). */
+static int grid_full(const fa_grid *g)
+{
+    double n = g->n, node = 8.0 * (n * (4 + FA_MAX_SIZE) + g->vsize) + 2 * n + 128;
+    double cell = 8.0 * (4 * n + 4 * g->vsize + 8 * n * n) + 256;
+    return g->nnodes > FA_MAX_NODES || g->nnodes * node + g->ncells * cell > FA_GRID_BUDGET;
+}
+
 static fa_node *grid_node(fa_grid *g, int i, int j)
 {
     unsigned b = hash2(i, j) % NBUCKETS;
@@ -720,7 +728,7 @@ int fa_engine_set_configuration(fa_engine *e, double theta2, double theta3, char
     int n = e->n;
     double xw[2 * FA_MAX_MODES];
     if (theta2 == e->t2 && theta3 == e->t3) return 0;
-    if (g->nnodes > FA_MAX_NODES) grid_clear(g); /* recomputed identically when needed again */
+    if (grid_full(g)) grid_clear(g); /* recomputed identically when needed again */
     cell = grid_cell(g, e->ci, e->cj);
     if (!cell) goto fail;
     memcpy(xw, e->x, sizeof(double) * 2 * n);
@@ -815,7 +823,7 @@ int fa_engine_set_state(fa_engine *e, const double *x, const double *y, double t
 {
     fa_cell *c;
     double s[2];
-    if (e->grid->nnodes > FA_MAX_NODES) grid_clear(e->grid);
+    if (grid_full(e->grid)) grid_clear(e->grid);
     c = grid_cell(e->grid, ci, cj);
     if (!c) goto fail;
     cell_weights(c, t2, t3, s);

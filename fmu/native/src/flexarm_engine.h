@@ -9,6 +9,7 @@ extern "C" {
 #endif
 
 #define FA_MAX_NODES 4096
+#define FA_GRID_BUDGET (64.0 * 1024 * 1024) /* bytes of cached nodes and cells per instance */
 #define FA_AMBIGUOUS_OVERLAP 0.5
 #define FA_MAX_MESSAGES 32
 

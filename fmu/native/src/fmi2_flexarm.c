@@ -499,7 +499,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     c->initialized = 1;
     if (build_spec(c, &c->spec, &c->zeta, &c->grid_step, err)) {
         c->has_error = 1;
-        snprintf(c->error, FA_ERRLEN, "bad parameter: %s", err);
+        snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", err);
         logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
         no_outputs(c);
         return fmi2OK;
@@ -868,7 +868,7 @@ static void snapshot_restore(Instance *c, const fa_snapshot *s)
     return;
 fail:
     c->has_error = 1;
-    snprintf(c->error, FA_ERRLEN, "the FMU state could not be restored: %s", err);
+    snprintf(c->error, FA_ERRLEN, "the FMU state could not be restored: %.440s", err);
     logmsg(c, fmi2Error, "%s", c->error);
 }
 
