@@ -172,13 +172,13 @@ class ArmParameters:
 
 @functools.lru_cache(maxsize=1)
 def _load_presets() -> dict[str, Any]:
-    text = resources.files("modal").joinpath("data/presets.json").read_text(encoding="utf-8")
+    text = resources.files(__package__).joinpath("data/presets.json").read_text(encoding="utf-8")
     return json.loads(text)
 
 
 @functools.lru_cache(maxsize=1)
 def _paper_tables_text() -> str:
-    return resources.files("modal").joinpath("data/paper_tables.json").read_text(encoding="utf-8")
+    return resources.files(__package__).joinpath("data/paper_tables.json").read_text(encoding="utf-8")
 
 
 def load_paper_tables() -> dict[str, Any]:

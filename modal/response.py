@@ -196,10 +196,18 @@ def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
     ValueError
         For a free joint (K1 = 0), which has no static equilibrium.
     """
-    cfg = dict(theta2=modes.theta2, theta3=modes.theta3, joint=modes.joint, torsion=modes.torsion)
-    cols = [output_matrix(static_deflection(modes.params, **cfg, tau1=1.0), gauges)[:, 0],
-            output_matrix(static_deflection(modes.params, **cfg, tip_force=1.0), gauges)[:, 0]]
-    return np.stack(cols, axis=1)
+    eq = modes.equation
+    if isinstance(modes.joint, PinnedSpring) and modes.joint.K1 == 0.0:
+        raise ValueError("K1 = 0.0 is not allowed for a static gain: a free joint has no static equilibrium "
+                         "under load (K1 must be > 0)")
+    w = np.array([0.0])
+    s2, s3 = eq.series_masks(w)
+    H = eq.h_matrix(w, s2, s3, equilibrate=False)[0]
+    rhs = np.stack([eq.load_vector(tau1=1.0), eq.load_vector(tip_force=1.0)], axis=1)
+    scale = np.abs(H).max(axis=1)
+    v = np.linalg.solve(H / scale[:, None], rhs / scale[:, None])  # columns: unit tau1, unit tip force
+    fields = FieldSet(eq, np.zeros(2), v.T, np.repeat(s2, 2), np.repeat(s3, 2))
+    return output_matrix(fields, gauges)
 
 
 def step_matrices(omega: np.ndarray, damping_ratio: float | np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -231,20 +239,34 @@ def step_matrices(omega: np.ndarray, damping_ratio: float | np.ndarray, dt: floa
     w = np.asarray(omega, dtype=float)
     z = np.broadcast_to(np.asarray(damping_ratio, dtype=float), w.shape)
     sig = z * w
-    wd = w * np.sqrt((1.0 - z**2).astype(complex))
+    # es = e^(-sig dt) sin(wd dt)/wd and ec = e^(-sig dt) cos(wd dt), with wd = w sqrt(1 - z^2):
+    # oscillatory below critical damping; above it, wd = i a and the hyperbolic functions are
+    # formed from the two decaying exponentials so that nothing overflows for large a dt
+    under = z < 1.0
+    wd = w * np.sqrt(np.abs(1.0 - z**2))
     e = np.exp(-sig * dt)
-    sn = (dt * np.sinc(wd * dt / np.pi)).real  # sin(wd dt)/wd, -> dt as wd -> 0, sinh for wd imaginary
-    cs = np.cos(wd * dt).real
+    es = np.empty_like(w)
+    ec = np.empty_like(w)
+    es[under] = e[under] * dt * np.sinc(wd[under] * dt / np.pi)  # -> dt as wd -> 0
+    ec[under] = e[under] * np.cos(wd[under] * dt)
+    over = ~under
+    if over.any():
+        a, s = wd[over], sig[over]
+        slow, fast = np.exp((a - s) * dt), np.exp(-(a + s) * dt)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shx = np.where(a * dt > 1e-8, (slow - fast) / (2.0 * a), e[over] * dt)
+        es[over] = shx
+        ec[over] = 0.5 * (slow + fast)
     Phi = np.empty(w.shape + (2, 2))
-    Phi[:, 0, 0] = e * (cs + sig * sn)
-    Phi[:, 0, 1] = e * sn
-    Phi[:, 1, 0] = -(w**2) * e * sn
-    Phi[:, 1, 1] = e * (cs - sig * sn)
+    Phi[:, 0, 0] = ec + sig * es
+    Phi[:, 0, 1] = es
+    Phi[:, 1, 0] = -(w**2) * es
+    Phi[:, 1, 1] = ec - sig * es
     Gam = np.empty(w.shape + (2,))
     rigid = w == 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         Gam[:, 0] = np.where(rigid, 0.5 * dt**2, (1.0 - Phi[:, 0, 0]) / w**2)
-    Gam[:, 1] = np.where(rigid, dt, e * sn)
+    Gam[:, 1] = np.where(rigid, dt, es)
     return Phi, Gam
 
 

@@ -28,6 +28,16 @@ def test_step_matrices_equal_matrix_exponential(zeta):
         np.testing.assert_allclose(Gam[j], E[:2, 2], rtol=1e-9, atol=1e-16)
 
 
+def test_heavily_overdamped_step_does_not_overflow():
+    """zeta = 2, w dt = 780: the hyperbolic terms must not be formed separately (they overflow)."""
+    Phi, Gam = step_matrices(np.array([2100.0]), 2.0, 0.37)
+    assert np.all(np.isfinite(Phi)) and np.all(np.isfinite(Gam))
+    # after many time constants (the slow root decays as exp(-0.27 w dt) = exp(-208)) the mode sits
+    # at its static deflection 1/w^2 with no velocity
+    np.testing.assert_allclose(Gam[0], [1 / 2100.0**2, 0.0], rtol=1e-12, atol=1e-80)
+    np.testing.assert_allclose(Phi[0], 0.0, atol=1e-80)
+
+
 def test_undamped_free_vibration_keeps_energy():
     m = solve_modes(P, theta2=math.pi / 2, theta3=0.4, joint=PinnedSpring(K1=100.0), n_modes=6)
     model = ModalModel(m)
