@@ -313,3 +313,35 @@ def test_the_shipped_sources_compile_with_their_cmakelists(nat, tmp_path):
     assert mine["returncode"] == 0 and mine["libpython"] is False
     np.testing.assert_allclose(mine["rows"], shipped["rows"], rtol=1e-12, atol=1e-300)
     shutil.rmtree(build, ignore_errors=True)
+
+
+def test_simulate_fmu_and_libcosim_survive_bad_input(nat):
+    from fmpy import simulate_fmu
+
+    logs = []
+    r = simulate_fmu(str(nat), stop_time=0.1, start_values={"EI2": -1.0}, debug_logging=True,
+                     logger=lambda env, inst, status, cat, msg: logs.append((status, msg.decode())))
+    assert r["time"][-1] == 0.0 and np.isnan(r["f1"]).all()  # fmpy stops at the discarded step
+    assert any(st == 3 and "EI2 = -1.0 N.m2 is not allowed: it must be > 0" in m for st, m in logs)
+    assert np.isfinite(simulate_fmu(str(nat), stop_time=0.01)["f1"]).all()  # the host carries on
+    table = input_table([0.0, 0.005, 0.005, 1.0], tau1=[0.0, 0.0, NAN, NAN])
+    with pytest.raises(RuntimeError, match="libcosim step"):
+        RUNNERS["libcosim"](nat, start_values={}, dt=1e-3, n_steps=10, outputs=["f1"], table=table)
+    _, Y = RUNNERS["libcosim"](nat, start_values={}, dt=1e-3, n_steps=3, outputs=["f1"])
+    assert np.isfinite(Y[1:]).all()
+
+
+def test_a_discarded_step_asks_the_host_to_terminate_like_the_pythonfmu_fmu(nat, pyfmu):
+    """fmi2Terminated after a discard (fmpy's simulate_fmu stops on it) and the last successful time."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+
+    seen = []
+    for fmu in (pyfmu, nat):
+        with Slave(fmu) as s:
+            s.step(1e-3)
+            ok = (s.fmu.getBooleanStatus(fmi2Terminated), s.fmu.getRealStatus(fmi2LastSuccessfulTime))
+            s.set(theta3=9.0)
+            with pytest.raises(FMICallException):
+                s.step(1e-3)
+            seen.append((ok, s.fmu.getBooleanStatus(fmi2Terminated), s.fmu.getRealStatus(fmi2LastSuccessfulTime)))
+    assert seen[1] == seen[0] == ((False, 1e-3), True, 1e-3)

@@ -28,6 +28,7 @@ typedef struct {
     int npending;
     char pending[MAX_PENDING][FA_ERRLEN];
     double time;
+    int terminated;
     int has_engine;
     double origin[2];
     int n;
@@ -54,6 +55,7 @@ typedef struct {
     char error[FA_ERRLEN];
     char pending[MAX_PENDING][FA_ERRLEN];
     double time;
+    int terminated; /* the last step was discarded: fmi2Terminated (a host such as fmpy then stops) */
     /* derived */
     fa_engine *engine;
     fa_spec spec;
@@ -112,6 +114,7 @@ static void set_defaults(Instance *c)
     c->initialized = c->has_error = c->npending = 0;
     c->error[0] = 0;
     c->time = 0.0;
+    c->terminated = 0;
     fa_engine_free(c->engine);
     c->engine = NULL;
     c->lim2[0] = 0.0;
@@ -682,7 +685,10 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     if (!e || c->npending
         || !(-THETA1_LIMIT <= t1 && t1 <= THETA1_LIMIT && c->lim2[0] <= t2 && t2 <= c->lim2[1] && -M_PI <= t3
              && t3 <= M_PI && -1e300 < tau && tau < 1e300 && -1e300 < F && F < 1e300 && 0.0 < h && h < 1e300)) {
-        if (!step_allowed(c, h)) return fmi2Discard;
+        if (!step_allowed(c, h)) {
+            c->terminated = 1;
+            return fmi2Discard;
+        }
         e = c->engine;
     }
     if (t2 != e->t2 || t3 != e->t3) {
@@ -690,6 +696,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
         if (fa_engine_set_configuration(e, t2, t3, err)) {
             fa_repr(currentCommunicationPoint, r);
             logmsg(c, fmi2Error, "internal error in the step from t = %s s: %s", r, err);
+            c->terminated = 1;
             return fmi2Discard;
         }
         config_changed(c);
@@ -697,6 +704,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     }
     write_outputs(c, fa_engine_advance(e, h, tau, F));
     c->time = currentCommunicationPoint + h;
+    c->terminated = 0;
     return fmi2OK;
 }
 
@@ -748,7 +756,7 @@ fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status 
     (void)s;
     (void)value;
     logmsg((Instance *)comp, fmi2Error, "fmi2GetStatus: steps are never asynchronous in this FMU");
-    return fmi2Discard;
+    return fmi2Error;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value)
@@ -759,7 +767,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Rea
         return fmi2OK;
     }
     logmsg(c, fmi2Error, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
-    return fmi2Discard;
+    return fmi2Error;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value)
@@ -767,18 +775,18 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2
     (void)s;
     (void)value;
     logmsg((Instance *)comp, fmi2Error, "fmi2GetIntegerStatus: no integer status is available");
-    return fmi2Discard;
+    return fmi2Error;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value)
 {
     Instance *c = (Instance *)comp;
     if (c && s == fmi2Terminated) {
-        *value = fmi2False;
+        *value = c->terminated ? fmi2True : fmi2False;
         return fmi2OK;
     }
     logmsg(c, fmi2Error, "fmi2GetBooleanStatus: only fmi2Terminated is available");
-    return fmi2Discard;
+    return fmi2Error;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value)
@@ -786,7 +794,7 @@ fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2S
     (void)s;
     (void)value;
     logmsg((Instance *)comp, fmi2Error, "fmi2GetStringStatus: no string status is available");
-    return fmi2Discard;
+    return fmi2Error;
 }
 
 /* ------------------------------------------------------------------ FMI: FMU state */
@@ -801,6 +809,7 @@ static void snapshot_take(const Instance *c, fa_snapshot *s)
     s->npending = c->npending;
     memcpy(s->pending, c->pending, sizeof(s->pending));
     s->time = c->time;
+    s->terminated = c->terminated;
     if (c->engine) {
         fa_engine *e = c->engine;
         s->has_engine = 1;
@@ -829,6 +838,7 @@ static void snapshot_restore(Instance *c, const fa_snapshot *s)
     c->npending = s->npending;
     memcpy(c->pending, s->pending, sizeof(c->pending));
     c->time = s->time;
+    c->terminated = s->terminated;
     if (!c->initialized || c->has_error) {
         fa_engine_free(c->engine);
         c->engine = NULL;
