@@ -13,6 +13,9 @@ test: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_modes.py
+	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_fe_vs_analytic.py
+	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_fmu.py
+	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_native_fmu.py
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)

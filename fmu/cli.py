@@ -12,11 +12,17 @@ __all__ = ["add_arguments", "run", "demo", "simulate_default_arm"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``build-fmu``."""
-    parser.add_argument("-o", "--out", default="out", help="folder for FlexArmHorizontal.fmu (default: out)")
+    parser.add_argument("-o", "--out", default="out", help="folder for the FMU (default: out)")
+    parser.add_argument("--native", action="store_true",
+                        help="build FlexArmHorizontalNative.fmu instead: compiled C, no Python at run time")
 
 
 def run(args) -> int:
     """``build-fmu``: build the FMU into ``args.out`` and validate it with fmpy; 0 on success."""
+    if getattr(args, "native", False):
+        from .native.build import build_and_validate
+
+        return int(build_and_validate(args.out))
     from fmpy.validation import validate_fmu
 
     from .build import build_fmu
