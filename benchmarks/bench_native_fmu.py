@@ -29,13 +29,13 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from fmpy import extract  # noqa: E402
 
+from fmu import variables as fmu_variables  # noqa: E402
 from fmu.build import build_fmu  # noqa: E402
 from fmu.native import testing as nt  # noqa: E402
 from fmu.testing import Slave, read_variables  # noqa: E402
 
-INPUTS = ["theta1", "theta2", "theta3", "tau1", "tip_force"]
-OUTPUTS = ["tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
-           "joint1_reaction_torque", "tip_x", "tip_y", "tip_z", "f1", "f2", "f3"]
+INPUTS = list(fmu_variables.INPUTS)
+OUTPUTS = list(fmu_variables.OUTPUTS)
 DT = 1e-3
 TH2, TH3_A, TH3_B = math.pi / 2, math.radians(30.0), math.radians(60.0)
 
