@@ -432,11 +432,50 @@ class FrequencyEquation:
             pts, Jp = pts[order], np.maximum.accumulate(Jp[order])  # the count never decreases
         return a, b, np.where(jump > 1, jump, 1)
 
-    def polish(self, lo: np.ndarray, hi: np.ndarray, *, xtol: float = 1e-14, maxiter: int = 100) -> np.ndarray:
+    def bisect(self, lo: np.ndarray, hi: np.ndarray, indices: np.ndarray) -> np.ndarray:
+        """Root k in ``[lo, hi]`` by bisection on the count, to a few ulp; checked on H.
+
+        Raises
+        ------
+        FloatingPointError
+            If H is not (numerically) singular at the result: the count was wrong, which only
+            numerically ill-conditioned parameters (extreme stiffness or length ratios) cause.
+        """
+        lo = np.asarray(lo, dtype=float).copy(); hi = np.asarray(hi, dtype=float).copy()
+        ks = np.asarray(indices, dtype=int)
+        for _ in range(200):
+            open_ = hi - lo > 4 * _EPS * hi
+            if not open_.any():
+                break
+            mid = 0.5 * (lo + hi)
+            above = self.count(mid[open_]) >= ks[open_]
+            idx = np.flatnonzero(open_)
+            hi[idx[above]] = mid[open_][above]
+            lo[idx[~above]] = mid[open_][~above]
+        w = 0.5 * (lo + hi)
+        sv = np.linalg.svd(self.h_matrix(w), compute_uv=False)
+        if np.any(sv[:, -1] > 1e-8 * sv[:, 0]):
+            raise FloatingPointError(
+                f"root isolation failed near {w.tolist()} rad/s: the Wittrick-Williams count changes there but "
+                "H is not singular; the parameters are numerically ill-conditioned (extreme stiffness or "
+                "length ratios)")
+        return w
+
+    def polish(self, lo: np.ndarray, hi: np.ndarray, *, indices: np.ndarray | None = None, xtol: float = 1e-14,
+               maxiter: int = 100) -> np.ndarray:
         """Roots of det H inside brackets that each hold exactly one root (Chandrupatla).
 
         The basis of each root is fixed over its bracket, so det H is continuous there and
-        changes sign exactly once.
+        changes sign exactly once. Where two roots lie so close that det H (quadratic between
+        them) is below its round-off, the sign change is lost; with ``indices`` (the roots'
+        numbers) such brackets are narrowed by bisection on the Wittrick-Williams count instead,
+        whose eigenvalue signs stay resolvable.
+
+        Raises
+        ------
+        FloatingPointError
+            If a bracket shows no sign change and cannot be resolved by the count either (the
+            parameters are numerically ill-conditioned).
         """
         lo = np.asarray(lo, dtype=float).copy(); hi = np.asarray(hi, dtype=float).copy()
         s2, s3 = self.series_masks(hi)
@@ -444,12 +483,20 @@ class FrequencyEquation:
         f = lambda w: self.det_h(w, s2, s3)
         a, b = hi, lo
         fa, fb = f(a), f(b)
-        if np.any(np.sign(fa) * np.sign(fb) > 0):
-            bad = np.flatnonzero(np.sign(fa) * np.sign(fb) > 0)
-            raise FloatingPointError(
-                f"root polishing failed: det H does not change sign over the bracket(s) "
-                f"{[(float(lo[i]), float(hi[i])) for i in bad]} rad/s that the Wittrick-Williams count "
-                "isolated; the parameters are numerically ill-conditioned (extreme stiffness or length ratios)")
+        no_change = np.sign(fa) * np.sign(fb) > 0
+        if np.any(no_change):
+            bad = np.flatnonzero(no_change)
+            if indices is None:
+                raise FloatingPointError(
+                    f"root polishing failed: det H does not change sign over the bracket(s) "
+                    f"{[(float(lo[i]), float(hi[i])) for i in bad]} rad/s")
+            roots = self.bisect(lo[bad], hi[bad], np.asarray(indices)[bad])
+            good = ~no_change
+            out = np.empty_like(lo)
+            out[bad] = roots
+            if good.any():
+                out[good] = self.polish(lo[good], hi[good], xtol=xtol, maxiter=maxiter)
+            return out
         c, fc = a.copy(), fa.copy()
         done = (fa == 0) | (fb == 0)
         x = np.where(fa == 0, a, b)

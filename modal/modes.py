@@ -40,15 +40,19 @@ class FieldSet:
         Coefficients of each field in the bases of :mod:`modal.basis`.
     series2, series3 : array_like of bool, shape (n,)
         Basis used for links 2 and 3 in each field.
+    basis_omega : array_like, shape (n,), optional
+        Frequency at which each field solves the link equations, if not ``omega`` (the modes of
+        a cluster of nearly coincident roots are Ritz vectors at the cluster's mean frequency).
     """
 
-    def __init__(self, equation: FrequencyEquation, omega, coefficients, series2, series3):
+    def __init__(self, equation: FrequencyEquation, omega, coefficients, series2, series3, *, basis_omega=None):
         self._eq = equation
         self._omega = np.asarray(omega, dtype=float)
+        self._basis_omega = self._omega if basis_omega is None else np.asarray(basis_omega, dtype=float)
         self._coef = np.asarray(coefficients, dtype=float)
         self._series2 = np.asarray(series2, dtype=bool)
         self._series3 = np.asarray(series3, dtype=bool)
-        self._lam, self._mu, self._kap = equation.wavenumbers(self._omega)
+        self._lam, self._mu, self._kap = equation.wavenumbers(self._basis_omega)
 
     # --- configuration -------------------------------------------------------------
     @property
@@ -391,7 +395,7 @@ def solve_modes(
     rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
     ks = np.arange(2 if rigid else 1, n_modes + 1)
     omega = np.zeros(n_modes)
-    mult = np.ones(n_modes, dtype=int)
+    mult = np.ones(n_modes, dtype=int)  # coincident roots come back as repeated values of omega
     if ks.size:
         brackets = _seeded_brackets(eq, ks, guess) if guess is not None else None
         if brackets is None:
@@ -401,10 +405,10 @@ def solve_modes(
         w = np.where(mk == 1, 0.0, 0.5 * (lo + hi))
         single = mk == 1
         if single.any():
-            w[single] = eq.polish(lo[single], hi[single])
+            w[single] = eq.polish(lo[single], hi[single], indices=ks[single])
         omega[ks - 1] = w
         mult[ks - 1] = mk
-    return _build_modeset(eq, omega, mult)
+    return _build_modeset(eq, omega)
 
 
 def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess) -> tuple | None:
@@ -423,35 +427,58 @@ def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess) -> tuple | No
     return None
 
 
-def _build_modeset(eq: FrequencyEquation, omega: np.ndarray, mult: np.ndarray) -> ModeSet:
+#: Roots closer than this (relative) form a cluster whose shapes are found together.
+CLUSTER_RTOL = 1e-7
+
+
+def _clusters(omega: np.ndarray) -> list[np.ndarray]:
+    """Index groups of consecutive roots closer than CLUSTER_RTOL to each other."""
+    groups, start = [], 0
+    for k in range(1, omega.size + 1):
+        if k == omega.size or omega[k] - omega[k - 1] > CLUSTER_RTOL * omega[k]:
+            groups.append(np.arange(start, k))
+            start = k
+    return groups
+
+
+def _build_modeset(eq: FrequencyEquation, omega: np.ndarray) -> ModeSet:
+    """Mass-normalized shapes for the roots ``omega``.
+
+    An isolated root's shape is the null vector of H there. Within a cluster of nearly or exactly
+    coincident roots the null vector of each is ill-determined (the two smallest singular values
+    of H are then close), so the cluster's shapes are found together: the m smallest right
+    singular vectors of H at the cluster's mean frequency span its modes, and a Rayleigh-Ritz
+    solve with the Eq. (37) mass and the strain-energy products separates them (to first order
+    in the roots' spacing, below CLUSTER_RTOL).
+    """
     n = omega.size
-    s2, s3 = eq.series_masks(omega)
-    H = eq.h_matrix(omega, s2, s3)
+    groups = _clusters(omega)
+    basis = omega.copy()
+    for g in groups:
+        basis[g] = omega[g].mean()
+    s2, s3 = eq.series_masks(basis)
+    H = eq.h_matrix(basis, s2, s3)
     _, _, vh = np.linalg.svd(H)
     coef = vh[:, -1, :].copy()
-    # coincident roots: take as many null vectors as the multiplicity
-    k = 0
-    while k < n:
-        m = int(mult[k])
+    for g in groups:
+        m = g.size
         if m > 1:
-            coef[k:k + m] = vh[k, -m:, :][::-1]
-        k += max(m, 1)
-    raw = ModeSet(eq, omega, coef, s2, s3)
+            coef[g] = vh[g[0], -m:, :][::-1]
+    raw = ModeSet(eq, omega, coef, s2, s3, basis_omega=basis)
     M = raw.inner_product()
-    if np.any(mult > 1):  # mass-orthonormalize within each coincident group
-        k = 0
-        while k < n:
-            m = int(mult[k])
-            if m > 1:
-                evals, evecs = np.linalg.eigh(M[k:k + m, k:k + m])
-                coef[k:k + m] = (evecs / np.sqrt(evals)).T @ coef[k:k + m]
+    factors = 1.0 / np.sqrt(np.diag(M))
+    if any(g.size > 1 for g in groups):
+        K = raw.stiffness_product()
+        for g in groups:
+            if g.size > 1:  # Rayleigh-Ritz in the cluster's span: K x = w^2 M x, M-orthonormal x
+                Lc = np.linalg.cholesky(M[np.ix_(g, g)])
+                Li = np.linalg.inv(Lc)
+                _, X = np.linalg.eigh(Li @ K[np.ix_(g, g)] @ Li.T)
+                coef[g] = (Li.T @ X).T @ coef[g]
             else:
-                coef[k] /= math.sqrt(M[k, k])
-            k += max(m, 1)
-        raw = ModeSet(eq, omega, coef, s2, s3)
+                coef[g] *= factors[g][:, None]
+        raw = ModeSet(eq, omega, coef, s2, s3, basis_omega=basis)
         factors = np.ones(n)
-    else:
-        factors = 1.0 / np.sqrt(np.diag(M))
     # deterministic sign: tip deflection positive (else elbow twist, else elbow deflection, else theta1)
     pts = raw._samples(raw._n_quad())["points"] * factors[None, :]
     ref = pts[[2, 4, 0, 5]]
@@ -461,6 +488,6 @@ def _build_modeset(eq: FrequencyEquation, omega: np.ndarray, mult: np.ndarray) -
             if abs(ref[r, j]) > 1e-6 * max(scale[j], 1e-300):
                 factors[j] = math.copysign(factors[j], ref[r, j])
                 break
-    modes = ModeSet(eq, omega, coef * factors[:, None], s2, s3)
+    modes = ModeSet(eq, omega, coef * factors[:, None], s2, s3, basis_omega=basis)
     raw._scaled_copy_of_samples(modes, factors)
     return modes

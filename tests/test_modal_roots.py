@@ -135,3 +135,48 @@ def test_seeded_solve_equals_cold_solve():
     bad = solve_modes(P, theta2=math.pi / 2, theta3=0.61, joint=PinnedSpring(K1=100.0), n_modes=6,
                       guess=near.omega * 1.7)
     np.testing.assert_allclose(bad.omega, cold.omega, rtol=1e-12)
+
+
+def _crossing_params(k):
+    """Jc0 tuned so that the decoupled torsion mode at theta3 = 0 coincides with bending mode k+1."""
+    import dataclasses
+
+    from modal.calibrate import jc0_from_torsion_frequency
+
+    bending = solve_modes(P, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=4, torsion=False)
+    return dataclasses.replace(P, Jc0=jc0_from_torsion_frequency(P, bending.frequencies_hz[k]), Jc_sin2=0.0), bending
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_exactly_coincident_roots_are_both_returned(k):
+    """At theta3 = 0 torsion decouples, so a torsion frequency can equal a bending one exactly
+    (no veering): the double root is returned twice, with two mass-orthonormal shapes."""
+    q, bending = _crossing_params(k)
+    m = solve_modes(q, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=5)
+    expected = np.sort(np.concatenate([bending.omega, [bending.omega[k]]]))
+    np.testing.assert_allclose(m.omega, expected, rtol=1e-10)
+    np.testing.assert_allclose(m.mass_matrix, np.eye(5), atol=1e-9)
+    np.testing.assert_allclose(m.stiffness_matrix, np.diag(m.omega**2), atol=1e-9 * m.omega[-1] ** 2)
+    # the double root's eigenspace holds the pure torsion mode and the pure bending mode
+    x = np.linspace(0, P.L2, 7)
+    pair = [k, k + 1]
+    twist = np.abs(m.eta(x)[pair]).max(axis=1)
+    bend = np.abs(m.phi(x)[pair]).max(axis=1)
+    assert np.linalg.matrix_rank(np.stack([twist, bend]), tol=1e-6) == 2
+
+
+@pytest.mark.parametrize("k", [1, 2])
+@pytest.mark.parametrize("theta3", [1e-12, 1e-9, 1e-7, 1e-5])
+def test_nearly_coincident_roots(k, theta3):
+    """Just off theta3 = 0 the crossing becomes a veering with a gap ~ theta3: every root is found,
+    in order, and confirmed by the count. The shapes of a pair closer than ~1e-6 are less well
+    determined (a null vector's error grows as round-off / gap), so orthogonality is asserted to
+    1e-7 here instead of 1e-9 (measured worst case over the band: 2.4e-8)."""
+    q, _ = _crossing_params(k)
+    m = solve_modes(q, theta2=math.pi / 2, theta3=theta3, joint=Clamped(), n_modes=5)
+    assert np.all(np.diff(m.omega) >= 0)
+    eq = FrequencyEquation(q, math.pi / 2, theta3, Clamped())
+    np.testing.assert_array_equal(eq.count(m.omega[[0, 3, 4]] * (1 + 1e-9)), [1, 4, 5])
+    np.testing.assert_array_equal(eq.count(np.array([m.omega[k] * (1 - 1e-12)])), [k])
+    np.testing.assert_array_equal(eq.count(np.array([m.omega[k + 1] * (1 + 1e-12)])), [k + 2])
+    np.testing.assert_allclose(m.mass_matrix, np.eye(5), atol=1e-7)
