@@ -395,19 +395,17 @@ def solve_modes(
     rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
     ks = np.arange(2 if rigid else 1, n_modes + 1)
     omega = np.zeros(n_modes)
-    mult = np.ones(n_modes, dtype=int)  # coincident roots come back as repeated values of omega
     if ks.size:
         brackets = _seeded_brackets(eq, ks, guess) if guess is not None else None
         if brackets is None:
             lo, hi, mk = eq.isolate(ks)
         else:
             lo, hi, mk = brackets
-        w = np.where(mk == 1, 0.0, 0.5 * (lo + hi))
+        w = np.where(mk == 1, 0.0, 0.5 * (lo + hi))  # roots coinciding to 8 ulp: repeated values
         single = mk == 1
         if single.any():
             w[single] = eq.polish(lo[single], hi[single], indices=ks[single])
         omega[ks - 1] = w
-        mult[ks - 1] = mk
     return _build_modeset(eq, omega)
 
 
