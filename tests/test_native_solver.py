@@ -1,5 +1,6 @@
 """The native FMU's C solver, called in its own binary, held to modal/ (the reference) and to invariants."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -7,7 +8,9 @@ import pytest
 
 from fmu.engine import step_coefficients as python_step_coefficients
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
+from modal.calibrate import jc0_from_torsion_frequency
 from modal.frequency import FrequencyEquation
+from modal.modes import _clusters
 from modal.response import Gauges, ModalModel, static_deflection, output_matrix
 from fmu.native.testing import NativeError, NativeSolver, config_struct
 
@@ -100,6 +103,71 @@ def test_mode_shapes_equal_python(native, case):
     for d in range(2):
         got = native.fields(cfg, 2, x2, d)
         assert np.all(np.abs(got - modes.eta(x2, derivative=d)) * params.L2 ** (d + 1) <= 1e-10 * size)
+
+
+def crossing_case(k, theta3):
+    """The preset arm, clamped, with Jc0 calibrated so that the elbow twist's frequency equals the k-th
+    no-torsion frequency at theta3 = 0 (where torsion decouples): a torsion mode crossing a bending mode,
+    exactly at theta3 = 0, nearly for small theta3 (the roots split by ~theta3 relative)."""
+    p = ArmParameters.preset()
+    mb = solve_modes(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=4, torsion=False)
+    q = dataclasses.replace(p, Jc0=jc0_from_torsion_frequency(p, mb.frequencies_hz[k]), Jc_sin2=0.0)
+    return q, math.pi / 2, theta3, Clamped(), 4, True
+
+
+CROSSINGS = [(k, th3) for k in (1, 2) for th3 in (0.0, 1e-12, 1e-8, 1e-7, 1e-5)]
+
+
+@pytest.mark.parametrize("k, theta3", CROSSINGS)
+def test_coincident_and_nearly_coincident_roots_equal_python(native, k, theta3):
+    """Roots closer than modal.modes.CLUSTER_RTOL: the same frequencies, M-orthonormal shapes, the same model.
+
+    Frequencies to 1e-12 as everywhere. Each single root's mode (B row, C column, eta(L2), the shapes at
+    points) is compared directly, as in the tests above (relative to each quantity's largest entry over the
+    modes, 1e-10;
+    at theta3 = 1e-5 the two roots are 8e-6 apart and their null vectors are fixed to ~eps/gap only).
+    Within a cluster the individual shapes are not determined beyond ~1e-8 (and not at all where the roots
+    coincide exactly, at theta3 = 0): any orthogonal mix of the cluster's M-orthonormal modes is as good,
+    so there the comparison is basis-independent: with F the cluster's modes' rows of all those quantities,
+    F^T F (the projector onto the cluster's span, seen through the outputs) and F^T diag(1/omega^2) F (the
+    cluster's part of the static compliance C W^-2 B) must agree; D, a sum over all modes, is compared as
+    above."""
+    params, th2, th3, joint, n, torsion = crossing_case(k, theta3)
+    gauges = Gauges()
+    modes = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=n, torsion=torsion)
+    ref = ModalModel(modes, gauges=gauges)
+    cfg = config_struct(params, th2, th3, joint, n, torsion)
+    c = native.solve(cfg, gauges)
+    np.testing.assert_allclose(c["omega"], modes.omega, rtol=1e-12, atol=1e-9)
+    M, K = native.products(cfg)
+    np.testing.assert_allclose(M, np.eye(n), atol=1e-7)  # modal/ measures <= 2.4e-8 in such clusters
+    np.testing.assert_allclose(K, np.diag(c["omega"] ** 2), atol=1e-7 * c["omega"].max() ** 2)
+    x2 = np.linspace(0.0, params.L2, 7)
+    x3 = np.linspace(0.0, params.L3, 7)
+    cols_ref = [ref.B, ref.C.T, modes.eta([params.L2])]
+    cols_c = [c["B"], c["C"].T, c["eta"][:, None]]
+    for d in range(3):
+        cols_ref += [modes.phi(x2, derivative=d), modes.psi(x3, derivative=d), modes.eta(x2, derivative=d)]
+        cols_c += [native.fields(cfg, 0, x2, d), native.fields(cfg, 1, x3, d), native.fields(cfg, 2, x2, d)]
+    # scales over the modes: per input (B), per output (C), of eta(L2), and per field and derivative (shapes)
+    scale = np.concatenate([_scale(r, 0) if i < 3 else np.full((1, r.shape[1]), _scale(r))
+                            for i, r in enumerate(cols_ref)], axis=1)
+    Fr = np.concatenate(cols_ref, axis=1) / scale
+    Fc = np.concatenate(cols_c, axis=1) / scale
+    groups = _clusters(modes.omega)
+    if theta3 <= 1e-7:
+        assert any(g.size == 2 for g in groups), "the crossing should form a cluster"
+    for g in groups:
+        if g.size == 1:
+            assert np.all(np.abs(Fc[g] - Fr[g]) <= 1e-10)
+        else:
+            assert np.all(np.abs(Fc[g].T @ Fc[g] - Fr[g].T @ Fr[g]) <= 1e-10)
+            w2 = modes.omega[g].min() ** 2  # the compliance in units of the cluster's 1/omega^2
+            got = Fc[g].T @ (Fc[g] / c["omega"][g, None] ** 2) * w2
+            want = Fr[g].T @ (Fr[g] / modes.omega[g, None] ** 2) * w2
+            assert np.all(np.abs(got - want) <= 1e-10)
+    per_input = np.outer(np.abs(ref.C).max(axis=1), (np.abs(ref.B) / modes.omega[:, None] ** 2).max(axis=0))
+    assert np.all(np.abs(c["D"] - ref.D) <= 1e-10 * np.maximum(np.abs(ref.G), per_input))
 
 
 @pytest.mark.parametrize("case", range(0, len(CASES), 3))

@@ -703,7 +703,38 @@ done:
 
 static double sgn(double x) { return (double)((x > 0.0) - (x < 0.0)); }
 
-int fa_polish(const fa_config *cfg, double lo, double hi, double *root, char *err)
+/* Root k in [lo, hi] by bisection on the count, to a few ulp; checked on H (modal/frequency.py bisect). */
+int fa_bisect(const fa_config *cfg, double lo, double hi, int k, double *root, char *err)
+{
+    double H[FA_MAX_SIZE * FA_MAX_SIZE], sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE], w;
+    int it, s2, s3;
+    for (it = 0; it < 200; it++) {
+        double mid;
+        if (!(hi - lo > 4 * EPS * hi)) break;
+        mid = 0.5 * (lo + hi);
+        if (fa_count(cfg, mid) >= k) hi = mid;
+        else lo = mid;
+    }
+    w = 0.5 * (lo + hi);
+    series_masks(cfg, w, &s2, &s3);
+    fa_h_matrix(cfg, w, s2, s3, 1, H);
+    fa_svd_jacobi(H, cfg->size, sig, V);
+    if (sig[cfg->size - 1] > 1e-8 * sig[0]) {
+        fa_format_error(err,
+                        "root isolation failed near %.17g rad/s: the Wittrick-Williams count changes there but H is "
+                        "not singular; the parameters are numerically ill-conditioned (extreme stiffness or length "
+                        "ratios)",
+                        w);
+        return -1;
+    }
+    *root = w;
+    return 0;
+}
+
+/* Root in a bracket holding one root (Chandrupatla on det H). Where det H shows no sign change (two roots
+   closer than its round-off), the bracket is narrowed by bisection on the count of root number k (k >= 1;
+   k <= 0: an error instead). */
+int fa_polish(const fa_config *cfg, double lo, double hi, int k, double *root, char *err)
 {
     const double xtol = 1e-14;
     int s2, s3, it;
@@ -715,6 +746,7 @@ int fa_polish(const fa_config *cfg, double lo, double hi, double *root, char *er
     fa = fa_det_h(cfg, a, s2, s3);
     fb = fa_det_h(cfg, b, s2, s3);
     if (sgn(fa) * sgn(fb) > 0) {
+        if (k >= 1) return fa_bisect(cfg, lo, hi, k, root, err);
         fa_format_error(err,
                         "root polishing failed: det H does not change sign over the bracket (%.17g, %.17g) rad/s "
                         "that the Wittrick-Williams count isolated; the parameters are numerically ill-conditioned "
@@ -1025,17 +1057,106 @@ int fa_inner_product(const fa_fields *a, const fa_fields *b, double *M) { return
 
 int fa_stiffness_product(const fa_fields *a, const fa_fields *b, double *K) { return products(a, b, K, 1); }
 
+/* Cholesky factor L (lower, row-major) of a symmetric positive definite m x m matrix A; -1 if not definite. */
+static int cholesky(const double *A, int m, double *L)
+{
+    int i, j, k;
+    memset(L, 0, sizeof(double) * m * m);
+    for (j = 0; j < m; j++) {
+        double d = A[j * m + j];
+        for (k = 0; k < j; k++) d -= L[j * m + k] * L[j * m + k];
+        if (!(d > 0.0)) return -1;
+        L[j * m + j] = sqrt(d);
+        for (i = j + 1; i < m; i++) {
+            double v = A[i * m + j];
+            for (k = 0; k < j; k++) v -= L[i * m + k] * L[j * m + k];
+            L[i * m + j] = v / L[j * m + j];
+        }
+    }
+    return 0;
+}
+
+/* Inverse of a lower-triangular m x m matrix (row-major), by forward substitution on the unit vectors. */
+static void lower_inverse(const double *L, int m, double *Li)
+{
+    int i, j, k;
+    memset(Li, 0, sizeof(double) * m * m);
+    for (j = 0; j < m; j++)
+        for (i = j; i < m; i++) {
+            double v = (i == j) ? 1.0 : 0.0;
+            for (k = j; k < i; k++) v -= L[i * m + k] * Li[k * m + j];
+            Li[i * m + j] = v / L[i * m + i];
+        }
+}
+
+/* Rayleigh-Ritz in the span of the m fields k..k+m-1 of the n fields f, with their mass and strain-energy
+   products M, K (n x n): K x = w^2 M x with M-orthonormal x; the fields' coefficients become (L^-T X)^T times the
+   old ones, L the Cholesky factor of the cluster's mass block (modal/modes.py). Returns 0, -1 if that block is
+   not positive definite, -2 out of memory. */
+static int ritz_cluster(fa_fields *f, int k, int m, const double *M, const double *K, int n)
+{
+    size_t mm = (size_t)m * m;
+    double *w = (double *)malloc(sizeof(double) * (7 * mm + m + (size_t)m * FA_MAX_SIZE));
+    double *Mg, *Kg, *L, *Li, *A, *X, *T, *ev, *C0;
+    int a, b, c, d, rc = 0;
+    if (!w) return -2;
+    Mg = w;
+    Kg = Mg + mm;
+    L = Kg + mm;
+    Li = L + mm;
+    A = Li + mm;
+    X = A + mm;
+    T = X + mm;
+    ev = T + mm;
+    C0 = ev + m;
+    for (a = 0; a < m; a++)
+        for (b = 0; b < m; b++) {
+            Mg[a * m + b] = M[(k + a) * n + k + b];
+            Kg[a * m + b] = K[(k + a) * n + k + b];
+        }
+    if (cholesky(Mg, m, L)) {
+        rc = -1;
+        goto done;
+    }
+    lower_inverse(L, m, Li);
+    for (a = 0; a < m; a++) /* A = Li Kg Li^T */
+        for (b = 0; b < m; b++) {
+            double v = 0.0;
+            for (c = 0; c < m; c++)
+                for (d = 0; d < m; d++) v += Li[a * m + c] * Kg[c * m + d] * Li[b * m + d];
+            A[a * m + b] = v;
+        }
+    for (a = 0; a < m; a++) /* symmetrize the round-off */
+        for (b = 0; b < a; b++) A[a * m + b] = A[b * m + a] = 0.5 * (A[a * m + b] + A[b * m + a]);
+    fa_eigh_jacobi(A, m, ev, X);
+    for (b = 0; b < m; b++) /* T = Li^T X: T[b, a] = sum_c Li[c, b] X[c, a] */
+        for (a = 0; a < m; a++) {
+            double v = 0.0;
+            for (c = 0; c < m; c++) v += Li[c * m + b] * X[c * m + a];
+            T[b * m + a] = v;
+        }
+    memcpy(C0, f->coef + (size_t)k * FA_MAX_SIZE, sizeof(double) * m * FA_MAX_SIZE);
+    for (a = 0; a < m; a++) /* new_a = sum_b T[b, a] old_b */
+        for (c = 0; c < FA_MAX_SIZE; c++) {
+            double v = 0.0;
+            for (b = 0; b < m; b++) v += T[b * m + a] * C0[b * FA_MAX_SIZE + c];
+            f->coef[(size_t)(k + a) * FA_MAX_SIZE + c] = v;
+        }
+done:
+    free(w);
+    return rc;
+}
+
 int fa_solve_modes(const fa_config *cfg, int n_modes, fa_fields **out, char *err)
 {
     int n = n_modes, size = cfg->size, i, j, k, nk;
     int rigid = cfg->pinned && cfg->K1 == 0.0;
-    int ks[FA_MAX_MODES], mult[FA_MAX_MODES];
-    double lo[FA_MAX_MODES], hi[FA_MAX_MODES];
-    int mlt[FA_MAX_MODES];
-    double *M = NULL, factors[FA_MAX_MODES];
+    int ks[FA_MAX_MODES], mult[FA_MAX_MODES], gsize[FA_MAX_MODES];
+    double lo[FA_MAX_MODES], hi[FA_MAX_MODES], basis[FA_MAX_MODES];
+    double *M = NULL, *K = NULL, factors[FA_MAX_MODES];
     fa_fields *f = NULL;
     fa_samples smp;
-    int any_mult = 0;
+    int any_cluster = 0;
     *out = NULL;
     if (n < 1 || n > FA_MAX_MODES) {
         fa_format_error(err, "n_modes = %d is out of range: it must be an integer in [1, %d]", n, FA_MAX_MODES);
@@ -1043,65 +1164,76 @@ int fa_solve_modes(const fa_config *cfg, int n_modes, fa_fields **out, char *err
     }
     f = fa_fields_new(cfg, n);
     if (!f) goto oom;
-    for (i = 0; i < n; i++) mlt[i] = 1;
     nk = 0;
     for (k = rigid ? 2 : 1; k <= n; k++) ks[nk++] = k;
     fields_set_omega(f, 0, 0.0);
-    if (nk > 0) {
+    if (nk > 0) { /* coincident roots (multiplicity > 1) come back as repeated values of omega */
         if (fa_isolate(cfg, ks, nk, lo, hi, mult, err)) goto fail;
         for (i = 0; i < nk; i++) {
             double w;
             if (mult[i] == 1) {
-                if (fa_polish(cfg, lo[i], hi[i], &w, err)) goto fail;
+                if (fa_polish(cfg, lo[i], hi[i], ks[i], &w, err)) goto fail;
             } else {
                 w = 0.5 * (lo[i] + hi[i]);
             }
             fields_set_omega(f, ks[i] - 1, w);
-            mlt[ks[i] - 1] = mult[i];
         }
     }
-    /* null vectors of H at each root (SVD) */
-    for (k = 0; k < n;) {
+    /* clusters: consecutive roots closer than FA_CLUSTER_RTOL (relative); their fields solve the link equations at
+       the cluster's mean frequency (the basis frequency), the reported frequencies stay the individual roots */
+    for (k = 0; k < n; k++) basis[k] = f->omega[k];
+    for (k = 0; k < n; k = j) {
+        for (j = k + 1; j < n && !(f->omega[j] - f->omega[j - 1] > FA_CLUSTER_RTOL * f->omega[j]); j++) {
+        }
+        gsize[k] = j - k;
+        for (i = k + 1; i < j; i++) gsize[i] = 0;
+        if (j - k > 1) {
+            double mean = 0.0;
+            any_cluster = 1;
+            for (i = k; i < j; i++) mean += f->omega[i];
+            mean /= (double)(j - k);
+            for (i = k; i < j; i++) {
+                double w = f->omega[i];
+                basis[i] = mean;
+                fields_set_omega(f, i, mean); /* wavenumbers and bases at the mean */
+                f->omega[i] = w;
+            }
+        }
+    }
+    /* null vectors of H at each basis frequency (SVD); a cluster of m takes the m smallest singular vectors */
+    for (k = 0; k < n; k += gsize[k]) {
         double H[FA_MAX_SIZE * FA_MAX_SIZE], sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE];
-        int m = mlt[k] > 1 ? mlt[k] : 1, r;
-        fa_h_matrix(cfg, f->omega[k], f->ser2[k], f->ser3[k], 1, H);
+        int m = gsize[k], r;
+        fa_h_matrix(cfg, basis[k], f->ser2[k], f->ser3[k], 1, H);
         fa_svd_jacobi(H, size, sig, V);
-        if (m > 1) any_mult = 1;
-        for (r = 0; r < m && k + r < n; r++) {
+        for (r = 0; r < m; r++) {
             double *c = f->coef + (size_t)(k + r) * FA_MAX_SIZE;
             for (j = 0; j < size; j++) c[j] = V[j * size + (size - 1 - r)];
         }
-        k += m;
     }
     M = (double *)malloc(sizeof(double) * n * n);
     if (!M) goto oom;
     if (fa_inner_product(f, f, M)) goto oom;
-    if (any_mult) { /* mass-orthonormalize within each coincident group */
-        for (k = 0; k < n;) {
-            int m = mlt[k] > 1 ? mlt[k] : 1;
-            if (m > 1 && k + m <= n) {
-                double G[FA_MAX_MODES * FA_MAX_MODES], ev[FA_MAX_MODES], V[FA_MAX_MODES * FA_MAX_MODES];
-                double C0[FA_MAX_MODES * FA_MAX_SIZE];
-                int a, b2, c;
-                for (a = 0; a < m; a++)
-                    for (b2 = 0; b2 < m; b2++) G[a * m + b2] = M[(k + a) * n + k + b2];
-                fa_eigh_jacobi(G, m, ev, V);
-                memcpy(C0, f->coef + (size_t)k * FA_MAX_SIZE, sizeof(double) * m * FA_MAX_SIZE);
-                for (a = 0; a < m; a++) /* new_a = sum_b V[b, a] / sqrt(ev_a) old_b */
-                    for (c = 0; c < FA_MAX_SIZE; c++) {
-                        double s = 0.0;
-                        for (b2 = 0; b2 < m; b2++) s += V[b2 * m + a] / sqrt(ev[a]) * C0[b2 * FA_MAX_SIZE + c];
-                        f->coef[(size_t)(k + a) * FA_MAX_SIZE + c] = s;
-                    }
+    for (k = 0; k < n; k++) factors[k] = 1.0 / sqrt(M[k * n + k]);
+    if (any_cluster) { /* Rayleigh-Ritz in each cluster's span, plain normalization of the single roots */
+        K = (double *)malloc(sizeof(double) * n * n);
+        if (!K) goto oom;
+        if (fa_stiffness_product(f, f, K)) goto oom;
+        for (k = 0; k < n; k += gsize[k]) {
+            int m = gsize[k], rc;
+            if (m > 1) {
+                rc = ritz_cluster(f, k, m, M, K, n);
+                if (rc == -2) goto oom;
+                if (rc) {
+                    fa_format_error(err, "mode shapes failed near %.17g rad/s: the mass matrix of the %d nearly "
+                                         "coincident roots there is not positive definite", basis[k], m);
+                    goto fail;
+                }
             } else {
-                double sc = 1.0 / sqrt(M[k * n + k]);
-                for (j = 0; j < FA_MAX_SIZE; j++) f->coef[(size_t)k * FA_MAX_SIZE + j] *= sc;
+                for (j = 0; j < FA_MAX_SIZE; j++) f->coef[(size_t)k * FA_MAX_SIZE + j] *= factors[k];
             }
-            k += m;
         }
         for (k = 0; k < n; k++) factors[k] = 1.0;
-    } else {
-        for (k = 0; k < n; k++) factors[k] = 1.0 / sqrt(M[k * n + k]);
     }
     /* deterministic sign: tip deflection positive (else elbow twist, else elbow deflection, else theta1) */
     if (fa_samples_compute(f, 1, &smp)) goto oom;
@@ -1123,12 +1255,14 @@ int fa_solve_modes(const fa_config *cfg, int n_modes, fa_fields **out, char *err
     for (k = 0; k < n; k++)
         for (j = 0; j < FA_MAX_SIZE; j++) f->coef[(size_t)k * FA_MAX_SIZE + j] *= factors[k];
     free(M);
+    free(K);
     *out = f;
     return 0;
 oom:
     fa_format_error(err, "out of memory in solve_modes");
 fail:
     free(M);
+    free(K);
     fa_fields_free(f);
     return -1;
 }

@@ -24,6 +24,7 @@ extern "C" {
 #define FA_SIN_THETA2_MIN 1e-3
 #define FA_MAX_DAMPING_RATIO 10.0
 #define FA_ERRLEN 512
+#define FA_CLUSTER_RTOL 1e-7 /* roots closer than this (relative) form a cluster whose shapes are found together */
 
 /* Physical parameters, SI units, the order of modal.ArmParameters' fields. */
 typedef struct {
@@ -80,7 +81,9 @@ double fa_det_h(const fa_config *cfg, double omega, int ser2, int ser3);
 int fa_dynamic_stiffness(const fa_config *cfg, double omega, double *K);
 int fa_count(const fa_config *cfg, double omega);
 int fa_isolate(const fa_config *cfg, const int *ks, int nk, double *lo, double *hi, int *mult, char *err);
-int fa_polish(const fa_config *cfg, double lo, double hi, double *root, char *err);
+/* k: the root's number, for count bisection where det H shows no sign change (<= 0: none). */
+int fa_polish(const fa_config *cfg, double lo, double hi, int k, double *root, char *err);
+int fa_bisect(const fa_config *cfg, double lo, double hi, int k, double *root, char *err);
 
 /* Fields. */
 fa_fields *fa_fields_new(const fa_config *cfg, int n);
