@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from fmu.testing import RUNNERS, Slave, built_fmu, closed_form_static_tip, input_table
+from fmu.testing import RUNNERS, Slave, closed_form_static_tip, input_table
 from modal import ArmParameters, Clamped, PinnedSpring, load_paper_tables, solve_modes
 from modal.geometry import tip_position
 from modal.response import Gauges, ModalModel
@@ -16,11 +16,6 @@ R = math.radians
 OUT6 = ["tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
         "joint1_reaction_torque"]
 ALL_OUT = OUT6 + ["tip_x", "tip_y", "tip_z", "f1", "f2", "f3"]
-
-
-@pytest.fixture(scope="module")
-def fmu_file():
-    return built_fmu()
 
 
 @pytest.mark.parametrize("runner", list(RUNNERS))

@@ -4,26 +4,16 @@ import math
 
 import numpy as np
 import pytest
-from fmpy import extract, simulate_fmu
+from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard
 
-from fmu.testing import RUNNERS, Slave, built_fmu, input_table
+from fmu.testing import RUNNERS, Slave, input_table
 from modal import ArmParameters
 
 P = ArmParameters.preset("paper")
 NAN, INF = float("nan"), float("inf")
 OUTPUTS = ["tip_deflection", "theta1_elastic", "strain_link2", "f1", "tip_x"]
-
-
-@pytest.fixture(scope="module")
-def fmu_file():
-    return built_fmu()
-
-
-@pytest.fixture(scope="module")
-def unzipped(fmu_file, tmp_path_factory):
-    return extract(str(fmu_file), str(tmp_path_factory.mktemp("fmu")))
 
 
 def _assert_discarded(s, name, value_text):

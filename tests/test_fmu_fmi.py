@@ -9,12 +9,10 @@ import textwrap
 import zipfile
 
 import numpy as np
-import pytest
-from fmpy import extract, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from fmu.build import build_fmu
-from fmu.testing import Slave, built_fmu, read_variables
+from fmu.testing import Slave
 from modal import ArmParameters, PinnedSpring, solve_modes
 
 P = ArmParameters.preset("paper")
@@ -26,16 +24,6 @@ PARAMS = (["joint", "K1"] + list(ArmParameters.field_names())
           + ["n_modes", "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear",
              "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step"])
 SI_UNITS = {"1", "rad", "m", "N", "N.m", "N.m/rad", "N.m2", "Hz", "J", "kg", "kg/m", "kg.m", "kg.m2"}
-
-
-@pytest.fixture(scope="module")
-def fmu_file():
-    return built_fmu()
-
-
-@pytest.fixture(scope="module")
-def unzipped(fmu_file, tmp_path_factory):
-    return extract(str(fmu_file), str(tmp_path_factory.mktemp("fmu")))
 
 
 def test_fmpy_validation_finds_no_problem(fmu_file):
