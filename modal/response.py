@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -70,20 +69,27 @@ class Gauges:
             check_in_range(name, getattr(self, name), 0.0, L, unit="m")
 
 
-def _single_field(eq: FrequencyEquation, omega: float, tau1: float, tip_force: float) -> FieldSet:
-    check_finite("tau1", tau1)
-    check_finite("tip_force", tip_force)
+def _forced_fields(eq: FrequencyEquation, omega: float, loads: list[tuple[float, float]]) -> FieldSet:
+    """Exact solutions of ``H(omega) v = load`` for each ``(tau1, tip_force)``, one field each."""
+    for tau1, tip_force in loads:
+        check_finite("tau1", tau1)
+        check_finite("tip_force", tip_force)
     w = np.array([float(omega)])
     s2, s3 = eq.series_masks(w)
     H = eq.h_matrix(w, s2, s3, equilibrate=False)[0]
-    rhs = eq.load_vector(tau1=tau1, tip_force=tip_force)
+    rhs = np.stack([eq.load_vector(tau1=t, tip_force=f) for t, f in loads], axis=1)
     scale = np.abs(H).max(axis=1)
-    Hs, rs = H / scale[:, None], rhs / scale
+    Hs, rs = H / scale[:, None], rhs / scale[:, None]
     if np.linalg.cond(Hs) > 1e13:
         raise ValueError(f"omega = {omega!r} rad/s is (numerically) a natural frequency of this configuration: "
                          "the forced response is unbounded there")
     v = np.linalg.solve(Hs, rs)
-    return FieldSet(eq, w, v[None, :], s2, s3)
+    n = len(loads)
+    return FieldSet(eq, np.repeat(w, n), v.T, np.repeat(s2, n), np.repeat(s3, n))
+
+
+def _single_field(eq: FrequencyEquation, omega: float, tau1: float, tip_force: float) -> FieldSet:
+    return _forced_fields(eq, omega, [(tau1, tip_force)])
 
 
 def static_deflection(params: ArmParameters, *, theta2: float, theta3: float, joint: Joint,
@@ -200,14 +206,7 @@ def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
     if isinstance(modes.joint, PinnedSpring) and modes.joint.K1 == 0.0:
         raise ValueError("K1 = 0.0 is not allowed for a static gain: a free joint has no static equilibrium "
                          "under load (K1 must be > 0)")
-    w = np.array([0.0])
-    s2, s3 = eq.series_masks(w)
-    H = eq.h_matrix(w, s2, s3, equilibrate=False)[0]
-    rhs = np.stack([eq.load_vector(tau1=1.0), eq.load_vector(tip_force=1.0)], axis=1)
-    scale = np.abs(H).max(axis=1)
-    v = np.linalg.solve(H / scale[:, None], rhs / scale[:, None])  # columns: unit tau1, unit tip force
-    fields = FieldSet(eq, np.zeros(2), v.T, np.repeat(s2, 2), np.repeat(s3, 2))
-    return output_matrix(fields, gauges)
+    return output_matrix(_forced_fields(eq, 0.0, [(1.0, 0.0), (0.0, 1.0)]), gauges)  # unit tau1, unit tip force
 
 
 def step_matrices(omega: np.ndarray, damping_ratio: float | np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
