@@ -170,7 +170,7 @@ class Slave:
 
 
 def closed_form_static_tip(tau1: float, K1: float, L2: float, L3: float, theta2: float, theta3: float) -> float:
-    """physics.md's exact static tip deflection of the pinned-spring arm under tau1 (T2(0) = 0).
+    """docs/model.md's exact static tip deflection of the pinned-spring arm under tau1 (T2(0) = 0).
 
     >>> round(closed_form_static_tip(1.0, 100.0, 0.52, 0.52, math.pi / 2, 0.0), 12)
     0.0104

@@ -1,4 +1,4 @@
-"""Calibration of the "paper" preset's Jc0, Jc_sin2 and J1 on the published tables (physics.md)."""
+"""Calibration of the "paper" preset's Jc0, Jc_sin2 and J1 on the published tables (docs/model.md)."""
 
 from __future__ import annotations
 
@@ -52,7 +52,7 @@ class Calibration:
         """A human-readable account of the fit."""
         r2, r4 = self.table2_f3_residual_hz, self.table4_f3_residual_hz
         lines = [
-            "Calibration of the 'paper' preset (physics.md):",
+            "Calibration of the 'paper' preset (docs/model.md):",
             f"  Jc0     = {self.Jc0:.6e} kg m^2   closed form from Table 2 f3 at theta3 = 0 (pure link-2 torsion)",
             f"  Jc_sin2 = {self.Jc_sin2:.6e} kg m^2   least squares on Table 2's f3 column (10 rows)",
             f"  J1      = {self.J1:.6e} kg m^2   least squares on Table 4's f3 columns (30 rows); Table 1 says 0.00932",
@@ -75,7 +75,7 @@ def _f3(params, joint, theta3_deg):
 
 
 def calibrate() -> Calibration:
-    """Derive Jc0, Jc_sin2 and J1 from the published tables exactly as physics.md describes.
+    """Derive Jc0, Jc_sin2 and J1 from the published tables exactly as docs/model.md describes.
 
     1. Table 1 read as mass per length, b2 from a steel section (``table1_parameters``).
     2. Jc0 in closed form from Table 2's f3 at theta3 = 0.

@@ -3,11 +3,11 @@
 For one configuration (parameters, theta2, theta3, joint, torsion) :class:`FrequencyEquation`
 builds, for arrays of circular frequencies at once:
 
-- ``H(omega)``, the boundary-condition matrix of physics.md in the bases of :mod:`modal.basis`.
+- ``H(omega)``, the boundary-condition matrix of docs/model.md in the bases of :mod:`modal.basis`.
   Unknowns: 4 bending coefficients of link 2, 4 of link 3, 2 torsion coefficients of link 2
   (if ``torsion``), and, for the pinned-spring joint, the joint angle theta1 itself, so that
   ``y2'(0) = sin(theta2) theta1`` and ``T2(0) = cos(theta2) theta1`` are rows of H (eliminating
-  theta1 gives physics.md's 10 x 10 matrix exactly);
+  theta1 gives docs/model.md's 10 x 10 matrix exactly);
 - the exact dynamic stiffness matrix ``K(omega)`` on the joint degrees of freedom, and from it
   the Wittrick-Williams count ``J(omega)`` of natural frequencies below omega;
 - the roots: isolated by the count (never missed, close pairs included) and polished on the
@@ -264,7 +264,7 @@ class FrequencyEquation:
         return np.concatenate([at0, at1 - at0], axis=0)
 
     def _assemble(self, B2, B3, Tb, w2, one) -> np.ndarray:
-        """The rows of H (physics.md) from basis end values; ``one`` multiplies the constant entries."""
+        """The rows of H (docs/model.md) from basis end values; ``one`` multiplies the constant entries."""
         p = self.params
         m = w2.shape[0]
         H = np.zeros((m, self.size, self.size))

@@ -5,7 +5,7 @@ leaning towards +x. The horizontal deflections y2, y3 point along the out-of-pla
 ``n_y = (-sin theta1, cos theta1, 0)``, i.e. the way a point of the arm moves when theta1 grows.
 T2 is link 2's twist, right-handed about link 2's outward axis e2. With these conventions the
 joint-1 rotation splits into ``y2'(0) = sin(theta2) theta1`` and ``T2(0) = cos(theta2) theta1``
-and the elbow condition ``y3'(0) = cos(theta3) y2'(L2) - sin(theta3) T2(L2)`` of physics.md holds
+and the elbow condition ``y3'(0) = cos(theta3) y2'(L2) - sin(theta3) T2(L2)`` of docs/model.md holds
 exactly when link 3 makes the angle ``theta2 - theta3`` with the upward vertical: a positive
 elbow angle turns link 3 up, towards the vertical (at theta2 = 90 deg the sign of theta3 changes
 no frequency; with the complete root kinematics it does).

@@ -230,7 +230,7 @@ class FieldSet:
         return M
 
     def stiffness_product(self, other: "FieldSet | None" = None) -> np.ndarray:
-        """The strain-energy inner product (physics.md): ``int EI2 phi_i'' phi_j'' + ... + K1 theta1_i theta1_j``.
+        """The strain-energy inner product (docs/model.md): ``int EI2 phi_i'' phi_j'' + ... + K1 theta1_i theta1_j``.
 
         Returns
         -------
@@ -281,7 +281,7 @@ class FieldSet:
 
         ``sin(theta2) EI2 y2''(0) + cos(theta2) GJ2 T2'(0)``: the bending moment's and the
         link-2 torque's components on the joint axis. For the clamped joint this is the
-        reaction torque; at theta2 = 90 deg it is physics.md's ``EI2 y2''(0) sin(theta2)``.
+        reaction torque; at theta2 = 90 deg it is docs/model.md's ``EI2 y2''(0) sin(theta2)``.
         """
         p = self.params
         return (math.sin(self.theta2) * p.EI2 * self.phi([0.0], derivative=2)[:, 0]

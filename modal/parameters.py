@@ -199,7 +199,7 @@ def load_paper_tables() -> dict[str, Any]:
 
 
 def table1_parameters(*, Jc0: float = 0.0, Jc_sin2: float = 0.0, J1: float | None = None) -> ArmParameters:
-    """Table 1 read as physics.md says, with the quantities it does not give supplied.
+    """Table 1 read as docs/model.md says, with the quantities it does not give supplied.
 
     Link "masses" are read as mass per length. b2 is that of a solid steel section with
     the given GJ2: ``b2 = STEEL_DENSITY * GJ2 / STEEL_SHEAR_MODULUS`` (about 1.69e-6 kg m).

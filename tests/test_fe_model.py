@@ -174,7 +174,7 @@ def test_static_tip_force_on_the_straight_clamped_arm_matches_beam_theory():
 
 @pytest.mark.parametrize("theta3", [0.0, 40.0, 90.0])
 def test_static_joint_torque_turns_the_arm_rigidly(theta3):
-    """physics.md's exact static check: y3(L3) = tau1 sin(theta2) (L2 + L3 cos(theta3)) / K1."""
+    """docs/model.md's exact static check: y3(L3) = tau1 sin(theta2) (L2 + L3 cos(theta3)) / K1."""
     t3 = math.radians(theta3)
     K1, tau1 = 120.0, 0.7
     m = build_arm_model(P, theta2=math.pi / 2, theta3=t3, joint=PinnedSpring(K1), elements_per_link=8)

@@ -115,7 +115,7 @@ def test_fe_modes_are_orthogonal_in_eq_37(results, case):
 
 
 def test_theta3_sign_matters_only_with_the_complete_root_kinematics():
-    """physics.md: flipping s changes no frequency at theta2 = 90 deg; with root twist it does."""
+    """docs/model.md: flipping s changes no frequency at theta2 = 90 deg; with root twist it does."""
     from modal import PinnedSpring
 
     p = CASES[0].params

@@ -138,7 +138,7 @@ def test_slow_theta3_ramp_on_a_vibrating_arm_has_no_jumps_and_follows_the_tables
     th3 = np.interp(t - DT, [RAMP_T0, RAMP_T1], [0.0, math.pi / 2])  # outputs at t: theta3 of the step before
     f = np.array([np.interp(a, th3[inside | (t <= RAMP_T0)], Y[inside | (t <= RAMP_T0), 9 + j])
                   for a in angles for j in range(3)]).reshape(10, 3)
-    assert np.abs(f / rows - 1).max() < 0.035  # physics.md: every published f1..f3 within ~3.5 %
+    assert np.abs(f / rows - 1).max() < 0.035  # docs/model.md: every published f1..f3 within ~3.5 %
     assert np.array_equal(np.sign(np.diff(f, axis=0)), np.sign(np.diff(rows, axis=0)))  # the same trend
     # between the grid nodes (spacing config_grid_step = 1 deg from the initial theta3 = 0) the
     # frequencies are the linear interpolation of exact solves at the two nodes, whose error

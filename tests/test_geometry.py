@@ -1,4 +1,4 @@
-"""Rigid geometry and the sign convention tying it to physics.md's kinematic conditions."""
+"""Rigid geometry and the sign convention tying it to docs/model.md's kinematic conditions."""
 
 import math
 
@@ -11,7 +11,7 @@ from modal.geometry import horizontal_normal, link_directions, tip_position
 @pytest.mark.parametrize("theta2, theta3", [(math.pi / 2, 0.3), (0.5, 1.1), (2.5, -0.7)])
 def test_joint_rotation_splits_into_slope_and_twist(theta2, theta3):
     """A small theta1 turns link 2's axis by sin(theta2) theta1 about its in-plane normal and twists it by
-    cos(theta2) theta1; link 3's slope is then cos(theta3) y2' - sin(theta3) T2 (physics.md's (17'))."""
+    cos(theta2) theta1; link 3's slope is then cos(theta3) y2' - sin(theta3) T2 (docs/model.md's (17'))."""
     e2, e3 = link_directions(0.0, theta2, theta3)
     y = horizontal_normal(0.0)
     z = np.array([0.0, 0.0, 1.0])

@@ -1,4 +1,4 @@
-"""The shipped presets are exactly what the calibration of physics.md produces from the tables."""
+"""The shipped presets are exactly what the calibration of docs/model.md produces from the tables."""
 
 import math
 

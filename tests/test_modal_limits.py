@@ -110,7 +110,7 @@ def test_clamped_does_not_depend_on_theta2():
 
 @pytest.mark.parametrize("theta2_deg, theta3_deg", [(90, 0), (90, 35), (60, 70), (120, 150), (30, -45)])
 def test_static_rigid_turn_under_tau1(theta2_deg, theta3_deg):
-    """physics.md: y2'(0) = tau1 sin(theta2)/K1, y3(L3) = tau1 sin(theta2)(L2 + L3 cos(theta3))/K1, no strain."""
+    """docs/model.md: y2'(0) = tau1 sin(theta2)/K1, y3(L3) = tau1 sin(theta2)(L2 + L3 cos(theta3))/K1, no strain."""
     th2, th3, k1, tau1 = math.radians(theta2_deg), math.radians(theta3_deg), 75.0, 2.5
     d = static_deflection(P, theta2=th2, theta3=th3, joint=PinnedSpring(K1=k1), tau1=tau1)
     assert d.phi([0.0], derivative=1)[0, 0] == pytest.approx(tau1 * math.sin(th2) / k1, rel=1e-12)

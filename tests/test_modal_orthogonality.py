@@ -31,7 +31,7 @@ def test_mass_and_stiffness_orthogonality(joint, theta2, theta3, torsion, preset
 
 
 def test_shapes_satisfy_boundary_conditions():
-    """Spot-check physics.md's elbow and tip conditions on the returned shapes."""
+    """Spot-check docs/model.md's elbow and tip conditions on the returned shapes."""
     th3 = math.radians(50)
     m = solve_modes(P, theta2=math.pi / 2, theta3=th3, joint=PinnedSpring(K1=100.0), n_modes=5)
     c, s = math.cos(th3), math.sin(th3)

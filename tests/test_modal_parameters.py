@@ -27,7 +27,7 @@ def test_paper_preset_is_table1_read_as_mass_per_length():
     for ours, theirs in (("L2", "L2"), ("L3", "L3"), ("Mc", "Mc"), ("Mtip", "Mtip"), ("Ic", "Ic"), ("Itip", "Itip"),
                          ("EI2", "EI2"), ("EI3", "EI3"), ("GJ2", "GJ2")):
         assert getattr(p, ours) == t1[theirs]["value"]
-    # b2 of a solid steel section with this GJ2 (rho 7850, G 80 GPa), physics.md: ~1.7e-6 kg m
+    # b2 of a solid steel section with this GJ2 (rho 7850, G 80 GPa), docs/model.md: ~1.7e-6 kg m
     assert p.b2 == pytest.approx(7850 * 17.23 / 80e9, rel=1e-12)
     assert ArmParameters.preset("table1").J1 == t1["J1"]["value"]
     assert dataclasses.replace(ArmParameters.preset("table1"), J1=p.J1) == p

@@ -74,7 +74,7 @@ def test_step_response_settles_at_exact_static():
     t = np.arange(0.0, 20.0, 1e-3)
     u = np.tile([1.5, 0.0], (t.size, 1))
     y, _ = model.simulate(t, u)
-    closed = 1.5 * (P.L2 + P.L3 * math.cos(0.5)) / 100.0  # physics.md's rigid turn
+    closed = 1.5 * (P.L2 + P.L3 * math.cos(0.5)) / 100.0  # docs/model.md's rigid turn
     assert y[-1, 0] == pytest.approx(closed, rel=1e-6)
 
 

@@ -1,6 +1,6 @@
 """Never a missed root: an independent determinant scanned densely agrees with the Wittrick-Williams count.
 
-The determinant here is written afresh from physics.md's 10 x 10 boundary-condition matrix in the
+The determinant here is written afresh from docs/model.md's 10 x 10 boundary-condition matrix in the
 classic sin/sinh/cos/cosh basis (hyperbolic columns scaled by 1/cosh(lambda L), which keeps the
 sign), sharing no code with modal.frequency.
 """

@@ -1,4 +1,4 @@
-"""The published Tables 2-4 within the accuracy physics.md predicts, and the paper's qualitative claims."""
+"""The published Tables 2-4 within the accuracy docs/model.md predicts, and the paper's qualitative claims."""
 
 import math
 
@@ -21,7 +21,7 @@ def test_every_published_entry_within_4_percent(tables):
 
 
 def test_clamped_f1_f2_below_the_tables(tables):
-    """physics.md: clamped f1 and f2 come out 1.5-2% below Tables 2 and 3 (a bias Table 1 cannot explain)."""
+    """docs/model.md: clamped f1 and f2 come out 1.5-2% below Tables 2 and 3 (a bias Table 1 cannot explain)."""
     for key in ("table2", "table3"):
         e = tables[key].error_pct[:, :2]
         assert np.all(e < 0.0) and np.all(e > -3.5)

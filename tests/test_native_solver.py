@@ -180,7 +180,7 @@ def test_wittrick_williams_count_equals_python(native, case):
 
 @pytest.mark.parametrize("case", range(len(CASES)))
 def test_modes_are_orthonormal_in_eq37_and_their_stiffness_is_omega_squared(native, case):
-    """Invariants the C side checks on itself (physics.md): <i,j> = delta_ij, stiffness = w_i^2 delta_ij."""
+    """Invariants the C side checks on itself (docs/model.md): <i,j> = delta_ij, stiffness = w_i^2 delta_ij."""
     params, joint, th2, th3, n, torsion, _ = CASES[case]
     cfg = config_struct(params, th2, th3, joint, n, torsion)
     w = native.solve(cfg)["omega"]
@@ -203,7 +203,7 @@ def test_state_transfer_projection_equals_python(native, case):
 
 @pytest.mark.parametrize("theta2, theta3", [(math.pi / 2, 0.0), (math.pi / 2, 0.7), (1.1, -2.0), (2.9, 3.0)])
 def test_static_rigid_turn_is_the_closed_form(native, theta2, theta3):
-    """physics.md: under a constant tau1 the pinned arm turns rigidly (T2(0) = 0): no strain."""
+    """docs/model.md: under a constant tau1 the pinned arm turns rigidly (T2(0) = 0): no strain."""
     K1, tau1 = 80.0, 1.7
     y = native.static_outputs(config_struct(P, theta2, theta3, PinnedSpring(K1=K1)), tau1, 0.0)
     tip = tau1 * math.sin(theta2) * (P.L2 + P.L3 * math.cos(theta3)) / K1
