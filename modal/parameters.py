@@ -187,8 +187,9 @@ def load_paper_tables() -> dict[str, Any]:
     Returns
     -------
     dict
-        Keys ``"table1"`` ... ``"table4"`` and ``"suspect_entries"``, as in
-        ``shared/data/paper_tables.json`` (a verbatim copy ships with the package).
+        Keys ``"table1"`` ... ``"table4"`` and ``"suspect_entries"``, read from the package's
+        ``modal/data/paper_tables.json`` (the paper's Tables 1-4 transcribed as printed,
+        misprints included; docs/model.md lists them).
 
     Examples
     --------

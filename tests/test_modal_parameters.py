@@ -1,9 +1,7 @@
 """ArmParameters, joints and presets: validation of every field, preset provenance."""
 
 import dataclasses
-import json
 import math
-from pathlib import Path
 
 import pytest
 
@@ -12,7 +10,6 @@ from modal.parameters import load_paper_tables, table1_parameters
 
 FIELDS = ArmParameters.field_names()
 POSITIVE = {"L2", "L3", "rho2", "rho3", "EI2", "EI3", "GJ2"}
-SHARED_TABLES = Path(__file__).resolve().parents[2] / "shared" / "data" / "paper_tables.json"
 
 
 def test_fields_are_the_documented_ones():
@@ -33,10 +30,18 @@ def test_paper_preset_is_table1_read_as_mass_per_length():
     assert dataclasses.replace(ArmParameters.preset("table1"), J1=p.J1) == p
 
 
-def test_packaged_tables_are_the_shared_ones():
-    if not SHARED_TABLES.exists():
-        pytest.skip("shared/ not beside this checkout")
-    assert load_paper_tables() == json.loads(SHARED_TABLES.read_text())
+def test_packaged_tables_hold_the_printed_values():
+    """Spot checks against the paper's printed tables, misprints included (read off the paper)."""
+    t = load_paper_tables()
+    assert t["table1"]["J1"]["value"] == 0.00932 and t["table1"]["Itip"]["value"] == 2.93e-5
+    assert t["table1"]["GJ2"]["value"] == 17.23 and t["table1"]["m3"]["value"] == 0.16
+    assert t["table2"]["theta3_deg"] == list(range(0, 91, 10))
+    assert t["table2"]["rows"][5] == [1.8299, 3.9878, 20.1884]      # the out-of-line f1 at 50 deg
+    assert t["table3"]["rows"][-1] == [2.3952, 3.9782, 34.0191]
+    k50 = t["table4"]["K1"]["50"]
+    assert k50[6][0] == 1.10101 and k50[8][1] == 2.679                # printed so
+    assert t["table4"]["K1"]["300"][0] == [1.4997, 4.6402, 14.4143]
+    assert {(e["table"], e["theta3_deg"]) for e in t["suspect_entries"]} >= {("table2", 50)}
 
 
 def test_jc_law():
