@@ -1,4 +1,8 @@
-"""Small ``check_*`` functions that only raise, naming the parameter, its value and the rule."""
+"""Small ``check_*`` functions that only raise, naming the parameter, its value and the rule.
+
+Values are printed as plain Python numbers (``7.72``, never ``np.float64(7.72)``), whatever
+numeric type the caller passed.
+"""
 
 from __future__ import annotations
 
@@ -83,11 +87,16 @@ def check_int_in_range(name: str, value: object, low: int, high: int) -> None:
     Traceback (most recent call last):
     ...
     ValueError: n_modes = 0 is out of range: it must be an integer in [1, 50]
+    >>> import numpy as np
+    >>> check_int_in_range("n_modes", np.int64(99), 1, 50)
+    Traceback (most recent call last):
+    ...
+    ValueError: n_modes = 99 is out of range: it must be an integer in [1, 50]
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name} must be an integer, got {value!r} ({type(value).__name__})")
     if not (low <= int(value) <= high):
-        raise ValueError(f"{name} = {value!r} is out of range: it must be an integer in [{low}, {high}]")
+        raise ValueError(f"{name} = {int(value)!r} is out of range: it must be an integer in [{low}, {high}]")
 
 
 def check_bool(name: str, value: object) -> None:

@@ -55,7 +55,7 @@ def check_configuration(params: object, theta2: object, theta3: object, joint: o
     >>> check_configuration(ArmParameters.preset(), 0.0, 0.0, PinnedSpring(K1=1.0), True)
     Traceback (most recent call last):
     ...
-    ValueError: theta2 = 0.0 rad is not allowed with the pinned-spring joint: sin(theta2) = 0 must be >= 0.001 (theta2 in [0.001, 3.14059] rad), since the joint moment is EI2 sin(theta2) y2''(0)
+    ValueError: theta2 = 0.0 rad is not allowed with the pinned-spring joint: sin(theta2) = 0 must be >= 0.001 (theta2 in [0.00100000016667, 3.14059265342] rad), since the joint moment is EI2 sin(theta2) y2''(0)
     """
     if not isinstance(params, ArmParameters):
         raise TypeError(f"params must be an ArmParameters, got {type(params).__name__}")
@@ -68,10 +68,11 @@ def check_configuration(params: object, theta2: object, theta3: object, joint: o
         s2 = math.sin(theta2)
         if s2 < SIN_THETA2_MIN:
             lo = math.asin(SIN_THETA2_MIN)
+            # twelve digits: a value just below the bound must not print as the bound itself
             raise ValueError(
-                f"theta2 = {theta2!r} rad is not allowed with the pinned-spring joint: "
-                f"sin(theta2) = {s2:.3g} must be >= {SIN_THETA2_MIN:g} "
-                f"(theta2 in [{lo:.6g}, {math.pi - lo:.6g}] rad), since the joint moment is "
+                f"theta2 = {float(theta2)!r} rad is not allowed with the pinned-spring joint: "
+                f"sin(theta2) = {s2:.12g} must be >= {SIN_THETA2_MIN:g} "
+                f"(theta2 in [{lo:.12g}, {math.pi - lo:.12g}] rad), since the joint moment is "
                 "EI2 sin(theta2) y2''(0)"
             )
         if joint.root_twist and not torsion:

@@ -154,8 +154,12 @@ class FieldSet:
     @staticmethod
     def _points(name, x, L):
         x = np.atleast_1d(np.asarray(x, dtype=float))
-        if x.ndim != 1 or not np.all(np.isfinite(x)) or x.min(initial=0.0) < -1e-12 * L or x.max(initial=0.0) > L * (1 + 1e-12):
-            raise ValueError(f"{name} = {x!r} is out of range: points must be finite and lie in [0, {L:g}] m")
+        if x.ndim != 1:
+            raise ValueError(f"{name} must be a number or a 1-D array of points, got shape {x.shape}")
+        bad = ~np.isfinite(x) | (x < -1e-12 * L) | (x > L * (1 + 1e-12))
+        if bad.any():
+            shown = ", ".join(f"{float(v)!r}" for v in x[bad][:3]) + (", ..." if bad.sum() > 3 else "")
+            raise ValueError(f"{name} = {shown} m is out of range: points must be finite and lie in [0, {L:g}] m")
         return np.clip(x, 0.0, L)
 
     # --- inner products ------------------------------------------------------------
@@ -269,7 +273,8 @@ class FieldSet:
             return -r * self.phi([x], derivative=2)[:, 0]
         if link == 3:
             return -r * self.psi([x], derivative=2)[:, 0]
-        raise ValueError(f"link = {link!r} is not allowed: it must be 2 or 3")
+        shown = repr(int(link)) if isinstance(link, (int, np.integer)) else repr(link)
+        raise ValueError(f"link = {shown} is not allowed: it must be 2 or 3")
 
     def shear_strain(self, x: float, r: float) -> np.ndarray:
         """Torsional shear strain ``r T2'(x)`` on link 2 at a gauge at ``x`` [m], radius ``r`` [m]."""
@@ -302,7 +307,15 @@ class ModeSet(FieldSet):
     (3,)
     >>> bool(np.allclose(m.mass_matrix, np.eye(3), atol=1e-9))
     True
+    >>> m                                          # doctest: +ELLIPSIS
+    ModeSet(joint=Clamped(), theta2=1.5708, theta3=0, torsion=True, n_modes=3, frequencies_hz=[1.68..., 5.00..., 16.92...])
     """
+
+    def __repr__(self) -> str:
+        """The configuration (angles in rad, as in the API) and the frequencies [Hz]."""
+        hz = ", ".join(f"{float(f):.6g}" for f in self.frequencies_hz)
+        return (f"ModeSet(joint={self.joint!r}, theta2={float(self.theta2):.6g}, theta3={float(self.theta3):.6g}, "
+                f"torsion={self.torsion}, n_modes={self.n_modes}, frequencies_hz=[{hz}])")
 
     @property
     def omega(self) -> np.ndarray:

@@ -97,7 +97,7 @@ class ArmParameters:
         check_finite("Jc_sin2", self.Jc_sin2)
         if self.Jc0 + self.Jc_sin2 < 0.0:
             raise ValueError(
-                f"Jc_sin2 = {self.Jc_sin2!r} is not allowed with Jc0 = {self.Jc0!r}: "
+                f"Jc_sin2 = {float(self.Jc_sin2)!r} is not allowed with Jc0 = {float(self.Jc0)!r}: "
                 "Jc0 + Jc_sin2 must be >= 0 so that Jc(theta3) >= 0 at every elbow angle"
             )
         # store plain floats so that equality and hashing behave
