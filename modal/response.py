@@ -10,6 +10,7 @@ import numpy as np
 from ._validation import check_finite, check_in_range, check_nonnegative, check_positive
 from .frequency import FrequencyEquation
 from .joints import Joint, PinnedSpring
+from .loads import Load, coriolis_loads, forced_fields, generalized_force, rigid_rotation_field, rigid_rotation_load
 from .modes import FieldSet, ModeSet
 from .parameters import ArmParameters
 
@@ -19,6 +20,7 @@ __all__ = [
     "Gauges",
     "static_deflection",
     "harmonic_response",
+    "input_loads",
     "input_matrix",
     "output_matrix",
     "static_gain",
@@ -27,11 +29,14 @@ __all__ = [
     "transfer_state",
 ]
 
-#: Inputs of the modal model, in column order of :func:`input_matrix`.
-INPUT_NAMES = ("tau1", "tip_force")
+#: Inputs of the modal model, in column order of :func:`input_matrix`: the joint-1 torque [N m],
+#: the horizontal tip force [N], the joint-1 angular acceleration [rad/s^2] (clamped: prescribed;
+#: pinned: the servo reference's) and the Coriolis products ``omega1 theta2'``, ``omega1 theta3'``
+#: [rad^2/s^2].
+INPUT_NAMES = ("tau1", "tip_force", "alpha1", "coriolis2", "coriolis3")
 #: Outputs of the modal model, in row order of :func:`output_matrix`.
 OUTPUT_NAMES = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3",
-                "shear_strain_link2", "joint1_reaction_torque")
+                "shear_strain_link2", "joint1_reaction_torque", "tip_deflection_elastic")
 #: Largest modal damping ratio accepted.
 MAX_DAMPING_RATIO = 10.0
 
@@ -69,32 +74,43 @@ class Gauges:
             check_in_range(name, getattr(self, name), 0.0, L, unit="m")
 
 
-def _forced_fields(eq: FrequencyEquation, omega: float, loads: list[tuple[float, float]]) -> FieldSet:
-    """Exact solutions of ``H(omega) v = load`` for each ``(tau1, tip_force)``, one field each."""
-    for tau1, tip_force in loads:
-        check_finite("tau1", tau1)
-        check_finite("tip_force", tip_force)
-    w = np.array([float(omega)])
-    s2, s3 = eq.series_masks(w)
-    H = eq.h_matrix(w, s2, s3, equilibrate=False)[0]
-    rhs = np.stack([eq.load_vector(tau1=t, tip_force=f) for t, f in loads], axis=1)
-    scale = np.abs(H).max(axis=1)
-    Hs, rs = H / scale[:, None], rhs / scale[:, None]
-    if np.linalg.cond(Hs) > 1e13:
-        raise ValueError(f"omega = {omega!r} rad/s is (numerically) a natural frequency of this configuration: "
-                         "the forced response is unbounded there")
-    v = np.linalg.solve(Hs, rs)
-    n = len(loads)
-    return FieldSet(eq, np.repeat(w, n), v.T, np.repeat(s2, n), np.repeat(s3, n))
+def input_loads(params: ArmParameters, *, theta2: float, theta3: float, joint: Joint) -> tuple[Load, ...]:
+    """The unit load of each input, in :data:`INPUT_NAMES` order.
+
+    ``tau1`` [per N m], ``tip_force`` [per N], ``alpha1`` (the rigid-rotation load ``-M r`` per
+    rad/s^2 of joint-1 acceleration, :func:`modal.loads.rigid_rotation_load`), ``coriolis2`` and
+    ``coriolis3`` (per unit ``omega1 theta2'`` and ``omega1 theta3'`` [rad^2/s^2],
+    :func:`modal.loads.coriolis_loads`).
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, Clamped
+    >>> [ld.tip_force for ld in input_loads(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0,
+    ...                                      joint=Clamped())][:2]
+    [0.0, 1.0]
+    """
+    c2, c3 = coriolis_loads(params, theta2=theta2, theta3=theta3)
+    return (Load(tau1=1.0), Load(tip_force=1.0),
+            rigid_rotation_load(params, theta2=theta2, theta3=theta3, joint=joint), c2, c3)
 
 
-def _single_field(eq: FrequencyEquation, omega: float, tau1: float, tip_force: float) -> FieldSet:
-    return _forced_fields(eq, omega, [(tau1, tip_force)])
+def _loads_of(tau1: float, tip_force: float, alpha1: float, load: Load | None, eq: FrequencyEquation) -> Load:
+    check_finite("tau1", tau1)
+    check_finite("tip_force", tip_force)
+    check_finite("alpha1", alpha1)
+    if load is not None and not isinstance(load, Load):
+        raise TypeError(f"load must be a modal.loads.Load, got {type(load).__name__}")
+    total = Load(tau1=tau1, tip_force=tip_force)
+    if alpha1:
+        total = total + rigid_rotation_load(eq.params, theta2=eq.theta2, theta3=eq.theta3, joint=eq.joint).scaled(alpha1)
+    return total if load is None else total + load
 
 
 def static_deflection(params: ArmParameters, *, theta2: float, theta3: float, joint: Joint,
-                      torsion: bool = True, tau1: float = 0.0, tip_force: float = 0.0) -> FieldSet:
-    """Exact static deflection under a joint-1 torque and a horizontal tip force.
+                      torsion: bool = True, tau1: float = 0.0, tip_force: float = 0.0, alpha1: float = 0.0,
+                      load: Load | None = None) -> FieldSet:
+    """Exact static deflection under a joint-1 torque, a tip force, a joint-1 acceleration or any load.
 
     Solves the boundary-value problem at omega = 0, where the series basis is the exact
     static beam polynomials, so no modal truncation is involved.
@@ -111,6 +127,12 @@ def static_deflection(params: ArmParameters, *, theta2: float, theta3: float, jo
         Joint-1 torque [N m] (pinned-spring joint only; the clamp absorbs it).
     tip_force : float, optional
         Horizontal tip force [N].
+    alpha1 : float, optional
+        Constant joint-1 angular acceleration [rad/s^2] (clamped: the prescribed joint's; pinned:
+        the servo reference's): the deflection relative to the rigidly turning arm under the
+        inertial load ``-alpha1 M r``.
+    load : modal.loads.Load, optional
+        Any further load (distributed, elbow and tip loads).
 
     Returns
     -------
@@ -130,17 +152,20 @@ def static_deflection(params: ArmParameters, *, theta2: float, theta3: float, jo
     if isinstance(joint, PinnedSpring) and joint.K1 == 0.0:
         raise ValueError("K1 = 0.0 is not allowed for a static deflection: a free joint has no static "
                          "equilibrium under load (K1 must be > 0)")
-    return _single_field(eq, 0.0, tau1, tip_force)
+    return forced_fields(eq, 0.0, [_loads_of(tau1, tip_force, alpha1, load, eq)])
 
 
 def harmonic_response(params: ArmParameters, *, theta2: float, theta3: float, joint: Joint, omega: float,
-                      torsion: bool = True, tau1: float = 0.0, tip_force: float = 0.0) -> FieldSet:
-    """Exact steady harmonic response (amplitudes) to ``tau1 e^{i omega t}`` and ``F e^{i omega t}``.
+                      torsion: bool = True, tau1: float = 0.0, tip_force: float = 0.0, alpha1: float = 0.0,
+                      load: Load | None = None) -> FieldSet:
+    """Exact steady harmonic response (amplitudes) to ``tau1 e^{i omega t}``, ``F e^{i omega t}``, ...
 
     Parameters
     ----------
     omega : float
         Circular forcing frequency [rad/s], > 0 and not a natural frequency.
+    tau1, tip_force, alpha1, load
+        Amplitudes of the loads, as in :func:`static_deflection`.
 
     Returns
     -------
@@ -158,17 +183,23 @@ def harmonic_response(params: ArmParameters, *, theta2: float, theta3: float, jo
     """
     check_positive("omega", omega)
     eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
-    return _single_field(eq, omega, tau1, tip_force)
+    return forced_fields(eq, omega, [_loads_of(tau1, tip_force, alpha1, load, eq)])
 
 
 def input_matrix(modes: ModeSet) -> np.ndarray:
-    """Modal forces per unit input: column 0 ``tau1`` (``phi_j'(0)/sin(theta2)``), column 1 tip force (``psi_j(L3)``).
+    """Modal forces per unit input, columns in :data:`INPUT_NAMES` order.
+
+    Column 0 ``tau1`` (``phi_j'(0)/sin(theta2)``), column 1 tip force (``psi_j(L3)``), then the
+    virtual work of the rigid-rotation load (``-<mode_j, r>``, Eq. (37)) and of the two Coriolis
+    loads on each mode.
 
     Returns
     -------
-    numpy.ndarray, shape (n_modes, 2)
+    numpy.ndarray, shape (n_modes, 5)
     """
-    return np.stack([modes.tau1_participation, modes.tip_force_participation], axis=1)
+    loads = input_loads(modes.params, theta2=modes.theta2, theta3=modes.theta3, joint=modes.joint)
+    return np.stack([modes.tau1_participation, modes.tip_force_participation]
+                    + [generalized_force(modes, ld) for ld in loads[2:]], axis=1)
 
 
 def output_matrix(fields: FieldSet, gauges: Gauges | None = None) -> np.ndarray:
@@ -176,14 +207,17 @@ def output_matrix(fields: FieldSet, gauges: Gauges | None = None) -> np.ndarray:
 
     ``tip_deflection`` [m], ``theta1_elastic`` [rad], ``strain_link2``, ``strain_link3``
     (bending surface strain ``-r y''``), ``shear_strain_link2`` (``r T2'``) and
-    ``joint1_reaction_torque`` [N m] (:attr:`FieldSet.joint_torque`).
+    ``joint1_reaction_torque`` [N m] (:attr:`FieldSet.joint_torque`), and
+    ``tip_deflection_elastic`` [m]: the tip deflection relative to the rigid arm at the actual
+    joint angle, ``y3(L3) - theta1 r_tip`` (:func:`modal.loads.rigid_rotation_field`).
 
     Returns
     -------
-    numpy.ndarray, shape (6, len(fields))
+    numpy.ndarray, shape (7, len(fields))
     """
     g = Gauges() if gauges is None else gauges
     g.check(fields.params)
+    r = rigid_rotation_field(fields.params, theta2=fields.theta2, theta3=fields.theta3, joint=fields.joint)
     return np.stack([
         fields.tip_deflection,
         fields.theta1,
@@ -191,11 +225,12 @@ def output_matrix(fields: FieldSet, gauges: Gauges | None = None) -> np.ndarray:
         fields.bending_strain(3, g.x3, g.r3),
         fields.shear_strain(g.x2_shear, g.r2_shear),
         fields.joint_torque,
+        fields.tip_deflection - r.tip * fields.theta1,
     ])
 
 
 def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
-    """Exact static outputs per unit input (no truncation), shape (6, 2).
+    """Exact static outputs per unit input (no truncation), shape (7, 5).
 
     Raises
     ------
@@ -206,7 +241,8 @@ def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
     if isinstance(modes.joint, PinnedSpring) and modes.joint.K1 == 0.0:
         raise ValueError("K1 = 0.0 is not allowed for a static gain: a free joint has no static equilibrium "
                          "under load (K1 must be > 0)")
-    return output_matrix(_forced_fields(eq, 0.0, [(1.0, 0.0), (0.0, 1.0)]), gauges)  # unit tau1, unit tip force
+    loads = input_loads(modes.params, theta2=modes.theta2, theta3=modes.theta3, joint=modes.joint)
+    return output_matrix(forced_fields(eq, 0.0, loads), gauges)
 
 
 def step_matrices(omega: np.ndarray, damping_ratio: float | np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -276,6 +312,14 @@ class ModalModel:
     ``D = G - C diag(1/w^2) B`` (G: the exact static gain) when ``static_correction``, so
     that the quasi-static part of every output is exact however few modes are kept.
 
+    Inputs ``u`` are :data:`INPUT_NAMES`: ``tau1``, ``tip_force``, ``alpha1`` (joint-1 angular
+    acceleration: the clamped joint's prescribed one, or the pinned joint's servo reference's),
+    ``coriolis2 = omega1 theta2'`` and ``coriolis3 = omega1 theta3'``. With ``alpha1`` the
+    coordinates are relative to the arm turning rigidly with the prescribed (reference) angle, so
+    modal damping acts on the motion relative to the rigidly moving arm; ``tip_deflection`` is
+    measured from that rigid arm, ``tip_deflection_elastic`` from the rigid arm at the actual
+    joint angle. Shorter input vectors are padded with zeros (``[tau1, tip_force]`` still works).
+
     Parameters
     ----------
     modes : ModeSet
@@ -313,10 +357,28 @@ class ModalModel:
         else:
             self.G = None
             self.D = np.zeros((len(OUTPUT_NAMES), len(INPUT_NAMES)))
+        self.rigid_field = rigid_rotation_field(modes.params, theta2=modes.theta2, theta3=modes.theta3,
+                                                joint=modes.joint)
+
+    def _inputs(self, u, *, rows: int | None = None) -> np.ndarray:
+        """``u`` as an array with len(INPUT_NAMES) columns (missing trailing inputs zero), checked."""
+        a = np.asarray(u, dtype=float)
+        k = len(INPUT_NAMES)
+        want = "(%d,)" % k if rows is None else "(%d, %d)" % (rows, k)
+        if (rows is None and a.ndim != 1) or (rows is not None and (a.ndim != 2 or a.shape[0] != rows)) \
+                or a.shape[-1] < 1 or a.shape[-1] > k:
+            raise ValueError(f"u has shape {a.shape}: it must have shape {want} (inputs {', '.join(INPUT_NAMES)}; "
+                             "trailing inputs may be left out)")
+        if not np.all(np.isfinite(a)):
+            raise ValueError("u contains NaN or inf: every input must be finite")
+        if a.shape[-1] < k:
+            pad = np.zeros(a.shape[:-1] + (k - a.shape[-1],))
+            a = np.concatenate([a, pad], axis=-1)
+        return a
 
     def outputs(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Outputs for modal coordinates ``q`` (n,) and inputs ``u`` (2,)."""
-        return self.C @ q + self.D @ u
+        """Outputs for modal coordinates ``q`` (n,) and inputs ``u`` (up to 5, :data:`INPUT_NAMES`)."""
+        return self.C @ q + self.D @ self._inputs(u)
 
     def static_outputs(self, u: np.ndarray) -> np.ndarray:
         """Outputs at static equilibrium under constant inputs ``u`` (2,).
@@ -329,6 +391,7 @@ class ModalModel:
         if np.any(self.omega == 0.0):
             raise ValueError("K1 = 0.0 is not allowed for static outputs: a free joint has no static equilibrium "
                              "under load (K1 must be > 0)")
+        u = self._inputs(u)
         q = (self.B @ u) / self.omega**2
         return self.outputs(q, u)
 
@@ -343,21 +406,30 @@ class ModalModel:
         Parameters
         ----------
         t : array_like, shape (N,)
-            Uniform times [s].
-        u : array_like, shape (N, 2)
-            Inputs ``[tau1, tip_force]``; ``u[k]`` acts over ``[t[k], t[k+1]]``.
+            Uniform times [s], N >= 2.
+        u : array_like, shape (N, k)
+            Inputs in :data:`INPUT_NAMES` order (k <= 5; missing trailing inputs are zero);
+            ``u[k]`` acts over ``[t[k], t[k+1]]``.
 
         Returns
         -------
-        y : numpy.ndarray, shape (N, 6)
+        y : numpy.ndarray, shape (N, 7)
             Outputs at ``t`` (the feedthrough uses ``u[k]`` at ``t[k]``).
         q : numpy.ndarray, shape (N, n_modes)
+
+        Raises
+        ------
+        ValueError
+            If ``t`` is not a uniform increasing grid of at least two finite times, or ``u`` has
+            the wrong shape or non-finite entries.
         """
         t = np.asarray(t, dtype=float)
-        u = np.asarray(u, dtype=float)
+        if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
+            raise ValueError(f"t has shape {t.shape}: it must be a 1-D grid of at least two finite times")
         dt = float(t[1] - t[0])
-        if not np.allclose(np.diff(t), dt, rtol=1e-9, atol=0.0):
-            raise ValueError("t must be a uniform grid")
+        if not dt > 0.0 or not np.allclose(np.diff(t), dt, rtol=1e-9, atol=0.0):
+            raise ValueError("t must be a uniform, increasing grid")
+        u = self._inputs(u, rows=t.size)
         Phi, Gam = step_matrices(self.omega, self.damping_ratio, dt)
         n = self.omega.size
         x = np.zeros((2, n))

@@ -7,7 +7,7 @@ import pytest
 from scipy.linalg import expm
 
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
-from modal.response import (ModalModel, harmonic_response, output_matrix, static_gain, step_matrices,
+from modal.response import (INPUT_NAMES, ModalModel, input_loads, harmonic_response, output_matrix, static_gain, step_matrices,
                             transfer_state)
 
 P = ArmParameters.preset()
@@ -49,21 +49,26 @@ def test_undamped_free_vibration_keeps_energy():
     assert abs(model.energy(x[0], x[1]) / e0 - 1) < 1e-11
 
 
-@pytest.mark.parametrize("joint", [Clamped(), PinnedSpring(K1=100.0)])
-def test_modal_frequency_response_converges_to_exact(joint):
-    """Modal superposition plus the static correction against the exact harmonic solution."""
-    cfg = dict(theta2=math.pi / 2, theta3=0.8, joint=joint)
+@pytest.mark.parametrize("joint, theta2", [(Clamped(), math.pi / 2), (PinnedSpring(K1=100.0), math.pi / 2),
+                                           (Clamped(), 1.0), (PinnedSpring(K1=100.0, root_twist=True), 1.0)])
+def test_modal_frequency_response_converges_to_exact(joint, theta2):
+    """Modal superposition plus the static correction against the exact harmonic solution, for every
+    input: tau1, tip force, the rigid-rotation load of alpha1 and both Coriolis loads."""
+    cfg = dict(theta2=theta2, theta3=0.8, joint=joint)
     m = solve_modes(P, **cfg, n_modes=6)
     model = ModalModel(m)
+    loads = input_loads(P, **cfg)
+    assert len(loads) == len(INPUT_NAMES) == model.B.shape[1]
     for frac in (0.3, 1.7, 4.1):
         w = frac * m.omega[0]
-        for u in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
-            if isinstance(joint, Clamped) and u[0]:
+        for k, load in enumerate(loads):
+            if isinstance(joint, Clamped) and k == 0:
                 continue
-            exact = output_matrix(harmonic_response(P, **cfg, omega=w, tau1=u[0], tip_force=u[1]))[:, 0]
+            u = np.eye(len(INPUT_NAMES))[k]
+            exact = output_matrix(harmonic_response(P, **cfg, omega=w, load=load))[:, 0]
             q = (model.B @ u) / (m.omega**2 - w**2)
             y = model.C @ q + model.D @ u
-            assert np.abs(y - exact).max() < 2e-3 * np.abs(exact).max()
+            assert np.abs(y - exact).max() < 2e-3 * np.abs(exact).max(), INPUT_NAMES[k]
             y_raw = model.C @ q  # without the correction the error is larger
             assert np.abs(y_raw - exact).max() > np.abs(y - exact).max()
 
