@@ -7,6 +7,7 @@ import json
 import math
 import pathlib
 import time
+from typing import Callable
 
 import numpy as np
 
@@ -170,13 +171,15 @@ def _plot_time(responses: list[PulseResponse], path: pathlib.Path) -> None:
     plt.close(fig)
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None = None) -> int:
     """Run the comparison, print the tables, write ``OUT/fe_check/`` (text, JSON, two PNGs).
 
     Parameters
     ----------
     args : argparse.Namespace
         Parsed by a parser given :func:`add_arguments` (angles in degrees, step in s).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each case, figure sweep and pulse response.
 
     Returns
     -------
@@ -216,7 +219,19 @@ def run(args: argparse.Namespace) -> int:
 
     cases = standard_cases(quick=args.quick, presets=presets) if not args.quick else \
         tuple(c for name in presets for c in standard_cases(quick=True, presets=(name,)))
-    results = [compare_case(c) for c in cases]
+    n_pulses = 0 if args.no_time else len(standard_pulses())
+    total, done = len(cases) + 2 + n_pulses, 0
+
+    def tick():
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, total)
+
+    results = []
+    for c in cases:
+        results.append(compare_case(c))
+        tick()
     table = format_table(results)
     print("FE (exudyn) vs analytic horizontal modes; meshes 16/32/64 elements per link; MAC and orthogonality at 32")
     print(table)
@@ -226,8 +241,10 @@ def run(args: argparse.Namespace) -> int:
     grid = np.radians(np.arange(0.0, 90.0 + 1e-9, theta3_step))
     fine = np.radians(np.linspace(0.0, 90.0, 91))
     preset0 = (presets or ArmParameters.preset_names())[0]
-    sweeps = {"clamped": _sweep(theta2, grid, fine, Clamped(), args.elements, preset0),
-              "pinned-spring K1 = 100 N m/rad": _sweep(theta2, grid, fine, PinnedSpring(100.0), args.elements, preset0)}
+    sweeps = {}
+    for title, joint in (("clamped", Clamped()), ("pinned-spring K1 = 100 N m/rad", PinnedSpring(100.0))):
+        sweeps[title] = _sweep(theta2, grid, fine, joint, args.elements, preset0)
+        tick()
     fig_f = out / "fe_vs_analytic_frequencies.png"
     _plot_frequencies(sweeps, args.theta2, args.elements, fig_f)
 
@@ -241,6 +258,7 @@ def run(args: argparse.Namespace) -> int:
             if not args.quick:
                 _, y_half = simulate_fe_pulse(pulse, step=0.5 * args.step, elements_per_link=args.elements)
                 step_study.append(float(np.abs(r.fe - y_half[::2]).max() / r.peak))
+            tick()
         fig_t = out / "fe_time_responses.png"
         _plot_time(responses, fig_t)
         print()

@@ -1,54 +1,159 @@
-"""The ``flexarm`` command line: modes, paper tables, calibration, sweeps, FE check, FMU build, demo."""
+"""The ``flexarm`` command line: modes, paper tables, calibration, sweeps, FE check, FMU build, demo.
+
+Angles are degrees here (and only here); ``modal`` takes radians. Commands whose package needs
+heavy or optional libraries (``fe-check``: exudyn; ``build-fmu``: pythonfmu, fmpy) are imported only
+when they run, so every other command, and ``--help``, works without them.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from . import __version__
+
 __all__ = ["main", "build_parser"]
 
 DEFAULT_CONFIG = {"joint": "pinned", "K1": 100.0, "theta2": 90.0, "theta3": 30.0, "n": 4}
 
+#: Commands that live in other packages: name -> (module, one-line help).
+PLUGINS = {
+    "fe-check": ("fe_reference.cli", "the exudyn finite-element model against the analytic modes (needs exudyn)"),
+    "build-fmu": ("fmu.cli", "build the FMI 2.0 co-simulation FMU (pythonfmu) or its native C twin, validated with fmpy"),
+}
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows each option's default, unless its help text already states one or it is a plain flag."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text or action.nargs == 0:
+            return text
+        return super()._get_help_string(action)
+
 
 class _Progress:
-    """A one-line progress counter on stderr (silent when stderr is not a terminal, except at the end)."""
+    """A one-line progress counter on stderr, shown only when stderr is a terminal.
 
-    def __init__(self, label: str):
+    Called as ``progress(done, total)``; ``total`` may be None when it is not known in advance.
+    """
+
+    def __init__(self, label: str, stream=None):
         self.label = label
-        self.tty = sys.stderr.isatty()
+        self.stream = sys.stderr if stream is None else stream
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._open = False
 
-    def __call__(self, done: int, total: int) -> None:
-        if self.tty:
-            print(f"\r[{self.label}] {done}/{total}", end="", file=sys.stderr, flush=True)
-        elif done == total or done % max(1, total // 5) == 0:
-            print(f"[{self.label}] {done}/{total}", file=sys.stderr, flush=True)
-        if done == total and self.tty:
-            print(file=sys.stderr)
+    def __call__(self, done: int, total: int | None = None) -> None:
+        if not self.tty:
+            return
+        counter = f"{done}/{total}" if total else f"{done}"
+        print(f"\r[{self.label}] {counter}", end="", file=self.stream, flush=True)
+        self._open = True
+        if total and done >= total:
+            self.finish()
+
+    def finish(self) -> None:
+        """End the progress line (if one was drawn)."""
+        if self._open:
+            print(file=self.stream, flush=True)
+            self._open = False
 
 
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{value} is out of range: it must be an integer >= {low}")
+        return value
+
+    parse.__name__ = f"integer >= {low}"
+    return parse
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be a finite number")
+    return value
+
+
+# ------------------------------------------------------------------ angles in degrees
+def _pinned_theta2_range_deg() -> tuple[float, float]:
+    """The pinned joint's admitted theta2 range [deg], rounded inwards to 1e-6 deg."""
+    from modal import SIN_THETA2_MIN
+
+    lo = math.degrees(math.asin(SIN_THETA2_MIN))
+    return math.ceil(lo * 1e6) / 1e6, math.floor((180.0 - lo) * 1e6) / 1e6
+
+
+def _pinned_admits(theta2_deg: float) -> bool:
+    from modal import SIN_THETA2_MIN
+
+    return math.sin(math.radians(theta2_deg)) >= SIN_THETA2_MIN
+
+
+def _check_angle(option: str, deg: float, low: float, high: float) -> None:
+    if not (math.isfinite(deg) and low <= deg <= high):
+        raise ValueError(f"{option} = {deg:g} deg is out of range: it must lie in [{low:g}, {high:g}] deg")
+
+
+def _check_theta2(option: str, deg: float, joint: str) -> None:
+    _check_angle(option, deg, 0.0, 180.0)
+    if joint == "pinned" and not _pinned_admits(deg):
+        lo, hi = _pinned_theta2_range_deg()
+        raise ValueError(f"{option} = {deg:g} deg is not allowed with the pinned-spring joint: it must lie in "
+                         f"[{lo!r}, {hi!r}] deg (sin(theta2) >= 0.001; the joint moment is EI2 sin(theta2) y2''(0))")
+
+
+# ------------------------------------------------------------------ configuration options
 def _add_config(p: argparse.ArgumentParser, *, defaults: dict) -> None:
-    p.add_argument("--preset", default="paper", help="parameter preset: paper (default) or table1")
-    p.add_argument("--joint", choices=("clamped", "pinned"), default=defaults["joint"], help="joint-1 model")
-    p.add_argument("--K1", type=float, default=defaults["K1"], help="servo gain K1 [N m/rad] (pinned joint)")
+    from modal import ArmParameters
+
+    names = ", ".join(ArmParameters.preset_names())
+    p.add_argument("--preset", default="paper", help=f"parameter preset ({names})")
+    p.add_argument("--joint", choices=("clamped", "pinned"), default=defaults["joint"],
+                   help="joint-1 model: clamped, or pinned with the servo spring K1")
+    p.add_argument("--K1", type=_finite_float, default=None,
+                   help=f"servo gain K1 [N m/rad], pinned joint only (default {defaults['K1']:g})")
     p.add_argument("--root-twist", action="store_true",
-                   help="complete joint kinematics: theta1 also twists link 2 (T2(0) = cot(theta2) y2'(0))")
-    p.add_argument("--theta2", type=float, default=defaults["theta2"], help="shoulder angle from the vertical [deg]")
-    p.add_argument("--theta3", type=float, default=defaults["theta3"], help="elbow angle [deg] (0 = collinear)")
+                   help="pinned joint only: complete joint kinematics, theta1 also twists link 2 "
+                        "(T2(0) = cot(theta2) y2'(0))")
+    p.add_argument("--theta2", type=_finite_float, default=defaults["theta2"],
+                   help="shoulder angle from the vertical [deg], 0..180")
+    p.add_argument("--theta3", type=_finite_float, default=defaults["theta3"],
+                   help="elbow angle [deg], -180..180 (0 = links collinear)")
     p.add_argument("--no-torsion", action="store_true", help="neglect link-2 torsion (the paper's Table 3)")
-    p.add_argument("--n", type=int, default=defaults["n"], help="number of modes")
+    p.add_argument("--n", type=int, default=defaults["n"], help="number of modes (1..60)")
 
 
 def _config(args):
     from modal import ArmParameters, Clamped, PinnedSpring
 
+    if args.joint == "clamped":
+        given = [opt for opt, v in (("--K1", args.K1), ("--root-twist", args.root_twist)) if v not in (None, False)]
+        if given:
+            raise ValueError(f"{' and '.join(given)} {'apply' if len(given) > 1 else 'applies'} to the pinned-spring "
+                             "joint only: with --joint clamped leave "
+                             f"{'them' if len(given) > 1 else 'it'} out, or use --joint pinned")
     params = ArmParameters.preset(args.preset)
-    joint = Clamped() if args.joint == "clamped" else PinnedSpring(K1=args.K1, root_twist=args.root_twist)
-    return params, joint
+    if args.joint == "clamped":
+        return params, Clamped()
+    K1 = DEFAULT_CONFIG["K1"] if args.K1 is None else args.K1
+    return params, PinnedSpring(K1=K1, root_twist=args.root_twist)
 
 
 def _modes_table(m) -> str:
@@ -63,17 +168,49 @@ def _solve(args):
     from modal import solve_modes
 
     params, joint = _config(args)
+    _check_theta2("--theta2", args.theta2, args.joint)
+    _check_angle("--theta3", args.theta3, -180.0, 180.0)
     return solve_modes(params, theta2=math.radians(args.theta2), theta3=math.radians(args.theta3), joint=joint,
                        n_modes=args.n, torsion=not args.no_torsion)
 
 
+def _configuration_record(args, m) -> dict:
+    j = m.joint
+    return {"preset": args.preset, "joint": j.name, "K1": j.K1 if j.name == "pinned" else None,
+            "root_twist": bool(j.name == "pinned" and j.root_twist), "theta2": args.theta2, "theta3": args.theta3,
+            "torsion": m.torsion}
+
+
+def _modes_record(args, m) -> dict:
+    """The ``modes --json`` document: configuration fields with units, frequencies, shapes on request."""
+    rec = {
+        "configuration": _configuration_record(args, m),
+        "n_modes": m.n_modes,
+        "frequencies_hz": m.frequencies_hz.tolist(),
+        "omega": m.omega.tolist(),
+        "tip_deflection": m.tip_deflection.tolist(),
+        "theta1": m.theta1.tolist(),
+        "units": {"K1": "N m/rad", "theta2": "deg", "theta3": "deg", "frequencies_hz": "Hz", "omega": "rad/s",
+                  "tip_deflection": "m", "theta1": "rad", "x2": "m", "x3": "m", "y2": "m", "y3": "m", "T2": "rad"},
+        "normalization": "Eq. (37) modal mass 1 (kg m^2 units of the inner product); shapes per unit modal coordinate",
+    }
+    if args.shapes:
+        p = m.params
+        x2, x3 = np.linspace(0.0, p.L2, args.shapes), np.linspace(0.0, p.L3, args.shapes)
+        rec["shapes"] = {"x2": x2.tolist(), "x3": x3.tolist(), "y2": m.phi(x2).tolist(), "y3": m.psi(x3).tolist(),
+                         "T2": m.eta(x2).tolist()}
+    return rec
+
+
+# ------------------------------------------------------------------ commands
 def cmd_modes(args) -> int:
     from .figures import _describe, plot_mode_shapes
 
+    if args.shapes and not args.json:
+        raise ValueError(f"--shapes = {args.shapes} is part of the --json output: add --json")
     m = _solve(args)
     if args.json:
-        print(json.dumps({"frequencies_hz": m.frequencies_hz.tolist(), "omega": m.omega.tolist(),
-                          "configuration": _describe(m)}, indent=1))
+        print(json.dumps(_modes_record(args, m), indent=1))
     else:
         print(f"Horizontal system modes ({args.preset} preset): {_describe(m)}")
         print("(shapes mass-normalized by Eq. (37); columns: tip deflection, joint angle, elbow twist)")
@@ -83,6 +220,11 @@ def cmd_modes(args) -> int:
     return 0
 
 
+def _table_png_name(key: str) -> str:
+    """``table4_K1=50`` -> ``table4_K1_50.png``."""
+    return key.replace("=", "_") + ".png"
+
+
 def cmd_tables(args) -> int:
     from modal import ArmParameters, solve_modes
     from modal.tables import paper_table_cases, reproduce_tables
@@ -90,7 +232,9 @@ def cmd_tables(args) -> int:
     from .figures import plot_table
 
     params = ArmParameters.preset(args.preset)
-    tables = reproduce_tables(params, progress=_Progress("tables"))
+    prog = _Progress("tables")
+    tables = reproduce_tables(params, progress=prog)
+    prog.finish()
     if args.json:
         print(json.dumps({"preset": args.preset, "tables": [t.as_dict() for t in tables]}, indent=1))
     else:
@@ -113,7 +257,7 @@ def cmd_tables(args) -> int:
                             torsion=torsion, guess=guess)
             hz.append(m.frequencies_hz)
             guess = m.omega
-        path = plot_table(table, Path(args.out) / f"{key.replace('=', '')}.png", sweep_deg=sweep, sweep_hz=np.array(hz))
+        path = plot_table(table, Path(args.out) / _table_png_name(key), sweep_deg=sweep, sweep_hz=np.array(hz))
         prog(n_case + 1, len(cases))
         print(f"wrote {path}", file=sys.stderr)
     return 0
@@ -123,13 +267,38 @@ def cmd_calibrate(args) -> int:
     from modal import ArmParameters
     from modal.calibrate import calibrate, write_presets
 
-    cal = calibrate()
+    prog = _Progress("calibrate: modal solves")
+    cal = calibrate(progress=prog)
+    prog.finish()
     print(cal.report())
     same = cal.paper == ArmParameters.preset("paper") and cal.table1 == ArmParameters.preset("table1")
     print(f"\nshipped presets {'equal' if same else 'DIFFER FROM'} this calibration")
-    if args.write:
-        print(f"wrote {write_presets(cal)}")
+    if args.write is not None:
+        print(f"wrote {write_presets(cal, args.write)}")
     return 0
+
+
+def _sweep_angles(args) -> tuple[np.ndarray, list[float]]:
+    """The sweep's angles [deg] and those the pinned joint refuses (skipped, with a note)."""
+    if args.angle == "theta2":
+        for opt, v in (("--start", args.start), ("--stop", args.stop)):
+            _check_angle(opt, v, 0.0, 180.0)
+        _check_angle("--theta3", args.theta3, -180.0, 180.0)
+    else:
+        for opt, v in (("--start", args.start), ("--stop", args.stop)):
+            _check_angle(opt, v, -180.0, 180.0)
+        _check_theta2("--theta2", args.theta2, args.joint)
+    angles = np.linspace(args.start, args.stop, args.steps)
+    skipped: list[float] = []
+    if args.angle == "theta2" and args.joint == "pinned":
+        keep = np.array([_pinned_admits(float(a)) for a in angles], dtype=bool)
+        skipped = [float(a) for a in angles[~keep]]
+        angles = angles[keep]
+        if angles.size == 0:
+            lo, hi = _pinned_theta2_range_deg()
+            raise ValueError(f"--start = {args.start:g}, --stop = {args.stop:g} deg: every theta2 of the sweep is refused "
+                             f"by the pinned-spring joint, which needs theta2 in [{lo!r}, {hi!r}] deg (sin(theta2) >= 0.001)")
+    return angles, skipped
 
 
 def cmd_sweep(args) -> int:
@@ -138,28 +307,50 @@ def cmd_sweep(args) -> int:
     from .figures import _describe, plot_frequency_sweep
 
     params, joint = _config(args)
-    angles = np.linspace(args.start, args.stop, args.steps)
+    angles, skipped = _sweep_angles(args)
+    if skipped:
+        lo, hi = _pinned_theta2_range_deg()
+        shown = ", ".join(f"{a:g}" for a in skipped[:6]) + (", ..." if len(skipped) > 6 else "")
+        print(f"flexarm: note: skipped theta2 = {shown} deg ({len(skipped)} of {len(skipped) + angles.size} points): "
+              f"the pinned-spring joint needs theta2 in [{lo!r}, {hi!r}] deg (sin(theta2) >= 0.001)", file=sys.stderr)
     prog = _Progress("sweep")
-    hz, guess = [], None
+    hz = np.full((angles.size, args.n), np.nan)
+    failures: list[tuple[float, str]] = []
+    guess, last = None, None
     for i, deg in enumerate(angles):
         th2 = math.radians(deg) if args.angle == "theta2" else math.radians(args.theta2)
         th3 = math.radians(deg) if args.angle == "theta3" else math.radians(args.theta3)
-        m = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=args.n, torsion=not args.no_torsion,
-                        guess=guess)
-        hz.append(m.frequencies_hz)
-        guess = m.omega
-        prog(i + 1, len(angles))
-    hz = np.array(hz)
+        try:
+            m = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=args.n, torsion=not args.no_torsion,
+                            guess=guess)
+        except (ValueError, ArithmeticError) as exc:  # keep every point computed so far and go on
+            failures.append((float(deg), f"{type(exc).__name__}: {exc}"))
+            guess = None
+        else:
+            hz[i] = m.frequencies_hz
+            guess, last = m.omega, m
+        prog(i + 1, angles.size)
+    prog.finish()
     if args.json:
-        print(json.dumps({args.angle + "_deg": angles.tolist(), "frequencies_hz": hz.tolist()}))
+        print(json.dumps({args.angle + "_deg": angles.tolist(),
+                          "frequencies_hz": [[None if math.isnan(v) else v for v in row] for row in hz.tolist()],
+                          "skipped_deg": skipped,
+                          "failed": [{args.angle + "_deg": a, "error": e} for a, e in failures]}))
     else:
         print(f"{args.angle + ' [deg]':>13} " + " ".join(f"{'f%d [Hz]' % (k + 1):>11}" for k in range(args.n)))
         for a, row in zip(angles, hz):
-            print(f"{a:>13.3f} " + " ".join(f"{v:>11.5f}" for v in row))
-    title = _describe(m).split(", theta")[0] + f" ({args.preset} preset)"
-    path = plot_frequency_sweep(angles, hz, Path(args.out) / f"sweep_{args.angle}_{args.joint}.png",
-                                xlabel=f"{args.angle} [deg]", title=title)
-    print(f"wrote {path}", file=sys.stderr)
+            cells = " ".join(f"{v:>11.5f}" for v in row) if np.all(np.isfinite(row)) else f"{'(failed)':>11}"
+            print(f"{a:>13.3f} {cells}")
+    for a, e in failures:
+        print(f"flexarm: error at {args.angle} = {a:g} deg: {e}", file=sys.stderr)
+    if last is not None:
+        title = _describe(last).split(", theta")[0] + f" ({args.preset} preset)"
+        path = plot_frequency_sweep(angles, hz, Path(args.out) / f"sweep_{args.angle}_{args.joint}.png",
+                                    xlabel=f"{args.angle} [deg]", title=title)
+        print(f"wrote {path}", file=sys.stderr)
+    if failures:
+        print(f"flexarm: {len(failures)} of {angles.size} points failed; the others are above", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -181,72 +372,134 @@ def cmd_demo(args) -> int:
         print(f"wrote {path}")
     try:
         from fmu import cli as fmu_cli
-    except ImportError:  # the FMU package is optional for the modal demo
-        fmu_cli = None
-    if fmu_cli is not None and hasattr(fmu_cli, "demo"):
-        return int(fmu_cli.demo(out))
-    return 0
+    except ImportError as exc:
+        print(f"flexarm: the demo's FMU run is skipped: importing fmu failed: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
+        return 1
+    return int(fmu_cli.demo(out))
 
 
+# ------------------------------------------------------------------ parser
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``flexarm`` (angles in degrees at the command line)."""
-    ap = argparse.ArgumentParser(prog="flexarm", description=__doc__)
-    sub = ap.add_subparsers(dest="command", required=True)
+    """The argument parser of ``flexarm`` (angles in degrees at the command line).
 
-    p = sub.add_parser("demo", help="the main job on the default arm: modal table, mode shapes, FMU run")
-    p.add_argument("--out", default="out", help="folder for figures and files (default: out)")
+    The options of ``fe-check`` and ``build-fmu`` are added by :func:`main` when one of them is
+    the command, so that building the parser imports neither exudyn nor pythonfmu.
+
+    Examples
+    --------
+    >>> ap = build_parser()
+    >>> ap.parse_args(["modes", "--theta3", "45"]).theta3
+    45.0
+    """
+    ap = argparse.ArgumentParser(
+        prog="flexarm", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Exact horizontal system modes of a two-link flexible arm: modes, the paper's tables, calibration,\n"
+                    "sweeps, the FE check and the FMU build. Angles are in degrees; 'flexarm COMMAND --help' shows\n"
+                    "each command's options and defaults.")
+    ap.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    commands = {}
+
+    def add(name, help_text):
+        p = sub.add_parser(name, help=help_text, description=help_text[0].upper() + help_text[1:] + ".",
+                           formatter_class=_HelpFormatter)
+        commands[name] = p
+        return p
+
+    p = add("demo", "the main job on the default arm: modal tables and mode-shape PNGs, then the FMU built and simulated")
+    p.add_argument("--out", default="out", help="folder for the figures and the FMU")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("modes", help="natural frequencies and a PNG of the mode shapes at one configuration")
+    p = add("modes", "natural frequencies at one configuration, and a PNG of the mode shapes")
     _add_config(p, defaults=DEFAULT_CONFIG)
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.add_argument("--out", default="out")
+    p.add_argument("--json", action="store_true",
+                   help="print a JSON document (configuration with units, frequencies) instead of the table")
+    p.add_argument("--shapes", type=_int_at_least(2), default=0, metavar="N",
+                   help="with --json: add the mode shapes y2, y3, T2 at N evenly spaced points per link (0: none)")
+    p.add_argument("--out", default="out", help="folder for the PNG")
     p.set_defaults(func=cmd_modes)
 
-    p = sub.add_parser("tables", help="the paper's Tables 2-4 beside the model, with PNGs of f1..f3 against theta3")
-    p.add_argument("--preset", default="paper")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--out", default="out")
+    p = add("tables", "the paper's Tables 2-4 beside the model with percent errors, and PNGs of f1..f3 against theta3")
+    p.add_argument("--preset", default="paper", help="parameter preset")
+    p.add_argument("--json", action="store_true", help="print the tables as JSON instead of text")
+    p.add_argument("--out", default="out", help="folder for the PNGs")
     p.set_defaults(func=cmd_tables)
 
-    p = sub.add_parser("calibrate", help="derive the 'paper' preset's Jc0, Jc_sin2, J1 from the published tables")
-    p.add_argument("--write", action="store_true", help="write modal/data/presets.json")
+    p = add("calibrate", "derive the 'paper' preset's Jc0, Jc_sin2 and J1 from the published tables and print the fit")
+    p.add_argument("--write", metavar="PATH", default=None,
+                   help="also write the presets JSON to PATH (in a source checkout: modal/data/presets.json); "
+                        "by default nothing is written")
     p.set_defaults(func=cmd_calibrate)
 
-    p = sub.add_parser("sweep", help="natural frequencies against theta3 (or theta2), with a PNG")
+    p = add("sweep", "natural frequencies against theta3 or theta2, as a table and a PNG")
     _add_config(p, defaults=DEFAULT_CONFIG)
-    p.add_argument("--angle", choices=("theta3", "theta2"), default="theta3")
-    p.add_argument("--start", type=float, default=0.0, help="first angle [deg]")
-    p.add_argument("--stop", type=float, default=180.0, help="last angle [deg]")
-    p.add_argument("--steps", type=int, default=181)
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--out", default="out")
+    p.add_argument("--angle", choices=("theta3", "theta2"), default="theta3",
+                   help="the angle swept; the other stays at its --theta2/--theta3 value")
+    p.add_argument("--start", type=_finite_float, default=0.0, help="first angle [deg]")
+    p.add_argument("--stop", type=_finite_float, default=180.0, help="last angle [deg]")
+    p.add_argument("--steps", type=_int_at_least(1), default=181, help="number of angles from --start to --stop")
+    p.add_argument("--json", action="store_true", help="print the sweep as JSON instead of a table")
+    p.add_argument("--out", default="out", help="folder for the PNG")
     p.set_defaults(func=cmd_sweep)
 
-    for name, module, help_text in (("fe-check", "fe_reference.cli", "exudyn FE model against the analytic modes"),
-                                    ("build-fmu", "fmu.cli", "build the FMI 2.0 co-simulation FMU")):
-        p = sub.add_parser(name, help=help_text)
-        p.set_defaults(module=module)
-        try:
-            mod = __import__(module, fromlist=["add_arguments", "run"])
-        except ImportError:
-            mod = None
-        if mod is not None and hasattr(mod, "add_arguments"):
-            mod.add_arguments(p)
-            p.set_defaults(func=mod.run)
-        else:
-            p.set_defaults(func=lambda a, _n=name: (print(f"flexarm: {_n} is not available in this build", file=sys.stderr), 2)[1])
+    for name, (module, help_text) in PLUGINS.items():
+        p = add(name, help_text)
+        p.set_defaults(module=module, func=None)
+    ap.set_defaults(_commands=commands)
     return ap
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``flexarm`` console script."""
-    args = build_parser().parse_args(argv)
+def _load_plugin(ap: argparse.ArgumentParser, name: str) -> int:
+    """Import command ``name``'s module and add its options; 0, or 2 with the real import error shown."""
+    module, _ = PLUGINS[name]
+    sub = ap.get_default("_commands")[name]
     try:
-        return int(args.func(args) or 0)
-    except (ValueError, TypeError) as exc:
-        print(f"flexarm: error: {exc}", file=sys.stderr)
+        mod = __import__(module, fromlist=["add_arguments", "run"])
+    except ImportError as exc:
+        print(f"flexarm: {name} is unavailable: importing {module} failed with\n"
+              f"  {type(exc).__name__}: {exc}", file=sys.stderr)
         return 2
+    mod.add_arguments(sub)
+    run = mod.run
+    if name == "fe-check":
+        sub.set_defaults(func=lambda a: run(a, progress=_Progress("fe-check")))
+    else:
+        sub.set_defaults(func=run)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``flexarm`` console script.
+
+    Returns
+    -------
+    int
+        0 on success, 1 when the command ran but something failed (reported), 2 for bad input.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ap = build_parser()
+    command = next((a for a in argv if not a.startswith("-")), None)
+    if command in PLUGINS:
+        rc = _load_plugin(ap, command)
+        if rc:
+            return rc
+    try:
+        args = ap.parse_args(argv)
+        try:
+            return int(args.func(args) or 0)
+        except (ValueError, TypeError) as exc:
+            print(f"flexarm: error: {exc}", file=sys.stderr)
+            return 2
+    except BrokenPipeError:
+        # the reader went away (e.g. `flexarm modes | head -2`): stop quietly, and keep the
+        # interpreter's final flush from raising again
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
+        return 1
 
 
 if __name__ == "__main__":

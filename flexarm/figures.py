@@ -124,6 +124,27 @@ def plot_table(table: PaperTable, path: str | Path, *, sweep_deg: np.ndarray | N
     return _save(fig, path)
 
 
+def _plain_log_ticks(axis) -> None:
+    """Label a log axis with plain numbers (``2``, ``5``, ``20``), not ``2x10^1``.
+
+    Decades get a label, and so do the minor ticks at 2 and 5 times a power of ten.
+    """
+    from matplotlib.ticker import FuncFormatter, LogLocator
+
+    def plain(value, _pos=None, *, minor=False):
+        if not (value > 0 and math.isfinite(value)):
+            return ""
+        mantissa = value / 10.0 ** math.floor(math.log10(value) + 1e-9)
+        if minor and round(mantissa) not in (2, 5):
+            return ""
+        return f"{value:g}"
+
+    axis.set_major_locator(LogLocator(base=10.0))
+    axis.set_minor_locator(LogLocator(base=10.0, subs=tuple(range(2, 10))))
+    axis.set_major_formatter(FuncFormatter(plain))
+    axis.set_minor_formatter(FuncFormatter(lambda v, pos: plain(v, pos, minor=True)))
+
+
 def plot_frequency_sweep(theta_deg: np.ndarray, frequencies_hz: np.ndarray, path: str | Path, *,
                          xlabel: str, title: str, labels: Sequence[str] | None = None) -> Path:
     """Natural frequencies against an angle, one line per mode."""
@@ -134,6 +155,7 @@ def plot_frequency_sweep(theta_deg: np.ndarray, frequencies_hz: np.ndarray, path
     ax.set_xlabel(xlabel)
     ax.set_ylabel("Hz")
     ax.set_yscale("log")
+    _plain_log_ticks(ax.yaxis)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)

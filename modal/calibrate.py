@@ -6,6 +6,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -65,22 +66,30 @@ class Calibration:
         return "\n".join(lines)
 
 
-def _f3(params, joint, theta3_deg):
+def _f3(params, joint, theta3_deg, tick=None):
     out, guess = [], None
     for deg in theta3_deg:
         m = solve_modes(params, theta2=math.pi / 2, theta3=math.radians(deg), joint=joint, n_modes=3, guess=guess)
         out.append(m.frequencies_hz[2])
         guess = m.omega
+        if tick is not None:
+            tick()
     return np.array(out)
 
 
-def calibrate() -> Calibration:
+def calibrate(*, progress: Callable[[int, int | None], None] | None = None) -> Calibration:
     """Derive Jc0, Jc_sin2 and J1 from the published tables exactly as docs/model.md describes.
 
     1. Table 1 read as mass per length, b2 from a steel section (``table1_parameters``).
     2. Jc0 in closed form from Table 2's f3 at theta3 = 0.
     3. Jc_sin2 by least squares (in Hz) on Table 2's f3 column, clamped joint.
     4. J1 by least squares (in Hz) on Table 4's f3 columns, pinned-spring, theta2 = 90 deg.
+
+    Parameters
+    ----------
+    progress : callable, optional
+        Called as ``progress(solves_done, None)`` after each modal solve (the number of
+        least-squares iterations, hence the total, is not known in advance).
 
     Returns
     -------
@@ -94,6 +103,13 @@ def calibrate() -> Calibration:
     """
     from scipy.optimize import least_squares
 
+    solves = [0]
+
+    def tick():
+        solves[0] += 1
+        if progress is not None:
+            progress(solves[0], None)
+
     t = load_paper_tables()
     base = table1_parameters()
     th2 = np.array(t["table2"]["theta3_deg"], float)
@@ -102,7 +118,7 @@ def calibrate() -> Calibration:
 
     def res2(x):
         p = dataclasses.replace(base, Jc0=Jc0, Jc_sin2=float(x[0]))
-        return _f3(p, Clamped(), th2) - f3_2
+        return _f3(p, Clamped(), th2, tick) - f3_2
 
     fit2 = least_squares(res2, x0=[Jc0], bounds=([-Jc0], [np.inf]), x_scale=[Jc0], xtol=1e-14, ftol=None, gtol=None)
     Jc_sin2 = float(fit2.x[0])
@@ -114,7 +130,7 @@ def calibrate() -> Calibration:
 
     def res4(x):
         p = dataclasses.replace(clamped, J1=float(x[0]))
-        return np.concatenate([_f3(p, PinnedSpring(K1=k1), th4) for k1, _ in cols]) - target4
+        return np.concatenate([_f3(p, PinnedSpring(K1=k1), th4, tick) for k1, _ in cols]) - target4
 
     J1_0 = base.J1 / 2.0
     fit4 = least_squares(res4, x0=[J1_0], bounds=([0.0], [np.inf]), x_scale=[J1_0], xtol=1e-14, ftol=None, gtol=None)
@@ -127,7 +143,7 @@ def calibrate() -> Calibration:
 def presets_document(cal: Calibration) -> dict:
     """The content of ``modal/data/presets.json`` for a calibration."""
     return {
-        "about": ("Written by `flexarm calibrate --write` (modal.calibrate); do not edit by hand. "
+        "about": ("Written by `flexarm calibrate --write PATH` (modal.calibrate); do not edit by hand. "
                   "'paper': Table 1 read as mass per length, b2 = 7850 kg/m^3 * GJ2 / 80 GPa, "
                   "Jc0 and Jc_sin2 fitted on Table 2 f3, J1 fitted on Table 4 f3. "
                   "'table1': the same with Table 1's J1 = 0.00932 kg m^2."),
@@ -135,8 +151,39 @@ def presets_document(cal: Calibration) -> dict:
     }
 
 
-def write_presets(cal: Calibration, path: Path | None = None) -> Path:
-    """Write :func:`presets_document` to the package's ``data/presets.json`` (or ``path``)."""
-    target = Path(__file__).with_name("data") / "presets.json" if path is None else Path(path)
+def write_presets(cal: Calibration, path: str | Path) -> Path:
+    """Write :func:`presets_document` to ``path`` (a JSON file; its folder must exist).
+
+    Nothing is ever written into the installed package: to update the shipped presets from a
+    source checkout, give its ``modal/data/presets.json`` explicitly.
+
+    Parameters
+    ----------
+    cal : Calibration
+    path : str or Path
+        The file to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` is a folder or its parent folder does not exist.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:                    # doctest: +SKIP
+    ...     write_presets(calibrate(), Path(d) / "presets.json").name
+    'presets.json'
+    """
+    target = Path(path)
+    if target.is_dir():
+        raise ValueError(f"path = {str(target)!r} is a folder: give the JSON file to write, e.g. {str(target / 'presets.json')!r}")
+    if not target.parent.is_dir():
+        raise ValueError(f"path = {str(target)!r} is not allowed: its folder {str(target.parent)!r} does not exist")
     target.write_text(json.dumps(presets_document(cal), indent=1) + "\n", encoding="utf-8")
     return target

@@ -28,7 +28,8 @@ def test_tables_json_and_figures(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert [t["key"] for t in data["tables"]] == ["table2", "table3", "table4_K1=50", "table4_K1=100", "table4_K1=300"]
     assert max(abs(e) for t in data["tables"] for row in t["error_pct"] for e in row) < 4.0
-    assert len(list(tmp_path.glob("table*.png"))) == 5
+    assert sorted(p.name for p in tmp_path.glob("table*.png")) == [
+        "table2.png", "table3.png", "table4_K1_100.png", "table4_K1_300.png", "table4_K1_50.png"]
 
 
 def test_sweep(tmp_path, capsys):
@@ -44,7 +45,7 @@ def test_sweep(tmp_path, capsys):
     (["modes", "--n", "0"], "n_modes = 0"),
     (["modes", "--K1", "-5", "--joint", "pinned"], "K1 = -5.0"),
     (["modes", "--preset", "nope"], "preset = 'nope'"),
-    (["modes", "--theta3", "200"], "theta3 = 3.49"),
+    (["modes", "--theta3", "200"], "--theta3 = 200 deg"),
 ])
 def test_bad_input_exits_2_with_a_message(argv, pattern, capsys, tmp_path):
     import re
