@@ -46,7 +46,21 @@ __all__ = [
     "DRIVES",
     "simulate_fe_slew",
     "rigid_inertia_fe",
+    "simulate_modal_slew",
+    "SlewComparison",
+    "compare_slew",
+    "standard_slews",
+    "COMPARED",
+    "EnvelopeRow",
+    "envelope_table",
+    "fit_rule_of_thumb",
+    "envelope_figure",
+    "format_envelope",
+    "main",
 ]
+
+#: Outputs compared between the FE and the modal model, each relative to its own peak.
+COMPARED = ("tip_deflection_elastic", "tip_deflection", "theta1", "joint_torque", "joint1_reaction_torque")
 
 #: The joint-1 drives: prescribed rotation, servo spring with a moving reference, free joint under a torque.
 DRIVES = ("clamped", "pinned", "free")
@@ -410,7 +424,7 @@ def _build(case: SlewCase, elements_per_link: int, options: FEOptions | None, to
         items["joint_node"] = joint
         m_joint = mbs.AddMarker(eu.MarkerNodeCoordinate(nodeNumber=joint, coordinate=0))
         # J1 = 0 would leave the joint coordinate massless: a tiny inertia keeps M regular there
-        mbs.AddObject(eu.ObjectRotationalMass1D(nodeNumber=joint, physicsInertia=J1 if J1 > 0.0 else 1e-12))
+        mbs.AddObject(eu.ObjectRotationalMass1D(nodeNumber=joint, inertia=J1 if J1 > 0.0 else 1e-12))
         # the joint body turns with link 2's root: the multiplier is the torque between them
         items["constraint"] = mbs.AddObject(eu.ObjectConnectorCoordinate(markerNumbers=[m_joint, m_root]))
         if case.drive == "pinned":
@@ -603,3 +617,428 @@ def simulate_fe_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per
                           theta1_ref=ref, theta1=theta, omega1=omega, tip_deflection_elastic=d_el,
                           tip_deflection=d_ref, joint_torque=joint_torque, joint1_reaction_torque=reaction,
                           angular_momentum=H, seconds=seconds)
+
+
+def simulate_modal_slew(case: SlewCase, times, *, n_modes: int = 20, substeps: int = 10,
+                        torsion: bool = True) -> dict[str, np.ndarray]:
+    """The linear modal response (``modal.response.ModalModel``, zero damping) of ``case`` at ``times``.
+
+    Inputs: ``alpha1`` = the prescribed (clamped) or reference (pinned) angle's acceleration,
+    ``tau1`` = the free drive's torque. The model holds each input over its step, so the inputs
+    are sampled at the midpoints of ``substeps`` substeps per output interval (second order), and
+    the feedthrough (static correction) is re-evaluated with the inputs at the output times.
+    The joint is the complete kinematics, ``PinnedSpring(K1, root_twist=True)`` (``K1 = 0`` for the
+    free drive), as the 3-D FE model has; the clamp is ``Clamped()``.
+
+    Parameters
+    ----------
+    case : SlewCase
+    times : array_like
+        Uniform output grid from 0 [s].
+    n_modes : int, optional
+    substeps : int, optional
+    torsion : bool, optional
+
+    Returns
+    -------
+    dict
+        The :data:`COMPARED` outputs (the :class:`FESlewResponse` quantities) at ``times``:
+        ``theta1 = theta1_ref + theta1_elastic``; ``joint_torque`` = ``-joint1_reaction_torque``
+        (clamp, undamped), ``-K1 theta1_elastic`` (servo spring), the applied torque (free).
+
+    Examples
+    --------
+    >>> c = SlewCase("clamped", Slew(0.01, 0.1), t_end=0.05)
+    >>> y = simulate_modal_slew(c, np.linspace(0.0, 0.05, 51), n_modes=6)
+    >>> bool(y["tip_deflection_elastic"][20] < 0)
+    True
+    """
+    from modal import Clamped, solve_modes
+    from modal.response import INPUT_NAMES, OUTPUT_NAMES, ModalModel
+
+    times = np.asarray(times, dtype=float)
+    if case.drive == "clamped":
+        joint = Clamped()
+    else:
+        joint = PinnedSpring(case.K1 if case.drive == "pinned" else 0.0, root_twist=True)
+    modes = solve_modes(case.arm, theta2=case.theta2, theta3=case.theta3, joint=joint, n_modes=n_modes,
+                        torsion=torsion)
+    model = ModalModel(modes, damping_ratio=0.0, static_correction=True)
+    dt = (times[1] - times[0]) / substeps
+    t = np.arange((times.size - 1) * substeps + 1) * dt
+
+    def inputs(tt):
+        u = np.zeros((tt.size, len(INPUT_NAMES)))
+        u[:, INPUT_NAMES.index("alpha1")] = case.reference_acceleration(tt)
+        u[:, INPUT_NAMES.index("tau1")] = case.joint_torque_input(tt)
+        return u
+
+    u_mid = inputs(t + 0.5 * dt)
+    y, _ = model.simulate(t, u_mid)
+    y = (y + (inputs(t) - u_mid) @ model.D.T)[::substeps]
+    out = {name: y[:, OUTPUT_NAMES.index(name)] for name in
+           ("tip_deflection", "tip_deflection_elastic", "joint1_reaction_torque")}
+    th_el = y[:, OUTPUT_NAMES.index("theta1_elastic")]
+    out["theta1"] = case.reference(times) + th_el
+    if case.drive == "clamped":
+        out["joint_torque"] = -out["joint1_reaction_torque"]
+    elif case.drive == "pinned":
+        out["joint_torque"] = -case.K1 * th_el
+    else:
+        out["joint_torque"] = case.joint_torque_input(times)
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class SlewComparison:
+    """FE and modal responses of one :class:`SlewCase` and their deviations.
+
+    Attributes
+    ----------
+    fe : FESlewResponse
+    modal : dict
+        The modal :data:`COMPARED` outputs at ``fe.t``.
+    peaks : dict
+        Largest |modal output| over the run, per :data:`COMPARED` name.
+    errors : dict
+        ``max |fe - modal| / peak`` over the run, per name.
+    """
+
+    fe: FESlewResponse
+    modal: dict
+    peaks: dict
+    errors: dict
+
+
+def compare_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per_link: int = 32, n_modes: int = 20,
+                 options: FEOptions | None = None, fe: FESlewResponse | None = None) -> SlewComparison:
+    """Simulate ``case`` with exudyn (unless ``fe`` is given) and compare with the modal model.
+
+    Parameters
+    ----------
+    case : SlewCase
+    step : float, optional
+        FE time step [s].
+    elements_per_link : int, optional
+    n_modes : int, optional
+        Modes of the analytic model (with static correction).
+    options : FEOptions, optional
+    fe : FESlewResponse, optional
+        An FE response of ``case`` already computed.
+
+    Returns
+    -------
+    SlewComparison
+
+    Examples
+    --------
+    >>> c = SlewCase("clamped", Slew(0.01, 0.1), t_end=0.1)
+    >>> r = compare_slew(c, step=5e-4, elements_per_link=8, n_modes=8)
+    >>> bool(r.errors["tip_deflection_elastic"] < 0.01)
+    True
+    """
+    if fe is None:
+        fe = simulate_fe_slew(case, step=step, elements_per_link=elements_per_link, options=options)
+    an = simulate_modal_slew(case, fe.t, n_modes=n_modes)
+    peaks = {k: float(np.abs(an[k]).max()) for k in COMPARED}
+    errors = {k: float(np.abs(getattr(fe, k) - an[k]).max() / peaks[k]) if peaks[k] > 0.0 else float("nan")
+              for k in COMPARED}
+    return SlewComparison(fe=fe, modal=an, peaks=peaks, errors=errors)
+
+
+def standard_slews(t_end: float = 2.0) -> tuple[SlewCase, SlewCase, SlewCase]:
+    """The small-amplitude cases of issue 8 on the default arm (paper preset, theta2 = 90, theta3 = 30 deg).
+
+    A 0.05 rad cycloidal slew in 0.4 s with the clamp and with the servo K1 = 100 N m/rad,
+    and the free joint under a 1 N m half-sine torque of 0.1 s (impulse 0.064 N m s: the arm
+    turns at 0.077 rad/s after it). Peak tip deflections 46, 27 and 17 mm, 2-4 % of the arm's
+    length: inside the linear range.
+
+    Parameters
+    ----------
+    t_end : float, optional
+        Simulated time [s].
+
+    Returns
+    -------
+    tuple of SlewCase
+
+    Examples
+    --------
+    >>> [c.drive for c in standard_slews()]
+    ['clamped', 'pinned', 'free']
+    """
+    slew = Slew(0.05, 0.4)
+    return (SlewCase("clamped", slew, t_end=t_end), SlewCase("pinned", slew, K1=100.0, t_end=t_end),
+            SlewCase("free", TorquePulse(1.0, 0.1), t_end=t_end))
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvelopeRow:
+    """One slew of the envelope study (clamped joint, prescribed cycloidal slew).
+
+    Attributes
+    ----------
+    amplitude, duration : float
+        Slew angle [rad] and time [s].
+    peak_ratio : float
+        Peak |tip deflection| of the linear (modal) model over the run / (L2 + L3).
+    fe_peak_ratio : float
+        The same for the geometrically exact FE.
+    deviation : float
+        ``max |FE - modal| / max |modal|`` of the tip deflection over the run.
+    torque_deviation : float
+        The same for the reaction torque (section moment at link 2's root).
+    nonlinear_deviation : float
+        ``max |FE - FE_lin| / max |FE_lin|`` of the tip deflection, ``FE_lin`` the FE response of a
+        ``small_amplitude`` slew of the same duration scaled up: the geometric nonlinearity alone,
+        without the FE's discretization error.
+    seconds : float
+        FE wall time [s].
+    step : float
+        FE time step used [s].
+    """
+
+    amplitude: float
+    duration: float
+    peak_ratio: float
+    fe_peak_ratio: float
+    deviation: float
+    torque_deviation: float
+    nonlinear_deviation: float
+    seconds: float
+    step: float
+
+
+def _fe_with_retry(case: SlewCase, step: float, elements_per_link: int) -> FESlewResponse:
+    """:func:`simulate_fe_slew`, halving the step (up to 3 times) if Newton fails on a large slew."""
+    for _ in range(4):
+        try:
+            return simulate_fe_slew(case, step=step, elements_per_link=elements_per_link)
+        except RuntimeError:
+            step /= 2.0
+    raise RuntimeError(f"exudyn failed on {case.label} down to step {2 * step!r} s")
+
+
+def envelope_table(amplitudes=(0.5, 0.2, 0.1, 0.05), durations=(0.8, 0.4, 0.2, 0.1), *, t_end: float = 2.0,
+                   step: float = DEFAULT_STEP, elements_per_link: int = 32, n_modes: int = 20,
+                   small_amplitude: float = 0.005, theta2: float = math.pi / 2, theta3: float = math.radians(30.0),
+                   preset: str = "paper", progress=None) -> list[EnvelopeRow]:
+    """The linear model's deviation from the geometrically exact FE over a grid of clamped slews.
+
+    Every (amplitude, duration) pair is one prescribed cycloidal slew from t = 0 with the clamp,
+    simulated over ``t_end``; the linear model is :func:`simulate_modal_slew` (exactly linear in
+    the amplitude, so solved once per duration). Takes minutes (one FE run per pair plus one
+    small-amplitude run per duration).
+
+    Parameters
+    ----------
+    amplitudes, durations : sequence of float
+        Slew angles [rad] and times [s].
+    t_end : float, optional
+    step : float, optional
+        FE time step [s] (halved automatically where Newton fails).
+    elements_per_link, n_modes : int, optional
+    small_amplitude : float, optional
+        Amplitude [rad] of the FE run that stands for the linear FE.
+    theta2, theta3 : float, optional
+    preset : str, optional
+    progress : callable, optional
+        Called with each finished :class:`EnvelopeRow`.
+
+    Returns
+    -------
+    list of EnvelopeRow
+        Ordered by duration, then amplitude, as given.
+    """
+    L = ArmParameters.preset(preset).L2 + ArmParameters.preset(preset).L3
+    rows = []
+    for T in durations:
+        base = SlewCase("clamped", Slew(1.0, T), theta2=theta2, theta3=theta3, t_end=t_end, preset=preset)
+        small = _fe_with_retry(dataclasses.replace(base, motion=Slew(small_amplitude, T)), step, elements_per_link)
+        unit = simulate_modal_slew(base, small.t, n_modes=n_modes)
+        lin_fe_tip = small.tip_deflection_elastic / small_amplitude
+        for A in amplitudes:
+            case = dataclasses.replace(base, motion=Slew(A, T))
+            fe = _fe_with_retry(case, step, elements_per_link)
+            tip_lin = A * np.interp(fe.t, small.t, unit["tip_deflection_elastic"])
+            tq_lin = A * np.interp(fe.t, small.t, unit["joint1_reaction_torque"])
+            fe_lin = A * np.interp(fe.t, small.t, lin_fe_tip)
+            peak = float(np.abs(tip_lin).max())
+            row = EnvelopeRow(
+                amplitude=float(A), duration=float(T), peak_ratio=peak / L,
+                fe_peak_ratio=float(np.abs(fe.tip_deflection_elastic).max()) / L,
+                deviation=float(np.abs(fe.tip_deflection_elastic - tip_lin).max()) / peak,
+                torque_deviation=float(np.abs(fe.joint1_reaction_torque - tq_lin).max() / np.abs(tq_lin).max()),
+                nonlinear_deviation=float(np.abs(fe.tip_deflection_elastic - fe_lin).max() / np.abs(fe_lin).max()),
+                seconds=fe.seconds, step=fe.step)
+            rows.append(row)
+            if progress is not None:
+                progress(row)
+    return rows
+
+
+def fit_rule_of_thumb(rows, *, floor: float = 0.005, attribute: str = "deviation") -> float:
+    """Least-squares coefficient c of ``deviation = c (peak_ratio)^2`` in log space.
+
+    Only rows whose deviation exceeds ``floor`` enter (below it the FE's own discretization
+    error, ~0.15 % at 32 elements per link, is not negligible against the nonlinearity).
+
+    Parameters
+    ----------
+    rows : sequence of EnvelopeRow
+    floor : float, optional
+    attribute : str, optional
+        ``"deviation"`` (against the modal model) or ``"nonlinear_deviation"``.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        If no row is above the floor.
+
+    Examples
+    --------
+    >>> r = [EnvelopeRow(0.5, 0.4, 0.4, 0.4, 0.072, 0.0, 0.072, 0.0, 5e-4),
+    ...      EnvelopeRow(0.2, 0.4, 0.2, 0.2, 0.018, 0.0, 0.018, 0.0, 5e-4)]
+    >>> round(fit_rule_of_thumb(r), 6)
+    0.45
+    """
+    pts = [(row.peak_ratio, getattr(row, attribute)) for row in rows if getattr(row, attribute) > floor]
+    if not pts:
+        raise ValueError(f"no row has {attribute} above floor = {floor!r}: nothing to fit")
+    x, y = np.array(pts).T
+    return float(np.exp(np.mean(np.log(y) - 2.0 * np.log(x))))
+
+
+def format_envelope(rows, coefficient: float | None = None) -> str:
+    """The envelope as a Markdown table (and the fitted rule of thumb).
+
+    Parameters
+    ----------
+    rows : sequence of EnvelopeRow
+    coefficient : float, optional
+        The fitted c of ``deviation ~ c (peak / L)^2``, printed beside each row.
+
+    Returns
+    -------
+    str
+    """
+    head = ("| A [rad] | T [s] | peak tip / L (linear) | peak tip / L (FE) | tip deviation | torque deviation | "
+            "nonlinearity alone |" + (" c (peak/L)^2 |" if coefficient else ""))
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        line = (f"| {r.amplitude:g} | {r.duration:g} | {r.peak_ratio:.3f} | {r.fe_peak_ratio:.3f} | "
+                f"{100 * r.deviation:.2f} % | {100 * r.torque_deviation:.2f} % | {100 * r.nonlinear_deviation:.2f} % |")
+        if coefficient:
+            line += f" {100 * coefficient * r.peak_ratio**2:.2f} % |"
+        lines.append(line)
+    if coefficient:
+        lines.append("")
+        lines.append(f"rule of thumb: deviation ~ {coefficient:.2f} (peak tip deflection / (L2 + L3))^2")
+    return "\n".join(lines)
+
+
+def envelope_figure(rows, coefficient: float, path) -> None:
+    """Log-log PNG of the deviation against the peak-deflection ratio, with the fitted rule.
+
+    Parameters
+    ----------
+    rows : sequence of EnvelopeRow
+    coefficient : float
+        c of ``deviation = c (peak / L)^2``.
+    path : str or path-like
+        PNG file to write.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    durations = sorted({r.duration for r in rows}, reverse=True)
+    markers = "osD^v<>"
+    for k, T in enumerate(durations):
+        sel = [r for r in rows if r.duration == T]
+        x = [r.peak_ratio for r in sel]
+        ax.loglog(x, [r.deviation for r in sel], markers[k % len(markers)], label=f"T = {T:g} s, vs modal")
+        ax.loglog(x, [r.nonlinear_deviation for r in sel], markers[k % len(markers)], mfc="none", color=f"C{k}",
+                  label=f"T = {T:g} s, vs scaled small-slew FE")
+        for r in sel:
+            ax.annotate(f"{r.amplitude:g}", (r.peak_ratio, r.deviation), textcoords="offset points", xytext=(4, -10),
+                        fontsize=7)
+    x = np.geomspace(min(r.peak_ratio for r in rows) / 1.5, max(r.peak_ratio for r in rows) * 1.5, 50)
+    ax.loglog(x, coefficient * x**2, "k-", lw=1, label=f"{coefficient:.2f} (peak/L)$^2$")
+    ax.axhline(0.01, color="0.6", lw=0.8, ls="--")
+    ax.set_xlabel("peak tip deflection / (L2 + L3)  (linear model)")
+    ax.set_ylabel("max |FE - linear| / peak  (tip, 2 s)")
+    ax.set_title("Clamped cycloidal slews: where the linear model holds\n(labels: slew angle [rad])", fontsize=10)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def _comparison_table(results) -> str:
+    lines = ["| case | " + " | ".join(COMPARED) + " |", "|---|" + "---|" * len(COMPARED)]
+    for r in results:
+        lines.append(f"| {r.fe.case.label} | " + " | ".join(f"{100 * r.errors[k]:.3f} % (peak {r.peaks[k]:.4g})"
+                                                          for k in COMPARED) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    """``python -m fe_reference.slew [--compare] [--envelope] [--out DIR]``.
+
+    ``--compare``: the three small-amplitude cases against the modal model (table on stdout);
+    ``--envelope``: the envelope study, ``DIR/slew_envelope.{txt,json,png}`` (minutes).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+
+    Returns
+    -------
+    int
+        Exit status (0).
+    """
+    import argparse
+    import json
+    import pathlib
+
+    ap = argparse.ArgumentParser(prog="python -m fe_reference.slew", description=__doc__.splitlines()[0])
+    ap.add_argument("--compare", action="store_true", help="small-amplitude slews: FE vs modal")
+    ap.add_argument("--envelope", action="store_true", help="deviation against slew size (takes minutes)")
+    ap.add_argument("--out", default="out", help="output directory (default: out)")
+    ap.add_argument("--elements", type=int, default=32, help="elements per link (default 32)")
+    ap.add_argument("--step", type=float, default=DEFAULT_STEP, help="FE time step [s] (default 5e-4)")
+    args = ap.parse_args(argv)
+    if not (args.compare or args.envelope):
+        ap.error("nothing to do: give --compare and/or --envelope")
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.compare:
+        res = [compare_slew(c, step=args.step, elements_per_link=args.elements) for c in standard_slews()]
+        print(_comparison_table(res))
+    if args.envelope:
+        rows = envelope_table(step=args.step, elements_per_link=args.elements,
+                              progress=lambda r: print(f"A = {r.amplitude:g} rad, T = {r.duration:g} s: peak/L = "
+                                                       f"{r.peak_ratio:.3f}, deviation {100 * r.deviation:.2f} %, "
+                                                       f"({r.seconds:.0f} s)", flush=True))
+        c = fit_rule_of_thumb(rows)
+        text = format_envelope(rows, c)
+        (out / "slew_envelope.txt").write_text(text + "\n")
+        (out / "slew_envelope.json").write_text(json.dumps({"coefficient": c, "rows": [dataclasses.asdict(r) for r in rows]},
+                                                           indent=1))
+        envelope_figure(rows, c, out / "slew_envelope.png")
+        print(text)
+        print(f"wrote {out / 'slew_envelope.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
