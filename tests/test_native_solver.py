@@ -11,8 +11,11 @@ from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
 from modal.calibrate import jc0_from_torsion_frequency
 from modal.frequency import FrequencyEquation
 from modal.modes import _clusters
-from modal.response import Gauges, ModalModel, static_deflection, output_matrix
-from fmu.native.testing import NativeError, NativeSolver, config_struct
+from modal.loads import (Load, forced_fields, generalized_force, rigid_inertia, rigid_rotation_field,
+                         rigid_rotation_load)
+from modal.response import (INPUT_NAMES, OUTPUT_NAMES, Gauges, ModalModel, input_loads, output_matrix,
+                            static_deflection, static_gain)
+from fmu.native.testing import N_INPUTS, N_OUTPUTS, NativeError, NativeSolver, config_struct, load_vector
 
 P = ArmParameters.preset("paper")
 
@@ -64,8 +67,11 @@ def test_modal_model_equals_python(native, case):
     modes = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=n, torsion=torsion)
     ref = ModalModel(modes, gauges=gauges)
     c = native.solve(config_struct(params, th2, th3, joint, n, torsion), gauges)
+    assert (N_INPUTS, N_OUTPUTS) == (len(INPUT_NAMES), len(OUTPUT_NAMES))
+    assert ref.B.shape == c["B"].shape and ref.C.shape == c["C"].shape and ref.D.shape == c["D"].shape
     np.testing.assert_allclose(c["omega"], modes.omega, rtol=1e-12, atol=1e-9)
-    # per output row / input column, relative to the largest entry (a mode's shape is fixed to ~1e-13)
+    # per output row / input column, relative to the largest entry (a mode's shape is fixed to ~1e-13);
+    # B's columns alpha1, coriolis2, coriolis3 are quadratures of the motion loads against the modes
     assert np.all(np.abs(c["B"] - ref.B) <= 1e-10 * _scale(ref.B, 0))
     assert np.all(np.abs(c["C"] - ref.C) <= 1e-10 * _scale(ref.C, 1) + 1e-300)
     eta = modes.eta([params.L2])[:, 0]
@@ -210,6 +216,7 @@ def test_static_rigid_turn_is_the_closed_form(native, theta2, theta3):
     assert y[0] == pytest.approx(tip, rel=1e-12, abs=1e-15)
     assert y[1] == pytest.approx(tau1 / K1, rel=1e-12)
     assert np.all(np.abs(y[2:5]) < 1e-14)
+    assert abs(y[6]) < 1e-12 * abs(tip) + 1e-16  # the turn is the rigid field: no elastic tip deflection
     ref = output_matrix(static_deflection(P, theta2=theta2, theta3=theta3, joint=PinnedSpring(K1=K1), tau1=tau1))
     np.testing.assert_allclose(y, ref[:, 0], rtol=1e-12, atol=1e-15)
 
@@ -258,3 +265,176 @@ def test_bad_parameters_are_rejected_naming_them(native):
     cfg.params[14] = -1.0  # Jc_sin2 below -Jc0
     with pytest.raises(NativeError, match=r"Jc_sin2 = -1.0 is not allowed with Jc0"):
         native.solve(cfg)
+
+
+# --- the loads of the joint motion (modal/loads.py) and exact statics under general loads ----------------------
+
+def _static_cases():
+    """Every configuration of CASES that has a static equilibrium (no free joint), with torsion on and off."""
+    return [c for c in CASES if not (isinstance(c[1], PinnedSpring) and c[1].K1 == 0.0)]
+
+
+STATIC_CASES = _static_cases()
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+def test_input_loads_and_rigid_field_equal_python(native, case):
+    """The unit load of each input (tau1, tip_force, the rigid-rotation load, the two Coriolis loads) and the
+    rigid-rotation field: the same formulas, so equal to a few ulp."""
+    params, joint, th2, th3, n, torsion, _ = CASES[case]
+    loads, r = native.input_loads(config_struct(params, th2, th3, joint, n, torsion))
+    ref = np.array([load_vector(ld) for ld in input_loads(params, theta2=th2, theta3=th3, joint=joint)])
+    np.testing.assert_allclose(loads, ref, rtol=4e-16, atol=1e-300)
+    rf = rigid_rotation_field(params, theta2=th2, theta3=th3, joint=joint)
+    np.testing.assert_allclose(r, [rf.slope2, rf.twist2, rf.y3_root, rf.slope3, rf.tip], rtol=4e-16, atol=1e-300)
+
+
+def random_load(rng, scale=1.0):
+    """A load with every component random (distributed, elbow, tip, joint torque)."""
+    u = lambda: float(rng.uniform(-scale, scale))
+    return Load(q2=(u(), u()), q3=(u(), u()), m2=u(), elbow_force=u(), elbow_moment=u(), elbow_torque=u(),
+                tip_force=u(), tip_moment=u(), tau1=u())
+
+
+def _single_loads(rng):
+    """Each component of a load alone (so that each path of the virtual work and the particular solutions is
+    compared on its own), then a random mix."""
+    names = ("q2", "q3", "m2", "elbow_force", "elbow_moment", "elbow_torque", "tip_force", "tip_moment", "tau1")
+    out = []
+    for nm in names:
+        if nm in ("q2", "q3"):
+            out += [Load(**{nm: (1.3, 0.0)}), Load(**{nm: (0.0, -2.1)})]
+        else:
+            out.append(Load(**{nm: 0.7}))
+    return out + [random_load(rng) for _ in range(3)]
+
+
+@pytest.mark.parametrize("case", range(0, len(CASES), 2))
+def test_generalized_force_equals_python(native, case):
+    """Virtual work of every kind of load on the modes (Gauss-Legendre quadrature of the distributed loads plus
+    the point terms), relative to the load's largest modal force."""
+    params, joint, th2, th3, n, torsion, _ = CASES[case]
+    modes = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=n, torsion=torsion)
+    cfg = config_struct(params, th2, th3, joint, n, torsion)
+    for ld in _single_loads(np.random.default_rng(100 + case)):
+        ref = generalized_force(modes, ld)
+        got = native.generalized_force(cfg, ld)
+        assert np.all(np.abs(got - ref) <= 1e-10 * _scale(ref)), (ld, got, ref)
+
+
+@pytest.mark.parametrize("case", range(len(STATIC_CASES)))
+def test_static_solutions_under_general_loads_equal_python(native, case):
+    """Exact statics (omega = 0) under each kind of load: homogeneous solution from H v = rhs with the polynomial
+    particular solutions' boundary values taken off rhs, fields = basis part + polynomial part; all seven outputs
+    to 1e-10 of each output's largest value over the loads."""
+    params, joint, th2, th3, n, torsion, gauges = STATIC_CASES[case]
+    loads = _single_loads(np.random.default_rng(200 + case))
+    eq = FrequencyEquation(params, th2, th3, joint, torsion=torsion)
+    ref = output_matrix(forced_fields(eq, 0.0, loads), gauges)
+    got = native.static_load_outputs(config_struct(params, th2, th3, joint, n, torsion), loads, gauges)
+    assert got.shape == ref.shape == (len(OUTPUT_NAMES), len(loads))
+    assert np.all(np.abs(got - ref) <= 1e-10 * _scale(ref, 1) + 1e-300)
+
+
+@pytest.mark.parametrize("case", range(len(STATIC_CASES)))
+def test_static_gain_equals_python(native, case):
+    """G (7 x 5), the exact static outputs per unit input, which D = G - C W^-2 B corrects with; and the static
+    deflection under a constant alpha1 (static_deflection(alpha1=...)) equals its column."""
+    params, joint, th2, th3, n, torsion, gauges = STATIC_CASES[case]
+    modes = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=n, torsion=torsion)
+    ref = static_gain(modes, gauges)
+    cfg = config_struct(params, th2, th3, joint, n, torsion)
+    loads, _ = native.input_loads(cfg)
+    got = native.static_load_outputs(cfg, loads, gauges)
+    assert np.all(np.abs(got - ref) <= 1e-10 * _scale(ref, 1) + 1e-300)
+    alpha1 = -1.7
+    d = output_matrix(static_deflection(params, theta2=th2, theta3=th3, joint=joint, torsion=torsion, alpha1=alpha1),
+                      gauges)[:, 0]
+    c = native.static_load_outputs(cfg, [rigid_rotation_load(params, theta2=th2, theta3=th3, joint=joint)
+                                         .scaled(alpha1)], gauges)[:, 0]
+    assert np.all(np.abs(c - d) <= 1e-10 * np.abs(ref).max(axis=1) * abs(alpha1) + 1e-300)
+
+
+def _uniform_arm(EI=3.0, rho=0.7, L=0.4):
+    """Two equal links, no bodies: with theta3 = 0 the straight arm is one uniform beam of length 2L."""
+    return ArmParameters(L2=L, L3=L, rho2=rho, rho3=rho, EI2=EI, EI3=EI, GJ2=1.0, b2=1e-6, Mc=0.0, Ic=0.0, Jc0=0.0,
+                         Jc_sin2=0.0, Mtip=0.0, Itip=0.0, J1=0.0)
+
+
+def _static_model_outputs(c, u):
+    """The C modal model's static outputs under constant inputs u: C W^-2 B u + D u."""
+    return c["C"] @ (c["B"] @ u / c["omega"] ** 2) + c["D"] @ u
+
+
+def test_uniform_cantilever_under_alpha1_is_the_closed_form(native):
+    """11 rho alpha1 L^5 / (120 EI) (tests/test_modal_motion.py's closed form) from the C statics, exactly, and
+    from the C modal model with its static correction at 1 and 3 modes."""
+    p = _uniform_arm()
+    alpha1, L = 2.5, 2 * p.L2
+    closed = -11.0 * p.rho2 * alpha1 * L**5 / (120.0 * p.EI2)
+    ld = rigid_rotation_load(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped()).scaled(alpha1)
+    y = native.static_load_outputs(config_struct(p, math.pi / 2, 0.0, Clamped(), 3, False), [ld])[:, 0]
+    assert y[0] == pytest.approx(closed, rel=1e-12)
+    assert y[6] == y[0]  # clamped: the elastic tip deflection is the tip deflection
+    u = np.zeros(N_INPUTS)
+    u[INPUT_NAMES.index("alpha1")] = alpha1
+    for n in (1, 3):
+        c = native.solve(config_struct(p, math.pi / 2, 0.0, Clamped(), n, False))
+        assert _static_model_outputs(c, u)[0] == pytest.approx(closed, rel=1e-9)
+        raw = (c["C"] @ (c["B"] @ u / c["omega"] ** 2))[0]
+        assert abs(raw / closed - 1) > 1e-6  # the correction is doing work
+
+
+@pytest.mark.parametrize("theta2", [math.pi / 2, 1.0, 2.3])
+def test_clamp_reacts_the_rigid_inertia_times_alpha1(native, theta2):
+    """joint1_reaction_torque = -J alpha1 statically (J: modal.loads.rigid_inertia, a closed form), from the C
+    statics and from the C modal model's static outputs."""
+    theta3 = 0.7
+    J = rigid_inertia(P, theta2=theta2, theta3=theta3, joint=Clamped())
+    cfg = config_struct(P, theta2, theta3, Clamped(), 5)
+    loads, _ = native.input_loads(cfg)
+    y = native.static_load_outputs(cfg, [loads[INPUT_NAMES.index("alpha1")]])[:, 0]
+    assert y[OUTPUT_NAMES.index("joint1_reaction_torque")] == pytest.approx(-J, rel=1e-10)
+    u = np.zeros(N_INPUTS)
+    u[INPUT_NAMES.index("alpha1")] = 1.0
+    ys = _static_model_outputs(native.solve(cfg), u)
+    assert ys[OUTPUT_NAMES.index("joint1_reaction_torque")] == pytest.approx(-J, rel=1e-9)
+
+
+@pytest.mark.parametrize("joint, theta2", [(PinnedSpring(K1=80.0), math.pi / 2), (PinnedSpring(K1=80.0), 1.1),
+                                           (PinnedSpring(K1=80.0, root_twist=True), 1.1)])
+def test_servo_lag_and_reference_identity(native, joint, theta2):
+    """Under a constant reference acceleration the joint lags by J alpha / K1; the modal alpha1 forces obey
+    -<mode, r> = -K1 phi_j'(0)/(sin(theta2) w_j^2) (the servo reference's identity)."""
+    J = rigid_inertia(P, theta2=theta2, theta3=0.4, joint=joint)
+    cfg = config_struct(P, theta2, 0.4, joint, 8, True)
+    ld = rigid_rotation_load(P, theta2=theta2, theta3=0.4, joint=joint).scaled(2.0)
+    y = native.static_load_outputs(cfg, [ld])[:, 0]
+    assert y[OUTPUT_NAMES.index("theta1_elastic")] == pytest.approx(-2.0 * J / joint.K1, rel=1e-10)
+    c = native.solve(cfg)
+    a = INPUT_NAMES.index("alpha1")
+    np.testing.assert_allclose(c["B"][:, a], -joint.K1 * c["B"][:, 0] / c["omega"] ** 2, rtol=1e-10, atol=1e-13)
+
+
+@pytest.mark.parametrize("joint, theta2", [(PinnedSpring(K1=0.0), math.pi / 2),
+                                           (PinnedSpring(K1=0.0, root_twist=True), 1.0)])
+def test_free_joint_rigid_mode_carries_no_elastic_deflection(native, joint, theta2):
+    """K1 = 0: the C rigid mode is r / sqrt(J): no elastic tip deflection, alpha1 participation -sqrt(J); no
+    static correction (D = 0)."""
+    c = native.solve(config_struct(P, theta2, 0.6, joint, 4, True))
+    J = rigid_inertia(P, theta2=theta2, theta3=0.6, joint=joint)
+    assert c["omega"][0] == 0.0
+    assert abs(c["B"][0, 0]) == pytest.approx(1.0 / math.sqrt(J), rel=1e-10)
+    assert abs(c["C"][OUTPUT_NAMES.index("tip_deflection_elastic"), 0]) < 1e-12
+    assert c["B"][0, INPUT_NAMES.index("alpha1")] * np.sign(c["B"][0, 0]) == pytest.approx(-math.sqrt(J), rel=1e-10)
+    np.testing.assert_array_equal(c["D"], 0.0)
+
+
+def test_static_load_rejects_non_finite_components(native):
+    cfg = config_struct(P, 1.0, 0.1, Clamped())
+    v = load_vector(Load(tip_force=1.0))
+    v[5] = math.nan
+    with pytest.raises(NativeError, match=r"elbow_force = nan is not allowed: it must be a finite number"):
+        native.static_load_outputs(cfg, [v])
+    with pytest.raises(NativeError, match=r"K1 = 0.0 is not allowed for a static deflection"):
+        native.static_load_outputs(config_struct(P, 1.0, 0.1, PinnedSpring(K1=0.0)), [Load(tau1=1.0)])

@@ -17,7 +17,8 @@ import numpy as np
 from .build import MODEL_NAME, build_native_fmu
 
 __all__ = ["native_fmu", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "c_host",
-           "run_c_host", "host_script", "config_struct", "gauges_vector", "HOST_SOURCE"]
+           "run_c_host", "host_script", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
+           "N_INPUTS", "N_OUTPUTS"]
 
 #: Source of the plain C host program.
 HOST_SOURCE = Path(__file__).resolve().parent / "host" / "fmu_host.c"
@@ -90,6 +91,26 @@ def gauges_vector(g=None) -> np.ndarray:
     return np.array([g.x2, g.r2, g.x3, g.r3, g.x2_shear, g.r2_shear], dtype=float)
 
 
+#: Inputs and outputs of the C modal model (``modal.response.INPUT_NAMES``, ``OUTPUT_NAMES``).
+N_INPUTS, N_OUTPUTS = 5, 7
+#: The C API's flat load vector (``fa_load``): ``modal.loads.Load``'s fields, q2 and q3 split.
+LOAD_FIELDS = ("q2[0]", "q2[1]", "q3[0]", "q3[1]", "m2", "elbow_force", "elbow_moment", "elbow_torque", "tip_force",
+               "tip_moment", "tau1")
+
+
+def load_vector(load) -> np.ndarray:
+    """A ``modal.loads.Load`` as the C API's flat vector (:data:`LOAD_FIELDS`); arrays pass through."""
+    from modal.loads import Load
+
+    if isinstance(load, Load):
+        return np.array([load.q2[0], load.q2[1], load.q3[0], load.q3[1], load.m2, load.elbow_force,
+                         load.elbow_moment, load.elbow_torque, load.tip_force, load.tip_moment, load.tau1])
+    v = np.asarray(load, dtype=float)
+    if v.shape != (len(LOAD_FIELDS),):
+        raise ValueError(f"a load vector has shape ({len(LOAD_FIELDS)},), got {v.shape}")
+    return v
+
+
 def _ptr(a: np.ndarray):
     return a.ctypes.data_as(ctypes.c_void_p)
 
@@ -110,6 +131,8 @@ class NativeSolver:
                            ("flexarm_fields", [vp, i, i, i, vp, vp, vp]), ("flexarm_products", [vp, vp, vp, vp]),
                            ("flexarm_cross_product", [vp, vp, vp, vp]),
                            ("flexarm_static_outputs", [vp, vp, d, d, vp, vp]),
+                           ("flexarm_static_load_outputs", [vp, vp, i, vp, vp, vp]),
+                           ("flexarm_input_loads", [vp, vp, vp, vp]), ("flexarm_generalized_force", [vp, vp, vp, vp]),
                            ("flexarm_engine_move", [vp, d, d, vp])):
             f = getattr(lib, name)
             f.argtypes, f.restype = args, i
@@ -148,10 +171,11 @@ class NativeSolver:
         return out
 
     def solve(self, cfg: _Config, gauges=None, static_correction: bool = True) -> dict:
-        """``omega``, ``B`` (n, 2), ``C`` (6, n), ``D`` (6, 2), ``eta`` (n,): the modal model of one configuration."""
+        """``omega``, ``B`` (n, 5), ``C`` (7, n), ``D`` (7, 5), ``eta`` (n,): the modal model of one configuration
+        (inputs ``modal.response.INPUT_NAMES``, outputs ``OUTPUT_NAMES``)."""
         n = cfg.n_modes
-        out = {"omega": np.zeros(n), "B": np.zeros((n, 2)), "C": np.zeros((6, n)), "D": np.zeros((6, 2)),
-               "eta": np.zeros(n)}
+        out = {"omega": np.zeros(n), "B": np.zeros((n, N_INPUTS)), "C": np.zeros((N_OUTPUTS, n)),
+               "D": np.zeros((N_OUTPUTS, N_INPUTS)), "eta": np.zeros(n)}
         g = gauges_vector(gauges)
         err = ctypes.create_string_buffer(512)
         rc = self.lib.flexarm_solve(ctypes.byref(cfg), _ptr(g), int(static_correction), _ptr(out["omega"]),
@@ -184,12 +208,39 @@ class NativeSolver:
         return P
 
     def static_outputs(self, cfg: _Config, tau1: float, tip_force: float, gauges=None) -> np.ndarray:
-        """The six outputs of the exact static deflection (solved at omega = 0)."""
-        y = np.zeros(6)
+        """The seven outputs of the exact static deflection under tau1 and a tip force (solved at omega = 0)."""
+        y = np.zeros(N_OUTPUTS)
         g = gauges_vector(gauges)
         err = ctypes.create_string_buffer(512)
         self._check(self.lib.flexarm_static_outputs(ctypes.byref(cfg), _ptr(g), tau1, tip_force, _ptr(y), err), err)
         return y
+
+    def static_load_outputs(self, cfg: _Config, loads, gauges=None) -> np.ndarray:
+        """Outputs (7, len(loads)) of the exact static solutions under ``modal.loads.Load`` objects (or rows of
+        :data:`LOAD_FIELDS` values)."""
+        L = np.ascontiguousarray(np.atleast_2d([load_vector(ld) for ld in loads]), dtype=float)
+        y = np.zeros((N_OUTPUTS, L.shape[0]))
+        g = gauges_vector(gauges)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_static_load_outputs(ctypes.byref(cfg), _ptr(g), L.shape[0], _ptr(L), _ptr(y),
+                                                         err), err)
+        return y
+
+    def input_loads(self, cfg: _Config) -> tuple[np.ndarray, np.ndarray]:
+        """The C side's unit load of each input, (5, 11) in :data:`LOAD_FIELDS` order, and its rigid-rotation
+        field ``[slope2, twist2, y3_root, slope3, tip]``."""
+        loads, r = np.zeros((N_INPUTS, len(LOAD_FIELDS))), np.zeros(5)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_input_loads(ctypes.byref(cfg), _ptr(loads), _ptr(r), err), err)
+        return loads, r
+
+    def generalized_force(self, cfg: _Config, load) -> np.ndarray:
+        """Virtual work of a load (``modal.loads.Load`` or a :data:`LOAD_FIELDS` row) on each of cfg's modes."""
+        v = np.ascontiguousarray(load_vector(load), dtype=float)
+        Q = np.zeros(cfg.n_modes)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_generalized_force(ctypes.byref(cfg), _ptr(v), _ptr(Q), err), err)
+        return Q
 
     def step_coefficients(self, omega, zeta: float, dt: float) -> tuple[np.ndarray, ...]:
         """``(p00, p01, p10, p11, g0, g1)`` as ``fmu.engine.step_coefficients``."""

@@ -112,6 +112,66 @@ FA_API int flexarm_static_outputs(const fa_api_config *a, const double *gauges, 
     return 0;
 }
 
+/* y [FA_N_OUTPUTS x nl]: the outputs of the exact static solution under each load (one column per load). */
+FA_API int flexarm_static_load_outputs(const fa_api_config *a, const double *gauges, int nl, const double *loads,
+                                       double *y, char *err)
+{
+    fa_config cfg;
+    fa_fields *s;
+    fa_gauges g;
+    fa_load *ld;
+    int k;
+    if (make_config(a, &cfg, err)) return -1;
+    memcpy(&g, gauges, sizeof(g));
+    if (fa_check_gauges(&g, &cfg.p, err)) return -1;
+    ld = (fa_load *)malloc(sizeof(fa_load) * (nl > 0 ? nl : 1));
+    if (!ld) return -1;
+    for (k = 0; k < nl; k++) memcpy(&ld[k], loads + (size_t)k * FA_LOAD_SIZE, sizeof(fa_load));
+    if (fa_static_fields(&cfg, ld, nl, &s, err)) {
+        free(ld);
+        return -1;
+    }
+    free(ld);
+    fa_output_matrix(s, &g, y);
+    fa_fields_free(s);
+    return 0;
+}
+
+/* loads [FA_N_INPUTS x FA_LOAD_SIZE]: each input's unit load; rigid_field [5]: slope2, twist2, y3_root, slope3, tip. */
+FA_API int flexarm_input_loads(const fa_api_config *a, double *loads, double *rigid_field, char *err)
+{
+    fa_config cfg;
+    fa_load ld[FA_N_INPUTS];
+    fa_rigid_field r;
+    int k;
+    if (make_config(a, &cfg, err)) return -1;
+    fa_input_loads(&cfg, ld);
+    for (k = 0; k < FA_N_INPUTS; k++) memcpy(loads + (size_t)k * FA_LOAD_SIZE, &ld[k], sizeof(fa_load));
+    fa_rigid_rotation_field(&cfg, &r);
+    rigid_field[0] = r.slope2;
+    rigid_field[1] = r.twist2;
+    rigid_field[2] = r.y3_root;
+    rigid_field[3] = r.slope3;
+    rigid_field[4] = r.tip;
+    return 0;
+}
+
+/* Q [n_modes]: the virtual work of a load on each mode. */
+FA_API int flexarm_generalized_force(const fa_api_config *a, const double *load, double *Q, char *err)
+{
+    fa_config cfg;
+    fa_fields *m;
+    fa_load ld;
+    int rc;
+    if (make_config(a, &cfg, err)) return -1;
+    if (fa_solve_modes(&cfg, a->n_modes, &m, err)) return -1;
+    memcpy(&ld, load, sizeof(ld));
+    rc = fa_generalized_force(m, &ld, Q);
+    if (rc) fa_format_error(err, "out of memory");
+    fa_fields_free(m);
+    return rc;
+}
+
 FA_API void flexarm_step_coefficients(int n, const double *omega, double zeta, double dt, double *out)
 {
     fa_step_coefficients(n, omega, zeta, dt, out, out + n, out + 2 * n, out + 3 * n, out + 4 * n, out + 5 * n);
@@ -148,7 +208,7 @@ FA_API int flexarm_engine_move(void *e, double theta2, double theta3, char *err)
 FA_API void flexarm_engine_step(void *e, double dt, double tau1, double tip_force, double *y)
 {
     const double *r = fa_engine_advance((fa_engine *)e, dt, tau1, tip_force);
-    memcpy(y, r, sizeof(double) * FA_N_OUTPUTS);
+    memcpy(y, r, sizeof(double) * FA_ENGINE_N_OUTPUTS);
 }
 
 /* x [2n], omega [n], cell index [2], energy, number of node solves, queued warnings (count). */

@@ -8,7 +8,7 @@
 extern "C" {
 #endif
 
-#define FLEXARM_API_VERSION 1
+#define FLEXARM_API_VERSION 2
 
 /* A configuration: the 15 parameters in modal.ArmParameters' field order, angles [rad], joint, torsion, mode count. */
 typedef struct {
@@ -28,6 +28,12 @@ FA_API int flexarm_products(const fa_api_config *a, double *M, double *K, char *
 FA_API int flexarm_cross_product(const fa_api_config *a, const fa_api_config *b, double *P, char *err);
 FA_API int flexarm_static_outputs(const fa_api_config *a, const double *gauges, double tau1, double tip_force,
                                   double *y, char *err);
+/* Loads as FA_LOAD_SIZE doubles each (fa_load's order: q2[0], q2[1], q3[0], q3[1], m2, elbow_force, elbow_moment,
+   elbow_torque, tip_force, tip_moment, tau1). */
+FA_API int flexarm_static_load_outputs(const fa_api_config *a, const double *gauges, int nl, const double *loads,
+                                       double *y, char *err);
+FA_API int flexarm_input_loads(const fa_api_config *a, double *loads, double *rigid_field, char *err);
+FA_API int flexarm_generalized_force(const fa_api_config *a, const double *load, double *Q, char *err);
 FA_API void flexarm_step_coefficients(int n, const double *omega, double zeta, double dt, double *out);
 FA_API void flexarm_gauss_legendre(int n, double *t, double *w);
 FA_API void *flexarm_engine_create(const fa_api_config *a, const double *gauges, int static_correction, double zeta,

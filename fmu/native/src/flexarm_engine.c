@@ -191,11 +191,23 @@ static fa_node *grid_node(fa_grid *g, int i, int j)
     if (!nd->vec) goto oom;
     if (fa_solve_modes(&cfg, n, &nd->modes, g->err)) goto fail;
     {
-        double *v = nd->vec;
+        /* the packed vector [omega | B | C | D | eta(L2)] with the engine's inputs and outputs */
+        double *v = nd->vec, *Bf, *Cf, D[FA_N_OUTPUTS * FA_N_INPUTS];
+        int q, r, c;
+        Bf = (double *)malloc(sizeof(double) * (size_t)n * (FA_N_INPUTS + FA_N_OUTPUTS));
+        if (!Bf) goto oom;
+        Cf = Bf + (size_t)n * FA_N_INPUTS;
         memcpy(v, nd->modes->omega, sizeof(double) * n);
-        if (fa_modal_model(nd->modes, &s->g, s->static_correction, v + n, v + 3 * n, v + 9 * n, v + 9 * n + 12,
-                           g->err))
+        if (fa_modal_model(nd->modes, &s->g, s->static_correction, Bf, Cf, D, v + 9 * n + 12, g->err)) {
+            free(Bf);
             goto fail;
+        }
+        for (q = 0; q < n; q++)
+            for (c = 0; c < FA_ENGINE_N_INPUTS; c++) v[n + FA_ENGINE_N_INPUTS * q + c] = Bf[FA_N_INPUTS * q + c];
+        memcpy(v + 3 * n, Cf, sizeof(double) * FA_ENGINE_N_OUTPUTS * n);
+        for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++)
+            for (c = 0; c < FA_ENGINE_N_INPUTS; c++) v[9 * n + FA_ENGINE_N_INPUTS * r + c] = D[FA_N_INPUTS * r + c];
+        free(Bf);
     }
     g->solves++;
     nd->next = g->nodes[b];
@@ -389,7 +401,7 @@ static const double *cell_corner(fa_grid *g, fa_cell *c, int k)
             for (q = 0; q < n; q++) {
                 v[n + 2 * q] *= s[q];
                 v[n + 2 * q + 1] *= s[q];
-                for (r = 0; r < FA_N_OUTPUTS; r++) v[3 * n + r * n + q] *= s[q];
+                for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++) v[3 * n + r * n + q] *= s[q];
                 v[9 * n + 12 + q] *= s[q];
             }
         }
@@ -787,7 +799,7 @@ const double *fa_engine_advance(fa_engine *e, double dt, double tau1, double tip
         q[k] = qn;
         v[k] = vn;
     }
-    for (r = 0; r < FA_N_OUTPUTS; r++) {
+    for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++) {
         const double *Cr = C + r * n;
         double s = D[2 * r] * tau1 + D[2 * r + 1] * tip_force;
         for (k = 0; k < n; k++) s += Cr[k] * q[k];
@@ -799,7 +811,7 @@ const double *fa_engine_advance(fa_engine *e, double dt, double tau1, double tip
 void fa_engine_outputs(const fa_engine *e, double tau1, double tip_force, double *y)
 {
     int n = e->n, r, k;
-    for (r = 0; r < FA_N_OUTPUTS; r++) {
+    for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++) {
         double s = 0.0;
         for (k = 0; k < n; k++) s += e->C[r * n + k] * e->x[k];
         y[r] = s + e->D[2 * r] * tau1 + e->D[2 * r + 1] * tip_force;
@@ -829,7 +841,7 @@ int fa_engine_set_state(fa_engine *e, const double *x, const double *y, double t
     cell_weights(c, t2, t3, s);
     if (cell_values(e->grid, c, s[0], s[1], e->work)) goto fail;
     memcpy(e->x, x, sizeof(double) * 2 * e->n);
-    memcpy(e->y, y, sizeof(double) * FA_N_OUTPUTS);
+    memcpy(e->y, y, sizeof(double) * FA_ENGINE_N_OUTPUTS);
     e->t2 = t2;
     e->t3 = t3;
     e->ci = ci;

@@ -12,6 +12,9 @@ extern "C" {
 #define FA_GRID_BUDGET (64.0 * 1024 * 1024) /* bytes of cached nodes and cells per instance */
 #define FA_AMBIGUOUS_OVERLAP 0.5
 #define FA_MAX_MESSAGES 32
+/* The engine's outputs and inputs: the first ones of the modal model's (FA_N_OUTPUTS, FA_N_INPUTS) */
+#define FA_ENGINE_N_OUTPUTS 6
+#define FA_ENGINE_N_INPUTS 2
 
 /* Everything the mode tables depend on (fmu.engine.ModelSpec). */
 typedef struct {
@@ -46,7 +49,7 @@ typedef struct {
     int n;
     double zeta, origin[2], grid_step;
     double *x;   /* [2n]: q, q' */
-    double y[FA_N_OUTPUTS];
+    double y[FA_ENGINE_N_OUTPUTS];
     double t2, t3, s[2];
     int ci, cj;
     double *vec; /* [vsize]: omega | B | C | D | eta */

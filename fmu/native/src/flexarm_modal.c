@@ -326,35 +326,32 @@ static void torsion_end(double kap, double L, double out[2][2][2])
 
 /* ------------------------------------------------------------------ H(omega) (modal/frequency.py _assemble) */
 
-void fa_h_matrix(const fa_config *cfg, double omega, int ser2, int ser3, int equilibrate, double *H)
+/* The rows of H (docs/model.md) from basis end values; `one` multiplies the constant entries (modal/frequency.py
+   _assemble: one = 0 and the end values of a polynomial give a particular solution's contribution to each row). */
+static void assemble(const fa_config *cfg, double B2[2][4][4], double B3[2][4][4], double Tb[2][2][2], double w2,
+                     double one, double *H)
 {
     const fa_params *p = &cfg->p;
     int n = cfg->size, r = 0, k;
     const int ia = cfg->ia, ib = cfg->ib, ic = cfg->ic, it = cfg->it;
-    double lam, mu, kap, w2 = omega * omega;
-    double B2[2][4][4], B3[2][4][4], Tb[2][2][2];
-    fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
-    bending_end(lam, p->L2, ser2, B2);
-    bending_end(mu, p->L3, ser3, B3);
-    if (cfg->torsion) torsion_end(kap, p->L2, Tb);
     memset(H, 0, sizeof(double) * n * n);
 #define HR(row, col) H[(row) * n + (col)]
     /* joint 1 */
     for (k = 0; k < 4; k++) HR(r, ia + k) = B2[0][0][k]; /* phi(0) = 0 */
     r++;
     for (k = 0; k < 4; k++) HR(r, ia + k) = B2[0][1][k]; /* phi'(0) = sin(theta2) theta1 */
-    if (cfg->pinned) HR(r, it) = -cfg->s2;
+    if (cfg->pinned) HR(r, it) = -cfg->s2 * one;
     r++;
     if (cfg->torsion) { /* eta(0) = cos(theta2) theta1 (root twist) or 0 */
         for (k = 0; k < 2; k++) HR(r, ic + k) = Tb[0][0][k];
-        if (cfg->root_twist) HR(r, it) = -cfg->c2;
+        if (cfg->root_twist) HR(r, it) = -cfg->c2 * one;
         r++;
     }
     if (cfg->pinned) { /* sin EI2 phi''(0) + cos GJ2 eta'(0) = (K1 - w^2 J1) theta1 - tau1 */
         for (k = 0; k < 4; k++) HR(r, ia + k) = cfg->s2 * p->EI2 * B2[0][2][k];
         if (cfg->root_twist)
             for (k = 0; k < 2; k++) HR(r, ic + k) = cfg->c2 * p->GJ2 * Tb[0][1][k];
-        HR(r, it) = -(cfg->K1 - w2 * p->J1);
+        HR(r, it) = -(cfg->K1 * one - w2 * p->J1 * one);
         r++;
     }
     /* elbow */
@@ -391,6 +388,19 @@ void fa_h_matrix(const fa_config *cfg, double omega, int ser2, int ser3, int equ
     for (k = 0; k < 4; k++) HR(r, ib + k) = p->EI3 * B3[1][3][k] + w2 * p->Mtip * B3[1][0][k]; /* = -F */
     r++;
 #undef HR
+}
+
+void fa_h_matrix(const fa_config *cfg, double omega, int ser2, int ser3, int equilibrate, double *H)
+{
+    const fa_params *p = &cfg->p;
+    int n = cfg->size;
+    double lam, mu, kap, w2 = omega * omega;
+    double B2[2][4][4], B3[2][4][4], Tb[2][2][2];
+    fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
+    bending_end(lam, p->L2, ser2, B2);
+    bending_end(mu, p->L3, ser3, B3);
+    if (cfg->torsion) torsion_end(kap, p->L2, Tb);
+    assemble(cfg, B2, B3, Tb, w2, 1.0, H);
     if (equilibrate) {
         int i, j;
         for (i = 0; i < n; i++) {
@@ -827,7 +837,62 @@ void fa_fields_free(fa_fields *f)
     if (!f) return;
     free(f->omega);
     free(f->ser2);
+    free(f->poly);
     free(f);
+}
+
+/* ------------------------------------------------------------------ polynomials (numpy.polynomial.polynomial) */
+
+/* The `deriv`-th derivative of the m ascending coefficients c, in place (numpy's polyder; zero if deriv >= m). */
+static int poly_der(double *c, int m, int deriv)
+{
+    int i, j;
+    if (deriv <= 0) return m;
+    if (deriv >= m) {
+        c[0] = 0.0 * c[0];
+        return 1;
+    }
+    for (i = 0; i < deriv; i++) {
+        m -= 1;
+        for (j = 1; j <= m; j++) c[j - 1] = j * c[j]; /* ascending: c[j] is still the old coefficient */
+    }
+    return m;
+}
+
+/* Horner, as numpy's polyval. */
+static double poly_val(const double *c, int m, double x)
+{
+    double v = c[m - 1] + x * 0.0;
+    int i;
+    for (i = m - 2; i >= 0; i--) v = c[i] + v * x;
+    return v;
+}
+
+/* Value at x of the `deriv`-th derivative of the m coefficients c. */
+static double poly_value(const double *c, int m, double x, int deriv)
+{
+    double d[FA_POLY2];
+    memcpy(d, c, sizeof(double) * m);
+    m = poly_der(d, m, deriv);
+    return poly_val(d, m, x);
+}
+
+static int poly_any(const double *c, int m)
+{
+    int i;
+    for (i = 0; i < m; i++)
+        if (c[i] != 0.0) return 1;
+    return 0;
+}
+
+/* Field k's particular polynomial of y2 (which 0), y3 (1) or T2 (2) and its size; NULL if none. */
+static const double *field_poly(const fa_fields *f, int k, int which, int *m)
+{
+    const double *c;
+    if (!f->poly) return NULL;
+    c = f->poly + (size_t)k * FA_NPOLY + (which == 0 ? 0 : (which == 1 ? FA_POLY2 : FA_POLY2 + FA_POLY3));
+    *m = which == 2 ? FA_POLYT : FA_POLY2;
+    return poly_any(c, *m) ? c : NULL;
 }
 
 static void fields_set_omega(fa_fields *f, int k, double w)
@@ -860,6 +925,11 @@ double fa_field_value(const fa_fields *f, int k, int which, double x, int deriv)
         if (!cfg->torsion) return 0.0;
         torsion_basis(f->kap[k], clip(x, 0.0, cfg->p.L2), deriv + 1, T);
         for (j = 0; j < 2; j++) v += T[deriv][j] * c[cfg->ic + j];
+    }
+    if (f->poly) { /* exact forced fields: plus the particular solution (modal.loads.LoadedFieldSet) */
+        int m;
+        const double *pc = field_poly(f, k, which, &m);
+        if (pc) v += poly_value(pc, m, x, deriv);
     }
     return v;
 }
@@ -952,6 +1022,15 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                 v1 += B[1][j] * c[cfg->ia + j];
                 v2 += B[2][j] * c[cfg->ia + j];
             }
+            if (f->poly) {
+                int m;
+                const double *pc = field_poly(f, k, 0, &m);
+                if (pc) {
+                    v0 += poly_value(pc, m, x2, 0);
+                    v1 += poly_value(pc, m, x2, 1);
+                    v2 += poly_value(pc, m, x2, 2);
+                }
+            }
             if (q < nq) {
                 s->y2[k * nq + q] = v0;
                 s->y2xx[k * nq + q] = v2;
@@ -966,6 +1045,15 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                 v1 += B[1][j] * c[cfg->ib + j];
                 v2 += B[2][j] * c[cfg->ib + j];
             }
+            if (f->poly) {
+                int m;
+                const double *pc = field_poly(f, k, 1, &m);
+                if (pc) {
+                    v0 += poly_value(pc, m, x3, 0);
+                    v1 += poly_value(pc, m, x3, 1);
+                    v2 += poly_value(pc, m, x3, 2);
+                }
+            }
             if (q < nq) {
                 s->y3[k * nq + q] = v0;
                 s->y3xx[k * nq + q] = v2;
@@ -977,6 +1065,14 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                 torsion_basis(f->kap[k], x2, 2, T);
                 v0 = T[0][0] * c[cfg->ic] + T[0][1] * c[cfg->ic + 1];
                 v1 = T[1][0] * c[cfg->ic] + T[1][1] * c[cfg->ic + 1];
+                if (f->poly) {
+                    int m;
+                    const double *pc = field_poly(f, k, 2, &m);
+                    if (pc) {
+                        v0 += poly_value(pc, m, x2, 0);
+                        v1 += poly_value(pc, m, x2, 1);
+                    }
+                }
                 if (q < nq) {
                     s->t2[k * nq + q] = v0;
                     s->t2x[k * nq + q] = v1;
@@ -1267,11 +1363,181 @@ fail:
     return -1;
 }
 
-int fa_static_field(const fa_config *cfg, double tau1, double tip_force, fa_fields **out, char *err)
+/* ------------------------------------------------------------------ loads (modal/loads.py) */
+
+/* an fa_load is FA_LOAD_SIZE consecutive doubles (the flat API copies it as such) */
+typedef char fa_load_is_flat[sizeof(fa_load) == FA_LOAD_SIZE * sizeof(double) ? 1 : -1];
+
+void fa_rigid_rotation_field(const fa_config *cfg, fa_rigid_field *r)
 {
-    int n = cfg->size, i, j, piv[FA_MAX_SIZE];
-    double H[FA_MAX_SIZE * FA_MAX_SIZE], rhs[FA_MAX_SIZE], A[FA_MAX_SIZE * FA_MAX_SIZE];
-    double sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE];
+    /* the exact rotation about the vertical axis for the clamped joint and the complete joint kinematics; the
+       paper's pinned joint (T2(0) = 0) turns the arm about link 2's in-plane normal */
+    int exact = !cfg->pinned || cfg->root_twist;
+    double t0 = exact ? cfg->c2 : 0.0;
+    r->slope2 = cfg->s2;
+    r->twist2 = t0;
+    r->slope3 = cfg->c * cfg->s2 - cfg->s * t0;
+    r->y3_root = cfg->p.L2 * cfg->s2;
+    r->tip = r->y3_root + r->slope3 * cfg->p.L3;
+}
+
+void fa_rigid_rotation_load(const fa_config *cfg, fa_load *ld)
+{
+    const fa_params *p = &cfg->p;
+    fa_rigid_field r;
+    fa_rigid_rotation_field(cfg, &r);
+    ld->q2[0] = -0.0;
+    ld->q2[1] = -p->rho2 * r.slope2;
+    ld->q3[0] = -p->rho3 * r.y3_root;
+    ld->q3[1] = -p->rho3 * r.slope3;
+    ld->m2 = -p->b2 * r.twist2;
+    ld->elbow_force = -p->Mc * r.y3_root;
+    ld->elbow_moment = -p->Ic * r.slope2;
+    ld->elbow_torque = -cfg->Jc * r.twist2;
+    ld->tip_force = -p->Mtip * r.tip;
+    ld->tip_moment = -p->Itip * r.slope3;
+    ld->tau1 = cfg->pinned ? -p->J1 : 0.0;
+}
+
+void fa_coriolis_loads(const fa_config *cfg, fa_load *c2l, fa_load *c3l)
+{
+    const fa_params *p = &cfg->p;
+    double s2 = cfg->s2, c2 = cfg->c2, ca3 = cos(cfg->theta2 - cfg->theta3), Jc = cfg->Jc;
+    memset(c2l, 0, sizeof(*c2l));
+    memset(c3l, 0, sizeof(*c3l));
+    c2l->q2[1] = -2.0 * p->rho2 * c2;
+    c2l->q3[0] = -2.0 * p->rho3 * p->L2 * c2;
+    c2l->q3[1] = -2.0 * p->rho3 * ca3;
+    c2l->m2 = p->b2 * s2;
+    c2l->elbow_force = -2.0 * p->Mc * p->L2 * c2;
+    c2l->elbow_moment = -(2.0 * p->Ic - Jc) * c2;
+    c2l->elbow_torque = Jc * s2;
+    c2l->tip_force = -2.0 * p->Mtip * (p->L2 * c2 + p->L3 * ca3);
+    c2l->tip_moment = -2.0 * p->Itip * ca3;
+    c3l->q3[1] = 2.0 * p->rho3 * ca3;
+    c3l->tip_force = 2.0 * p->Mtip * p->L3 * ca3;
+    c3l->tip_moment = 2.0 * p->Itip * ca3;
+}
+
+void fa_input_loads(const fa_config *cfg, fa_load *loads)
+{
+    memset(loads, 0, sizeof(fa_load) * FA_N_INPUTS);
+    loads[0].tau1 = 1.0;
+    loads[1].tip_force = 1.0;
+    fa_rigid_rotation_load(cfg, &loads[2]);
+    fa_coriolis_loads(cfg, &loads[3], &loads[4]);
+}
+
+/* Virtual work of ld on each field from its samples at the nq Gauss-Legendre nodes t (weights w). */
+static void generalized_force_samples(const fa_fields *f, const fa_samples *s, const double *t, const double *w,
+                                      const fa_load *ld, double *Q)
+{
+    const fa_params *p = &f->cfg.p;
+    int n = f->n, nq = s->nq, k, q;
+    for (k = 0; k < n; k++) Q[k] = 0.0;
+    if (ld->q2[0] != 0.0 || ld->q2[1] != 0.0 || ld->elbow_force != 0.0 || ld->elbow_moment != 0.0) {
+        for (k = 0; k < n; k++) {
+            double sum = 0.0;
+            for (q = 0; q < nq; q++) {
+                double x2 = 0.5 * (t[q] + 1.0) * p->L2;
+                sum += s->y2[k * nq + q] * (w[q] * (ld->q2[0] + ld->q2[1] * x2));
+            }
+            Q[k] += 0.5 * p->L2 * sum;
+            Q[k] += ld->elbow_force * s->points[0 * n + k];
+            if (ld->elbow_moment != 0.0) Q[k] += ld->elbow_moment * s->points[1 * n + k];
+        }
+    }
+    if (ld->q3[0] != 0.0 || ld->q3[1] != 0.0 || ld->tip_force != 0.0 || ld->tip_moment != 0.0) {
+        for (k = 0; k < n; k++) {
+            double sum = 0.0;
+            for (q = 0; q < nq; q++) {
+                double x3 = 0.5 * (t[q] + 1.0) * p->L3;
+                sum += s->y3[k * nq + q] * (w[q] * (ld->q3[0] + ld->q3[1] * x3));
+            }
+            Q[k] += 0.5 * p->L3 * sum;
+            Q[k] += ld->tip_force * s->points[2 * n + k];
+            if (ld->tip_moment != 0.0) Q[k] += ld->tip_moment * s->points[3 * n + k];
+        }
+    }
+    if (f->cfg.torsion && (ld->m2 != 0.0 || ld->elbow_torque != 0.0)) {
+        for (k = 0; k < n; k++) {
+            double sum = 0.0;
+            for (q = 0; q < nq; q++) sum += s->t2[k * nq + q] * w[q];
+            Q[k] += 0.5 * p->L2 * ld->m2 * sum + ld->elbow_torque * s->points[4 * n + k];
+        }
+    }
+    if (f->cfg.pinned)
+        for (k = 0; k < n; k++) Q[k] += ld->tau1 * s->points[5 * n + k];
+}
+
+int fa_generalized_force(const fa_fields *f, const fa_load *ld, double *Q)
+{
+    int nq = fa_n_quad(f);
+    fa_samples smp;
+    double *t = (double *)malloc(sizeof(double) * 2 * nq);
+    if (!t) return -1;
+    fa_gauss_legendre(nq, t, t + nq);
+    if (fa_samples_compute(f, nq, &smp)) {
+        free(t);
+        return -1;
+    }
+    generalized_force_samples(f, &smp, t, t + nq, ld, Q);
+    fa_samples_free(&smp);
+    free(t);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ exact static solutions (modal.loads.forced_fields) */
+
+/* Right-hand side of the unequilibrated H v = rhs for the point loads (modal.loads._point_rhs). */
+static void point_rhs(const fa_config *cfg, const fa_load *ld, double *rhs)
+{
+    int e = 2 + cfg->torsion + cfg->pinned, n = cfg->size; /* first elbow row: (16) */
+    memset(rhs, 0, sizeof(double) * n);
+    if (cfg->pinned) rhs[cfg->row_tau1] = -ld->tau1;
+    rhs[e + 2] = ld->elbow_moment;                   /* (18'): the elbow's bending balance = M_e */
+    rhs[e + 3] = -ld->elbow_force;                   /* (19): the elbow's shear balance = -F_e */
+    if (cfg->torsion) rhs[e + 4] = ld->elbow_torque; /* (20'): the elbow's torque balance = T_e */
+    rhs[n - 2] = ld->tip_moment;                     /* the tip's moment balance = M_t */
+    rhs[n - 1] = -ld->tip_force;                     /* the tip's shear balance = -F_t */
+}
+
+/* Static polynomial particular solutions of the distributed loads (modal.loads._particular at omega = 0):
+   EI y'''' = a + b x gives (a x^4/24 + b x^5/120)/EI, GJ T'' = -m gives -m x^2/(2 GJ). */
+static void static_particular(const fa_config *cfg, const fa_load *ld, double *poly)
+{
+    const fa_params *p = &cfg->p;
+    double *c2 = poly, *c3 = poly + FA_POLY2, *ct = poly + FA_POLY2 + FA_POLY3;
+    memset(poly, 0, sizeof(double) * FA_NPOLY);
+    c2[4] = ld->q2[0] / (24.0 * p->EI2);
+    c2[5] = ld->q2[1] / (120.0 * p->EI2);
+    c3[4] = ld->q3[0] / (24.0 * p->EI3);
+    c3[5] = ld->q3[1] / (120.0 * p->EI3);
+    if (cfg->torsion && ld->m2 != 0.0) ct[2] = -ld->m2 / (2.0 * p->GJ2);
+}
+
+/* Values and derivatives 0..nd-1 of the polynomial c (m coefficients) at x = 0 and x = L, into
+   out0[k * stride] and outL[k * stride] (modal.loads._poly_ends). */
+static void poly_ends(const double *c, int m, double L, int nd, double *out0, double *outL, int stride)
+{
+    double d[FA_POLY2];
+    int k;
+    memcpy(d, c, sizeof(double) * m);
+    for (k = 0; k < nd; k++) {
+        out0[k * stride] = poly_val(d, m, 0.0);
+        outL[k * stride] = poly_val(d, m, L);
+        if (m > 1) m = poly_der(d, m, 1);
+        else d[0] = 0.0;
+    }
+}
+
+int fa_static_fields(const fa_config *cfg, const fa_load *loads, int nl, fa_fields **out, char *err)
+{
+    static const char *names[FA_LOAD_SIZE] = {"q2[0]", "q2[1]", "q3[0]", "q3[1]", "m2", "elbow_force",
+                                              "elbow_moment", "elbow_torque", "tip_force", "tip_moment", "tau1"};
+    int n = cfg->size, i, j, k, piv[FA_MAX_SIZE];
+    double H[FA_MAX_SIZE * FA_MAX_SIZE], A[FA_MAX_SIZE * FA_MAX_SIZE], Hp[FA_MAX_SIZE * FA_MAX_SIZE];
+    double sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE], scale[FA_MAX_SIZE], rhs[FA_MAX_SIZE];
     fa_fields *f;
     *out = NULL;
     if (cfg->pinned && cfg->K1 == 0.0) {
@@ -1279,79 +1545,142 @@ int fa_static_field(const fa_config *cfg, double tau1, double tip_force, fa_fiel
                              "equilibrium under load (K1 must be > 0)");
         return -1;
     }
-    f = fa_fields_new(cfg, 1);
-    if (!f) {
+    for (k = 0; k < nl; k++) {
+        double v[FA_LOAD_SIZE];
+        memcpy(v, &loads[k], sizeof(v));
+        for (j = 0; j < FA_LOAD_SIZE; j++)
+            if (!isfinite(v[j])) {
+                char r[40];
+                fa_repr(v[j], r);
+                fa_format_error(err, "%s = %s is not allowed: it must be a finite number", names[j], r);
+                return -1;
+            }
+    }
+    f = fa_fields_new(cfg, nl);
+    if (f) f->poly = (double *)calloc((size_t)nl * FA_NPOLY + 1, sizeof(double));
+    if (!f || !f->poly) {
+        fa_fields_free(f);
         fa_format_error(err, "out of memory");
         return -1;
     }
-    fields_set_omega(f, 0, 0.0);
+    for (k = 0; k < nl; k++) fields_set_omega(f, k, 0.0);
     fa_h_matrix(cfg, 0.0, f->ser2[0], f->ser3[0], 0, H);
-    memset(rhs, 0, sizeof(rhs));
-    if (cfg->pinned) rhs[cfg->row_tau1] = -tau1;
-    rhs[cfg->row_tip] = -tip_force;
     for (i = 0; i < n; i++) {
         double m = 0.0;
         for (j = 0; j < n; j++) m = fmax(m, fabs(H[i * n + j]));
+        scale[i] = m;
         for (j = 0; j < n; j++) H[i * n + j] /= m;
-        rhs[i] /= m;
     }
     memcpy(A, H, sizeof(A));
     fa_svd_jacobi(A, n, sig, V);
     if (!(sig[n - 1] > 0.0) || sig[0] / sig[n - 1] > 1e13) {
-        fa_format_error(err, "omega = 0 rad/s is (numerically) a natural frequency of this configuration: the "
+        fa_format_error(err, "omega = 0.0 rad/s is (numerically) a natural frequency of this configuration: the "
                              "forced response is unbounded there");
         fa_fields_free(f);
         return -1;
     }
     fa_lu(H, n, piv);
-    fa_lu_solve(H, n, piv, rhs);
-    for (j = 0; j < n; j++) f->coef[j] = rhs[j];
+    for (k = 0; k < nl; k++) {
+        double *poly = f->poly + (size_t)k * FA_NPOLY;
+        double B2[2][4][4], B3[2][4][4], Tb[2][2][2];
+        static_particular(cfg, &loads[k], poly);
+        /* the particular solution's contribution to every row: H assembled from its end values in function slot
+           0 of each link (constant entries, which multiply theta1, switched off) */
+        memset(B2, 0, sizeof(B2));
+        memset(B3, 0, sizeof(B3));
+        memset(Tb, 0, sizeof(Tb));
+        poly_ends(poly, FA_POLY2, cfg->p.L2, 4, &B2[0][0][0], &B2[1][0][0], 4);
+        poly_ends(poly + FA_POLY2, FA_POLY3, cfg->p.L3, 4, &B3[0][0][0], &B3[1][0][0], 4);
+        if (cfg->torsion)
+            poly_ends(poly + FA_POLY2 + FA_POLY3, FA_POLYT, cfg->p.L2, 2, &Tb[0][0][0], &Tb[1][0][0], 2);
+        assemble(cfg, B2, B3, Tb, 0.0, 0.0, Hp);
+        point_rhs(cfg, &loads[k], rhs);
+        for (i = 0; i < n; i++) {
+            double part = Hp[i * n + cfg->ia] + Hp[i * n + cfg->ib];
+            part = part + (cfg->torsion ? Hp[i * n + cfg->ic] : 0.0);
+            rhs[i] = (rhs[i] - part) / scale[i];
+        }
+        fa_lu_solve(H, n, piv, rhs);
+        for (j = 0; j < n; j++) f->coef[(size_t)k * FA_MAX_SIZE + j] = rhs[j];
+    }
     *out = f;
     return 0;
+}
+
+int fa_static_field(const fa_config *cfg, double tau1, double tip_force, fa_fields **out, char *err)
+{
+    fa_load ld;
+    memset(&ld, 0, sizeof(ld));
+    ld.tau1 = tau1;
+    ld.tip_force = tip_force;
+    return fa_static_fields(cfg, &ld, 1, out, err);
 }
 
 void fa_output_matrix(const fa_fields *f, const fa_gauges *g, double *C)
 {
     const fa_config *cfg = &f->cfg;
     int n = f->n, k;
+    fa_rigid_field rf;
+    fa_rigid_rotation_field(cfg, &rf);
     for (k = 0; k < n; k++) {
+        double th1 = fa_theta1(f, k);
         C[0 * n + k] = fa_field_value(f, k, 1, cfg->p.L3, 0);
-        C[1 * n + k] = fa_theta1(f, k);
+        C[1 * n + k] = th1;
         C[2 * n + k] = -g->r2 * fa_field_value(f, k, 0, g->x2, 2);
         C[3 * n + k] = -g->r3 * fa_field_value(f, k, 1, g->x3, 2);
         C[4 * n + k] = g->r2_shear * fa_field_value(f, k, 2, g->x2_shear, 1);
         C[5 * n + k] = cfg->s2 * cfg->p.EI2 * fa_field_value(f, k, 0, 0.0, 2)
                        + cfg->c2 * cfg->p.GJ2 * fa_field_value(f, k, 2, 0.0, 1);
+        /* the tip deflection relative to the rigid arm at the actual joint angle */
+        C[6 * n + k] = C[0 * n + k] - rf.tip * th1;
     }
 }
 
 int fa_modal_model(const fa_fields *modes, const fa_gauges *g, int static_correction, double *B, double *C,
                    double *D, double *eta, char *err)
 {
-    int n = modes->n, k, r, rigid = 0;
+    int n = modes->n, k, r, col, rigid = 0, nq;
+    fa_load loads[FA_N_INPUTS];
+    fa_samples smp;
+    double *t, Q[FA_MAX_MODES];
     if (fa_check_gauges(g, &modes->cfg.p, err)) return -1;
     for (k = 0; k < n; k++) {
-        B[k * 2 + 0] = fa_theta1(modes, k);
-        B[k * 2 + 1] = fa_field_value(modes, k, 1, modes->cfg.p.L3, 0);
+        B[k * FA_N_INPUTS + 0] = fa_theta1(modes, k);
+        B[k * FA_N_INPUTS + 1] = fa_field_value(modes, k, 1, modes->cfg.p.L3, 0);
         if (eta) eta[k] = fa_field_value(modes, k, 2, modes->cfg.p.L2, 0);
         if (modes->omega[k] == 0.0) rigid = 1;
     }
+    /* columns 2..: the virtual work of the rigid-rotation and Coriolis loads on each mode */
+    fa_input_loads(&modes->cfg, loads);
+    nq = fa_n_quad(modes);
+    t = (double *)malloc(sizeof(double) * 2 * nq);
+    if (!t || fa_samples_compute(modes, nq, &smp)) {
+        free(t);
+        fa_format_error(err, "out of memory in the modal model");
+        return -1;
+    }
+    fa_gauss_legendre(nq, t, t + nq);
+    for (col = 2; col < FA_N_INPUTS; col++) {
+        generalized_force_samples(modes, &smp, t, t + nq, &loads[col], Q);
+        for (k = 0; k < n; k++) B[k * FA_N_INPUTS + col] = Q[k];
+    }
+    fa_samples_free(&smp);
+    free(t);
     fa_output_matrix(modes, g, C);
-    for (r = 0; r < FA_N_OUTPUTS * 2; r++) D[r] = 0.0;
-    if (static_correction && !rigid) {
-        int col;
-        for (col = 0; col < 2; col++) {
-            fa_fields *s;
-            double Gc[FA_N_OUTPUTS];
-            if (fa_static_field(&modes->cfg, col == 0 ? 1.0 : 0.0, col == 1 ? 1.0 : 0.0, &s, err)) return -1;
-            fa_output_matrix(s, g, Gc);
-            fa_fields_free(s);
-            for (r = 0; r < FA_N_OUTPUTS; r++) {
+    for (r = 0; r < FA_N_OUTPUTS * FA_N_INPUTS; r++) D[r] = 0.0;
+    if (static_correction && !rigid) { /* D = G - C W^-2 B, G the exact static gain */
+        fa_fields *s;
+        double G[FA_N_OUTPUTS * FA_N_INPUTS];
+        if (fa_static_fields(&modes->cfg, loads, FA_N_INPUTS, &s, err)) return -1;
+        fa_output_matrix(s, g, G);
+        fa_fields_free(s);
+        for (r = 0; r < FA_N_OUTPUTS; r++)
+            for (col = 0; col < FA_N_INPUTS; col++) {
                 double cb = 0.0;
-                for (k = 0; k < n; k++) cb += C[r * n + k] * (B[k * 2 + col] / (modes->omega[k] * modes->omega[k]));
-                D[r * 2 + col] = Gc[r] - cb;
+                for (k = 0; k < n; k++)
+                    cb += C[r * n + k] * (B[k * FA_N_INPUTS + col] / (modes->omega[k] * modes->omega[k]));
+                D[r * FA_N_INPUTS + col] = G[r * FA_N_INPUTS + col] - cb;
             }
-        }
     }
     return 0;
 }

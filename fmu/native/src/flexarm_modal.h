@@ -17,8 +17,15 @@ extern "C" {
 
 #define FA_MAX_SIZE 11  /* unknowns of H: 4 + 4 bending, 2 torsion, theta1 */
 #define FA_MAX_DOFS 6   /* joint dofs of the dynamic stiffness: theta1, w_e, r2, t2, w_t, r_t */
-#define FA_N_OUTPUTS 6  /* tip_deflection, theta1_elastic, strain_link2, strain_link3, shear_strain_link2, joint1_reaction_torque */
-#define FA_N_INPUTS 2   /* tau1, tip_force */
+/* outputs (modal.response.OUTPUT_NAMES): tip_deflection, theta1_elastic, strain_link2, strain_link3,
+   shear_strain_link2, joint1_reaction_torque, tip_deflection_elastic */
+#define FA_N_OUTPUTS 7
+/* inputs (modal.response.INPUT_NAMES): tau1, tip_force, alpha1, coriolis2 = omega1 theta2', coriolis3 = omega1 theta3' */
+#define FA_N_INPUTS 5
+#define FA_POLY2 6 /* coefficients of the particular solutions: y2, y3 (x^0..x^5), T2 (x^0..x^2) */
+#define FA_POLY3 6
+#define FA_POLYT 3
+#define FA_NPOLY (FA_POLY2 + FA_POLY3 + FA_POLYT)
 #define FA_MAX_MODES 60
 #define FA_N_PARAMS 15
 #define FA_SIN_THETA2_MIN 1e-3
@@ -59,7 +66,24 @@ typedef struct {
     unsigned char *ser2;  /* [n] series basis on link 2 */
     unsigned char *ser3;  /* [n] series basis on link 3 */
     double *lam, *mu, *kap;
+    /* [n * FA_NPOLY] or NULL: polynomial particular solutions added to y2, y3, T2 (ascending coefficients;
+       modal.loads.LoadedFieldSet) */
+    double *poly;
 } fa_fields;
+
+/* A load on the horizontal subsystem (modal.loads.Load): distributed forces q(x) = q[0] + q[1] x on links 2 and
+   3 [N/m, N/m^2], a uniform distributed torque m2 on link 2, point loads on the elbow and tip bodies, the joint
+   torque (pinned joint only). */
+typedef struct {
+    double q2[2], q3[2], m2, elbow_force, elbow_moment, elbow_torque, tip_force, tip_moment, tau1;
+} fa_load;
+#define FA_LOAD_SIZE 11 /* doubles in an fa_load, in the order above */
+
+/* The displacement of a unit joint-1 rotation (modal.loads.RigidField): y2 = slope2 x2, T2 = twist2,
+   y3 = y3_root + slope3 x3; tip = y3_root + slope3 L3. */
+typedef struct {
+    double slope2, twist2, y3_root, slope3, tip;
+} fa_rigid_field;
 
 /* Samples of fields for the inner products: values at nq Gauss-Legendre nodes, and end values. */
 typedef struct {
@@ -90,6 +114,17 @@ fa_fields *fa_fields_new(const fa_config *cfg, int n);
 void fa_fields_free(fa_fields *f);
 int fa_solve_modes(const fa_config *cfg, int n_modes, fa_fields **out, char *err);
 int fa_static_field(const fa_config *cfg, double tau1, double tip_force, fa_fields **out, char *err);
+/* Exact static solutions (omega = 0) under each of nl loads, one field each (modal.loads.forced_fields). */
+int fa_static_fields(const fa_config *cfg, const fa_load *loads, int nl, fa_fields **out, char *err);
+
+/* Loads of the rigid-body motion (modal/loads.py). */
+void fa_rigid_rotation_field(const fa_config *cfg, fa_rigid_field *r);
+void fa_rigid_rotation_load(const fa_config *cfg, fa_load *ld);
+void fa_coriolis_loads(const fa_config *cfg, fa_load *per_theta2, fa_load *per_theta3);
+/* The unit load of each input, in FA_N_INPUTS order (modal.response.input_loads). */
+void fa_input_loads(const fa_config *cfg, fa_load *loads);
+/* Virtual work of a load on each field (modal.loads.generalized_force); Q [f->n]. Returns 0, -1 out of memory. */
+int fa_generalized_force(const fa_fields *f, const fa_load *ld, double *Q);
 /* derivative `deriv` of field `which` (0: y2, 1: y3, 2: T2) of field k at x. */
 double fa_field_value(const fa_fields *f, int k, int which, double x, int deriv);
 double fa_theta1(const fa_fields *f, int k);
@@ -100,9 +135,11 @@ void fa_samples_free(fa_samples *s);
 int fa_inner_product(const fa_fields *a, const fa_fields *b, double *M);
 int fa_stiffness_product(const fa_fields *a, const fa_fields *b, double *K);
 
-/* The modal model of a mode set: B [n x 2], C [6 x n], D [6 x 2] (row-major), eta(L2) [n]. */
+/* The modal model of a mode set: B [n x FA_N_INPUTS], C [FA_N_OUTPUTS x n], D [FA_N_OUTPUTS x FA_N_INPUTS]
+   (row-major), eta(L2) [n]. */
 int fa_modal_model(const fa_fields *modes, const fa_gauges *g, int static_correction, double *B, double *C,
                    double *D, double *eta, char *err);
+/* C [FA_N_OUTPUTS x f->n] */
 void fa_output_matrix(const fa_fields *f, const fa_gauges *g, double *C);
 
 /* Exact ZOH step per mode: q+ = p00 q + p01 dq + g0 Q, dq+ = p10 q + p11 dq + g1 Q (fmu.engine.step_coefficients). */

@@ -33,7 +33,7 @@ typedef struct {
     double origin[2];
     int n;
     double x[2 * FA_MAX_MODES];
-    double y[FA_N_OUTPUTS];
+    double y[FA_ENGINE_N_OUTPUTS];
     double t2, t3;
     int ci, cj, has_dt;
     double dt;
@@ -324,7 +324,7 @@ static void write_outputs(Instance *c, const double *y)
         c->t1cache[2] = sin(t1);
         c->t1valid = 1;
     }
-    for (k = 0; k < FA_N_OUTPUTS; k++) o[k] = y[k];
+    for (k = 0; k < FA_ENGINE_N_OUTPUTS; k++) o[k] = y[k];
     c->v[FA_VR_tip_x] = r * c->t1cache[1] - d * c->t1cache[2];
     c->v[FA_VR_tip_y] = r * c->t1cache[2] + d * c->t1cache[1];
     c->v[FA_VR_tip_z] = c->geom[1];
@@ -352,7 +352,7 @@ static void no_outputs(Instance *c)
 
 static int start_engine(Instance *c)
 {
-    double t2 = c->v[FA_VR_theta2], t3 = c->v[FA_VR_theta3], y[FA_N_OUTPUTS];
+    double t2 = c->v[FA_VR_theta2], t3 = c->v[FA_VR_theta3], y[FA_ENGINE_N_OUTPUTS];
     char err[FA_ERRLEN], r2[40], r3[40];
     c->engine = fa_engine_new(&c->spec, t2, t3, c->zeta, c->grid_step, err);
     if (!c->engine) {
