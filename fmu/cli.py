@@ -58,7 +58,8 @@ def simulate_default_arm(fmu_path, *, load: str = "pulse", stop_time: float = 3.
     else:
         raise ValueError(f"load = {load!r} is not allowed: it must be 'pulse' or 'step'")
     # every input gets a column (fmpy warns about inputs without one); the others keep the start values
-    fixed = {"theta1": 0.0, "theta2": math.pi / 2, "theta3": math.pi / 6, "tip_force": 0.0}
+    fixed = {"theta1": 0.0, "theta2": math.pi / 2, "theta3": math.pi / 6, "tip_force": 0.0, "omega1": 0.0,
+             "alpha1": 0.0}
     inp = np.array([(t, *fixed.values(), tau) for t, tau in rows],
                    dtype=[("time", float)] + [(k, float) for k in fixed] + [("tau1", float)])
     return simulate_fmu(str(fmu_path), stop_time=stop_time, output_interval=step, input=inp,

@@ -30,6 +30,32 @@ per parameter set.
   straight segment between the two configurations.
 - **Time step.** Each mode is advanced exactly over the step with the inputs held (zero-order
   hold), closed form per mode (:func:`step_coefficients`).
+
+Joint motion
+------------
+The model's coordinates are relative to the arm turning rigidly with the joint-1 reference
+angle theta1 (the clamped joint's prescribed angle, the servo's reference): its acceleration
+loads the modes through ``B[:, alpha1]`` (``modal.loads.rigid_rotation_load``), and its rate
+times the rates of theta2 and theta3 through the Coriolis columns. :class:`Joint1Motion` turns
+what the host gives into these loads, step by step:
+
+- **samples** (``joint1_motion = 0``, the default): theta1 is taken as linear between the
+  samples received at the communication points. Its acceleration is then a train of rate jumps
+  at the samples. The jump at sample k-1, ``(theta1_k - theta1_(k-1))/h_(k-1) - rate``, is known
+  only once sample k arrives, at the start of step k: it is applied then as a modal velocity jump
+  propagated exactly over the step it was late (:meth:`ModalEngine.impulse` with ``elapsed``), so
+  the state is the exact response to the piecewise-linear theta1; the outputs at a communication
+  point miss only the effect of the last jump over one step (``O((w h)^2)`` of the response). Over
+  step k the reference turns at the slope of the last interval, which also multiplies the rates of
+  theta2 and theta3 (backward differences of their samples) in the Coriolis load. The static
+  correction of the alpha1 load uses the jump divided by its interval (the local mean
+  acceleration).
+- **input derivatives** (a host that sets ``fmi2SetRealInputDerivatives`` on theta1; the native
+  FMU, which declares ``canInterpolateInputs``): order 1 is the rate over the coming step, order 2
+  the acceleration held over it (0 if not set). The jump between the rate the model has reached
+  and the given one is applied at once (no delay), the acceleration loads the step.
+- **rates** (``joint1_motion = 1``): the inputs omega1 and alpha1 (a multibody host), alpha1 held
+  over the step; a jump of omega1 beyond what alpha1 explains is applied at once as a rate jump.
 """
 
 from __future__ import annotations
@@ -51,6 +77,7 @@ from ._modal import (
 )
 
 __all__ = [
+    "Joint1Motion",
     "ModelSpec",
     "ModeGrid",
     "ModalEngine",
@@ -58,12 +85,18 @@ __all__ = [
     "theta2_limits",
     "THETA3_LIMITS",
     "N_OUTPUTS",
+    "N_INPUTS",
 ]
 
 #: Limits of the relative elbow angle [rad].
 THETA3_LIMITS = (-math.pi, math.pi)
-#: Number of outputs of :meth:`ModalEngine.outputs` (the six of ``modal.response.OUTPUT_NAMES``).
-N_OUTPUTS = 6
+#: Number of outputs of :meth:`ModalEngine.outputs` (the seven of ``modal.response.OUTPUT_NAMES``).
+N_OUTPUTS = 7
+#: Number of inputs of the modal model (``modal.response.INPUT_NAMES``: tau1, tip_force, alpha1,
+#: coriolis2, coriolis3).
+N_INPUTS = 5
+#: Index of alpha1 among the inputs.
+ALPHA1 = 2
 #: Largest number of cached nodes per grid (least recently used are dropped; they are recomputed
 #: identically when needed again).
 MAX_NODES = 4096
@@ -189,19 +222,19 @@ def _coefficients(w: np.ndarray, zeta: float, dt: float, positive: bool) -> tupl
 
 
 class _Layout:
-    """Slices of a node's packed vector ``[omega | B | C | D | eta(L2)]``."""
+    """Slices of a node's packed vector ``[omega | B (n x 5) | C (7 x n) | D (7 x 5) | eta(L2)]``."""
 
     def __init__(self, n: int):
         self.n = n
         k = 0
         self.omega = slice(k, k + n)
         k += n
-        self.B = slice(k, k + 2 * n)
-        k += 2 * n
+        self.B = slice(k, k + N_INPUTS * n)
+        k += N_INPUTS * n
         self.C = slice(k, k + N_OUTPUTS * n)
         k += N_OUTPUTS * n
-        self.D = slice(k, k + 2 * N_OUTPUTS)
-        k += 2 * N_OUTPUTS
+        self.D = slice(k, k + N_INPUTS * N_OUTPUTS)
+        k += N_INPUTS * N_OUTPUTS
         self.eta = slice(k, k + n)
         k += n
         self.size = k
@@ -209,7 +242,7 @@ class _Layout:
     def sign_multiplier(self, sigma: np.ndarray) -> np.ndarray:
         """Factors that flip mode k's entries (B rows, C columns, eta) by sigma[k]."""
         m = np.ones(self.size)
-        m[self.B] = np.repeat(sigma, 2)
+        m[self.B] = np.repeat(sigma, N_INPUTS)
         m[self.C] = np.tile(sigma, N_OUTPUTS)
         m[self.eta] = sigma
         return m
@@ -473,7 +506,7 @@ class ModalEngine:
     >>> from modal import ArmParameters, PinnedSpring
     >>> spec = ModelSpec(ArmParameters.preset("paper"), PinnedSpring(K1=100.0))
     >>> eng = ModalEngine(spec, math.pi / 2, 0.0, shared=False)
-    >>> round(float(eng.static_outputs(1.0, 0.0)[0]), 9)   # tau1 (L2 + L3) / K1
+    >>> round(float(eng.static_outputs([1.0, 0.0])[0]), 9)   # tau1 (L2 + L3) / K1
     0.0104
     """
 
@@ -491,9 +524,10 @@ class ModalEngine:
         self.cell_index = (0, 0)
         self._dt = None
         self._M = None
-        self._z = np.zeros(2 * n + 2)
+        self._z = np.zeros(2 * n + N_INPUTS)
+        self._u = np.zeros(N_INPUTS)
         ar = np.arange(n)
-        ncol = 2 * n + 2
+        ncol = 2 * n + N_INPUTS
         self._diag_flat = np.concatenate((ar * ncol + ar, ar * ncol + n + ar, (n + ar) * ncol + ar,
                                           (n + ar) * ncol + n + ar))
         self._M_buf = np.zeros((2 * n + N_OUTPUTS, ncol))
@@ -501,16 +535,16 @@ class ModalEngine:
         cell = self.grid.cell(0, 0)
         self._s = cell.weights(self.t2, self.t3)
         self._set_model(cell.values(*self._s))
-        self.y = self.outputs(0.0, 0.0)
+        self.y = self.outputs(self._u)
 
     # --- model at the current configuration ------------------------------------------------
     def _set_model(self, vec: np.ndarray) -> None:
         L = self._layout
         n = self.n
         self.omega = vec[L.omega]
-        self.B = vec[L.B].reshape(n, 2)
+        self.B = vec[L.B].reshape(n, N_INPUTS)
         self.C = vec[L.C].reshape(N_OUTPUTS, n)
-        self.D = vec[L.D].reshape(N_OUTPUTS, 2)
+        self.D = vec[L.D].reshape(N_OUTPUTS, N_INPUTS)
         self.eta = vec[L.eta]
         self._positive = bool(self.omega[0] > 0.0)  # omega ascending
         self._M = None
@@ -529,6 +563,7 @@ class ModalEngine:
         M[2 * n:, 2 * n:] = self.C @ Gq + self.D
         self._M = M
         self._dt = float(dt)
+        self._p01, self._p11 = p01, p11
 
     @property
     def q(self) -> np.ndarray:
@@ -621,50 +656,103 @@ class ModalEngine:
         self._set_model(cell.values(*self._s))
 
     # --- time stepping ---------------------------------------------------------------------
-    def advance(self, dt: float, tau1: float, tip_force: float) -> np.ndarray:
+    def _u_of(self, u) -> np.ndarray:
+        buf = self._u
+        k = len(u)
+        buf[:k] = u
+        buf[k:] = 0.0
+        return buf
+
+    def advance(self, dt: float, u, alpha1_feedthrough: float | None = None) -> np.ndarray:
         """Advance the state exactly over ``dt`` [s] with the inputs held; return the outputs after it.
+
+        Parameters
+        ----------
+        dt : float
+            Step [s].
+        u : sequence of float
+            Inputs in ``modal.response.INPUT_NAMES`` order (tau1, tip_force, alpha1, coriolis2,
+            coriolis3; trailing ones may be left out), held over the step.
+        alpha1_feedthrough : float, optional
+            The joint-1 acceleration used in the outputs' feedthrough ``D u`` (the static
+            correction) when it differs from the one that loads the modes over the step: with
+            sampled theta1 the modes receive the acceleration as velocity impulses
+            (:meth:`impulse`) while the quasi-static part of the truncated modes follows the
+            acceleration's local mean.
 
         The outputs (``modal.response.OUTPUT_NAMES`` order) use the inputs of the step for the
         feedthrough ``D u``.
         """
+        uu = self._u_of(u)
         M = self._M
         if M is None or abs(dt - self._dt) > 1e-9 * self._dt:
             if self._moved:  # the model changed for this step only (a moving arm): no matrix to build
                 self._moved = False
-                return self._advance_once(dt, tau1, tip_force)
+                self._advance_once(dt, uu)
+                return self._feed(alpha1_feedthrough, uu)
             self._build_step(dt)
         z = self._z
         n2 = 2 * self.n
         z[:n2] = self.x
-        z[n2] = tau1
-        z[n2 + 1] = tip_force
+        z[n2:] = uu
         r = self._M @ z
         self.x = r[:n2]
         self.y = r[n2:]
+        return self._feed(alpha1_feedthrough, uu)
+
+    def _feed(self, alpha_ft, uu) -> np.ndarray:
+        if alpha_ft is not None and alpha_ft != uu[ALPHA1]:
+            self.y = self.y + self.D[:, ALPHA1] * (alpha_ft - uu[ALPHA1])
         return self.y
 
-    def _advance_once(self, dt: float, tau1: float, tip_force: float) -> np.ndarray:
+    def _advance_once(self, dt: float, uu: np.ndarray) -> None:
         n = self.n
         p00, p01, p10, p11, g0, g1 = _coefficients(self.omega, self.zeta, dt, self._positive)
-        B = self.B
-        Q = B[:, 0] * tau1 + B[:, 1] * tip_force
+        Q = self.B @ uu
         q, v = self.x[:n], self.x[n:]
         qn = p00 * q + p01 * v + g0 * Q
         x = np.empty(2 * n)
         x[:n] = qn
         x[n:] = p10 * q + p11 * v + g1 * Q
         self.x = x
-        self.y = self.C @ qn + self.D[:, 0] * tau1 + self.D[:, 1] * tip_force
-        return self.y
+        self.y = self.C @ qn + self.D @ uu
 
-    def outputs(self, tau1: float, tip_force: float) -> np.ndarray:
-        """The six modal outputs ``C q + D u`` at the current state for inputs ``u``."""
-        return self.C @ self.x[:self.n] + self.D[:, 0] * tau1 + self.D[:, 1] * tip_force
+    def impulse(self, delta_omega1: float, elapsed: float = 0.0) -> None:
+        """A jump ``delta_omega1`` [rad/s] of the joint-1 (reference) rate, ``elapsed`` [s] ago.
 
-    def static_outputs(self, tau1: float, tip_force: float) -> np.ndarray:
-        """Outputs at static equilibrium under constant inputs at the current configuration."""
-        q = (self.B[:, 0] * tau1 + self.B[:, 1] * tip_force) / self.omega**2
-        return self.C @ q + self.D[:, 0] * tau1 + self.D[:, 1] * tip_force
+        The rigid-rotation load of an acceleration impulse ``delta_omega1 delta(t)`` makes the modal
+        velocities jump by ``B[:, alpha1] delta_omega1``; its free response over ``elapsed`` (at
+        the current modes) is added, so that a jump learned one step late is applied exactly.
+        """
+        if delta_omega1 == 0.0:
+            return
+        n = self.n
+        b = self.B[:, ALPHA1] * delta_omega1
+        if elapsed == 0.0:
+            self.x[n:] += b
+            return
+        if self._M is not None and abs(elapsed - self._dt) <= 1e-9 * self._dt:
+            p01, p11 = self._p01, self._p11
+        else:
+            _, p01, _, p11, _, _ = _coefficients(self.omega, self.zeta, elapsed, self._positive)
+        x = self.x.copy()
+        x[:n] += p01 * b
+        x[n:] += p11 * b
+        self.x = x
+
+    def outputs(self, u) -> np.ndarray:
+        """The modal outputs ``C q + D u`` at the current state for inputs ``u`` (up to 5)."""
+        return self.C @ self.x[:self.n] + self.D @ self._u_of(u)
+
+    def static_outputs(self, u) -> np.ndarray:
+        """Outputs at static equilibrium under constant inputs ``u`` at the current configuration."""
+        uu = self._u_of(u)
+        q = (self.B @ uu) / self.omega**2
+        return self.C @ q + self.D @ uu
+
+    def joint_rate(self) -> float:
+        """Rate of the elastic joint rotation d(theta1_elastic)/dt [rad/s] (0 when clamped)."""
+        return float(self.C[1] @ self.x[self.n:])
 
     def energy(self) -> float:
         """Mechanical energy of the modal state ``sum(q'^2 + w^2 q^2)/2`` [J]."""
@@ -698,3 +786,104 @@ def _transport(x: np.ndarray, X: np.ndarray, n: int) -> np.ndarray:
     Y = x.reshape(2, n)
     XY = Y @ X.T
     return (Y - XY + 0.5 * (XY @ X.T)).ravel()
+
+
+class Joint1Motion:
+    """Bookkeeping of the joint-1 reference motion (see "Joint motion" in the module docstring).
+
+    Call :meth:`samples`, :meth:`derivatives` or :meth:`rates` once per step, before moving the
+    configuration and advancing; it returns the loads for :class:`ModalEngine`. Afterwards
+    ``theta_end`` and ``rate_end`` are the reference angle and rate at the end of the step.
+
+    Parameters
+    ----------
+    theta1, theta2, theta3 : float
+        The initial reference angle and configuration [rad].
+
+    Examples
+    --------
+    >>> m = Joint1Motion(0.0, 1.5, 0.5)
+    >>> m.samples(0.0, 1.5, 0.5, 0.01).impulse, m.samples(0.001, 1.5, 0.5, 0.01).impulse   # first slope: 0.1 rad/s
+    (0.0, 0.1)
+    """
+
+    __slots__ = ("theta", "rate", "h", "t2", "t3", "theta_end", "rate_end")
+
+    def __init__(self, theta1: float, theta2: float, theta3: float):
+        self.theta = float(theta1)  # the reference angle at the start of the last step (its sample)
+        self.rate = 0.0  # the reference rate at the end of the last step
+        self.h = 0.0  # the last step's length (0: no step yet)
+        self.t2, self.t3 = float(theta2), float(theta3)
+        self.theta_end, self.rate_end = float(theta1), 0.0
+
+    def _config_rates(self, theta2: float, theta3: float) -> tuple[float, float]:
+        if self.h > 0.0:
+            return (theta2 - self.t2) / self.h, (theta3 - self.t3) / self.h
+        return 0.0, 0.0
+
+    def _finish(self, theta1, theta2, theta3, dt, rate_start, alpha) -> None:
+        self.theta, self.h, self.t2, self.t3 = theta1, dt, theta2, theta3
+        self.rate = rate_start + alpha * dt
+        self.theta_end = theta1 + (rate_start + 0.5 * alpha * dt) * dt
+        self.rate_end = self.rate
+
+    def samples(self, theta1: float, theta2: float, theta3: float, dt: float) -> "StepLoads":
+        """Loads of step ``[t, t + dt]`` from the samples: theta1 (and theta2, theta3) at t."""
+        r2, r3 = self._config_rates(theta2, theta3)
+        if self.h > 0.0:
+            slope = (theta1 - self.theta) / self.h
+            jump = slope - self.rate
+            loads = StepLoads(jump, self.h, 0.0, jump / self.h, slope * r2, slope * r3)
+        else:
+            slope = self.rate
+            loads = StepLoads(0.0, 0.0, 0.0, 0.0, slope * r2, slope * r3)
+        self._finish(theta1, theta2, theta3, dt, slope, 0.0)
+        return loads
+
+    def derivatives(self, theta1: float, theta2: float, theta3: float, dt: float, rate: float,
+                    alpha: float = 0.0) -> "StepLoads":
+        """Loads of the step from theta1 with its rate (and acceleration) at t given by the host."""
+        r2, r3 = self._config_rates(theta2, theta3)
+        jump = rate - self.rate
+        self._finish(theta1, theta2, theta3, dt, rate, alpha)
+        w_mid = rate + 0.5 * alpha * dt
+        return StepLoads(jump, 0.0, alpha, alpha, w_mid * r2, w_mid * r3)
+
+    def rates(self, theta1: float, theta2: float, theta3: float, dt: float, omega1: float,
+              alpha1: float) -> "StepLoads":
+        """Loads of the step from the inputs omega1 and alpha1 (theta1 only places the arm)."""
+        return self.derivatives(theta1, theta2, theta3, dt, omega1, alpha1)
+
+    def get_state(self) -> list:
+        """The state as a list of floats."""
+        return [self.theta, self.rate, self.h, self.t2, self.t3, self.theta_end, self.rate_end]
+
+    def set_state(self, state) -> None:
+        """Restore :meth:`get_state`'s list."""
+        (self.theta, self.rate, self.h, self.t2, self.t3, self.theta_end, self.rate_end) = (float(x) for x in state)
+
+
+@dataclasses.dataclass(frozen=True)
+class StepLoads:
+    """What :class:`Joint1Motion` gives for one step.
+
+    Attributes
+    ----------
+    impulse : float
+        Jump of the reference rate [rad/s] to apply first (:meth:`ModalEngine.impulse`).
+    elapsed : float
+        How long ago the jump happened [s] (0: now).
+    alpha1 : float
+        Reference acceleration held over the step [rad/s^2].
+    alpha1_feedthrough : float
+        Acceleration for the static correction's feedthrough [rad/s^2].
+    coriolis2, coriolis3 : float
+        ``omega1 theta2'`` and ``omega1 theta3'`` over the step [rad^2/s^2].
+    """
+
+    impulse: float
+    elapsed: float
+    alpha1: float
+    alpha1_feedthrough: float
+    coriolis2: float
+    coriolis3: float

@@ -125,13 +125,13 @@ def reference_outputs(params=None, scenario=None) -> np.ndarray:
     jumps = [(a, np.array([tau, 0.0])), (b, np.array([-tau, 0.0])), (tf, np.array([0.0, force]))]
     q = np.zeros((modes.n_modes, t.size))
     for te, du in jumps:
-        q += (model.B @ du)[:, None] * _step_response(modes.omega, zeta, t - te)
+        q += (model.B[:, :2] @ du)[:, None] * _step_response(modes.omega, zeta, t - te)
     # input held over the step that ends at t_k
     t_held = np.concatenate([[t[0]], t[:-1]])
     u = np.zeros((t.size, 2))
     u[(t_held >= a - 1e-12) & (t_held < b - 1e-12), 0] = tau
     u[t_held >= tf - 1e-12, 1] = force
-    y6 = (model.C @ q).T + u @ model.D.T
+    y6 = (model.C @ q).T + u @ model.D[:, :2].T  # inputs tau1, tip_force
     tip = np.array([tip_position(p.L2, p.L3, s["theta1"], s["theta2"], s["theta3"], d) for d in y6[:, 0]])
     out = np.zeros(t.size, dtype=[("time", float)] + [(c, float) for c in OUTPUT_COLUMNS])
     out["time"] = t

@@ -24,7 +24,7 @@ from pythonfmu.variables import Boolean, Integer, Real
 
 from . import variables as _vars
 from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, Gauges, PinnedSpring, SIN_THETA2_MIN
-from .engine import ModalEngine, ModelSpec, THETA3_LIMITS, theta2_limits
+from .engine import Joint1Motion, ModalEngine, ModelSpec, THETA3_LIMITS, theta2_limits
 
 __all__ = ["FlexArmHorizontalBase", "load_table"]
 
@@ -32,6 +32,10 @@ _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 _THETA1_LIMIT = 2.0 * math.pi
 _INPUT, _OUTPUT, _PARAM, _LOCAL = range(4)
 _KIND = {"input": _INPUT, "output": _OUTPUT, "parameter": _PARAM, "local": _LOCAL}
+#: Elastic tip deflection, as a fraction of the arm's length L2 + L3, beyond which the FMU warns
+#: that the linear model leaves its envelope (deviation from the geometrically exact arm about
+#: 0.45 (d/L)^2: 1 % at 15 %).
+ENVELOPE_RATIO = 0.15
 
 
 _TABLE: list = []
@@ -109,6 +113,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
         self._error: str | None = None  # bad parameters: every step discards
         self._pending: list[str] = []  # rejected sets: the next step discards once
         self._engine: ModalEngine | None = None
+        self._motion: Joint1Motion | None = None
+        self._motion_mode = 0
+        self._envelope_warned = False
         self._spec = None
         self._time = 0.0
         self._geom = None
@@ -121,7 +128,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
         """Quick accept ranges of the inputs (a value outside gets the detailed check)."""
         big = 1e300
         self._input_limits = dict(zip(self._in, ((-_THETA1_LIMIT, _THETA1_LIMIT), self._lim2, THETA3_LIMITS,
-                                                 (-big, big), (-big, big))))
+                                                 (-big, big), (-big, big), (-big, big), (-big, big))))
 
     @staticmethod
     def _default(var):
@@ -230,11 +237,15 @@ class FlexArmHorizontalBase(Fmi2Slave):
         return f"{name} = {value!r}{u} is out of range: it must lie in [{lo:.6g}, {hi:.6g}]{u}{extra}"
 
     def _build_spec(self):
-        """Validate the parameters; return (spec, damping_ratio, grid_step) or raise ValueError."""
+        """Validate the parameters; return (spec, damping_ratio, grid_step, joint1_motion) or raise ValueError."""
         g = self._param
         joint = g("joint")
         if joint not in (0, 1):
             raise ValueError(f"joint = {joint!r} is out of range: it must be 0 (clamped) or 1 (pinned-spring)")
+        motion = g("joint1_motion")
+        if motion not in _vars.JOINT1_MOTION:
+            raise ValueError(f"joint1_motion = {motion!r} is out of range: it must be 0 (theta1 samples) or 1 "
+                             "(inputs omega1 and alpha1)")
         K1 = g("K1")
         if not (math.isfinite(K1) and K1 >= 0.0):
             raise ValueError(f"K1 = {K1!r} N.m/rad is not allowed: it must be finite and >= 0 (a negative "
@@ -285,7 +296,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
             self.log("static_correction is not available with a free joint (K1 = 0): the model runs without it",
                      Fmi2Status.warning)
         spec = ModelSpec(params, jt, int(n_modes), torsion, gauges, static)
-        return spec, float(zeta), float(step)
+        return spec, float(zeta), float(step), int(motion)
 
     def _input_problem(self, vr: int) -> str | None:
         """A message if input ``vr``'s current value is not accepted, else None."""
@@ -315,7 +326,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
     def exit_initialization_mode(self):
         self._initialized = True
         try:
-            self._spec, self._zeta, self._grid_step = self._build_spec()
+            self._spec, self._zeta, self._grid_step, self._motion_mode = self._build_spec()
         except (ValueError, TypeError) as exc:
             self._error = f"bad parameter: {exc}"
             self.log(self._error + " (every step will be discarded; reset the instance)", Fmi2Status.error)
@@ -349,28 +360,45 @@ class FlexArmHorizontalBase(Fmi2Slave):
             self.log(f"the model cannot be built at theta2 = {t2!r}, theta3 = {t3!r} rad: {exc}", Fmi2Status.error)
             self._engine = None
             return False
+        i = self._in
+        self._motion = Joint1Motion(v[i[0]], t2, t3)
+        self._envelope_warned = False
         self._config_changed()
-        self._write_outputs(self._engine.outputs(v[self._in[3]], v[self._in[4]]))
+        alpha = v[i[6]] if self._motion_mode == 1 else 0.0
+        if self._motion_mode == 1:
+            self._motion.rate_end = self._motion.rate = v[i[5]]
+        self._write_outputs(self._engine.outputs([v[i[3]], v[i[4]], alpha, 0.0, 0.0]))
         self._drain()
         return True
 
     def _config_changed(self) -> None:
         eng = self._engine
         p = self._spec.params
+        self._envelope_limit = ENVELOPE_RATIO * (p.L2 + p.L3)
         a3 = eng.t2 - eng.t3
         self._geom = (p.L2 * math.sin(eng.t2) + p.L3 * math.sin(a3), p.L2 * math.cos(eng.t2) + p.L3 * math.cos(a3))
         f = eng.frequencies_hz
         self._fcache = (float(f[0]), float(f[1]), float(f[2]))
 
     def _write_outputs(self, y) -> None:
-        t1 = self._v[self._in[0]]
+        m = self._motion
+        t1 = m.theta_end  # the reference angle at the outputs' time
         tc = self._t1cache
         if tc[0] != t1:
             tc = self._t1cache = (t1, math.cos(t1), math.sin(t1))
         r, z = self._geom
         ys = y.tolist()
         d = ys[0]
-        self._v[self._out0:self._out1] = ys + [r * tc[1] - d * tc[2], r * tc[2] + d * tc[1], z] + list(self._fcache)
+        self._v[self._out0:self._out1] = ys + [t1 + ys[1], m.rate_end + self._engine.joint_rate(),
+                                               r * tc[1] - d * tc[2], r * tc[2] + d * tc[1], z] + list(self._fcache)
+        if not self._envelope_warned and abs(ys[6]) > self._envelope_limit:
+            self._envelope_warned = True
+            p = self._spec.params
+            ratio = abs(ys[6]) / (p.L2 + p.L3)
+            self.log(f"the elastic tip deflection reached {abs(ys[6]):.4g} m, {100 * ratio:.3g} percent of the arm's length "
+                     f"L2 + L3: beyond about {100 * ENVELOPE_RATIO:g} percent the linear model deviates from the geometrically "
+                     f"exact arm by more than 1 percent (about 0.45 (d/L)^2 = {45 * ratio * ratio:.2g} percent here); the results "
+                     "are qualitative from here on", Fmi2Status.warning)
 
     def _drain(self) -> None:
         msgs = self._engine.grid.messages
@@ -381,21 +409,30 @@ class FlexArmHorizontalBase(Fmi2Slave):
         eng = self._engine
         v = self._v
         i = self._in
-        t1, t2, t3, tau, F = v[i[0]], v[i[1]], v[i[2]], v[i[3]], v[i[4]]
+        t1, t2, t3, tau, F, w1, a1 = v[i[0]], v[i[1]], v[i[2]], v[i[3]], v[i[4]], v[i[5]], v[i[6]]
         lo2, hi2 = self._lim2
         if (eng is None or self._pending or not (
                 -_THETA1_LIMIT <= t1 <= _THETA1_LIMIT and lo2 <= t2 <= hi2 and -math.pi <= t3 <= math.pi
-                and -1e300 < tau < 1e300 and -1e300 < F < 1e300 and 0.0 < step_size < 1e300)):
+                and -1e300 < tau < 1e300 and -1e300 < F < 1e300 and -1e300 < w1 < 1e300 and -1e300 < a1 < 1e300
+                and 0.0 < step_size < 1e300)):
             if not self._step_allowed(step_size):
                 return False
             eng = self._engine
         try:
+            m = self._motion
+            if self._motion_mode == 0:
+                ld = m.samples(t1, t2, t3, step_size)
+            else:
+                ld = m.rates(t1, t2, t3, step_size, w1, a1)
+            if ld.impulse != 0.0:  # the jump happened in the model of the last step: before moving
+                eng.impulse(ld.impulse, ld.elapsed)
             if t2 != eng.t2 or t3 != eng.t3:
                 eng.set_configuration(t2, t3)
                 self._config_changed()
                 if eng.grid.messages:
                     self._drain()
-            self._write_outputs(eng.advance(step_size, tau, F))
+            self._write_outputs(eng.advance(step_size, (tau, F, ld.alpha1, ld.coriolis2, ld.coriolis3),
+                                            ld.alpha1_feedthrough))
         except Exception as exc:  # never let an exception become fmi2Fatal
             self.log(f"internal error in the step from t = {current_time!r} s: {exc!r}", Fmi2Status.error)
             return False
@@ -435,7 +472,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
             "error": self._error,
             "pending": list(self._pending),
             "time": self._time,
-            "engine": None if eng is None else {"origin": list(eng.origin), "state": eng.get_state()},
+            "engine": None if eng is None else {"origin": list(eng.origin), "state": eng.get_state(),
+                                                "motion": self._motion.get_state(),
+                                                "envelope_warned": self._envelope_warned},
         }
 
     def _set_fmu_state(self, state):
@@ -458,7 +497,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
         if not self._initialized or self._error is not None:
             self._engine = None
             return
-        self._spec, self._zeta, self._grid_step = self._build_spec()
+        self._spec, self._zeta, self._grid_step, self._motion_mode = self._build_spec()
         self._lim2 = theta2_limits(self._spec.joint)
         self._set_input_limits()
         if es is None:
@@ -470,6 +509,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
                 or eng.grid_step != self._grid_step):
             eng = self._engine = ModalEngine(self._spec, *origin, damping_ratio=self._zeta, grid_step=self._grid_step)
         eng.set_state(es["state"])
+        self._motion = Joint1Motion(0.0, 0.0, 0.0)
+        self._motion.set_state(es["motion"])
+        self._envelope_warned = bool(es["envelope_warned"])
         self._config_changed()
         self._t1cache = (None, 1.0, 0.0)
 

@@ -24,6 +24,8 @@ __all__ = [
     "OUTPUTS",
     "ARM_PARAMETER_FIELDS",
     "POSITIVE_FIELDS",
+    "JOINT1_MOTION",
+    "TINY",
     "variable_table",
     "unit_definitions",
     "annotate_model_description",
@@ -36,10 +38,15 @@ __all__ = [
 MODEL_NAME = "FlexArmHorizontal"
 
 #: Input names, in value-reference order.
-INPUTS = ("theta1", "theta2", "theta3", "tau1", "tip_force")
-#: Output names, in value-reference order (the first six are ``modal.response.OUTPUT_NAMES``).
+INPUTS = ("theta1", "theta2", "theta3", "tau1", "tip_force", "omega1", "alpha1")
+#: Output names, in value-reference order (the first seven are ``modal.response.OUTPUT_NAMES``).
 OUTPUTS = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
-           "joint1_reaction_torque", "tip_x", "tip_y", "tip_z", "f1", "f2", "f3")
+           "joint1_reaction_torque", "tip_deflection_elastic", "theta1_joint", "omega1_joint",
+           "tip_x", "tip_y", "tip_z", "f1", "f2", "f3")
+#: Values of the ``joint1_motion`` parameter.
+JOINT1_MOTION = {0: "samples", 1: "rates"}
+#: Smallest positive double: the declared ``min`` of quantities that must be > 0 (FMI bounds are inclusive).
+TINY = 2.2250738585072014e-308
 #: ``ArmParameters`` fields, each an FMU parameter of the same name (declaration order).
 ARM_PARAMETER_FIELDS = ("L2", "L3", "rho2", "rho3", "Mc", "Mtip", "Ic", "Itip", "J1", "EI2", "EI3", "GJ2",
                         "b2", "Jc0", "Jc_sin2")
@@ -54,6 +61,8 @@ _UNITS = {
     "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
     "N.m2": {"kg": 1, "m": 3, "s": -2},
     "Hz": {"s": -1},
     "J": {"kg": 1, "m": 2, "s": -2},
@@ -162,8 +171,11 @@ def variable_table(params=None) -> tuple[Variable, ...]:
     n_dir = "n = (-sin theta1, cos theta1, 0)"
     rows = [
         _real("theta1", "input", "rad", 0.0,
-              "Rigid joint-1 angle about the vertical axis z (positive counter-clockwise seen from above; "
-              "0: arm in the x-z plane, leaning towards +x). Only places the Cartesian tip output", -_TWO_PI, _TWO_PI),
+              "Joint-1 angle about the vertical axis z (positive counter-clockwise seen from above; 0: arm in "
+              "the x-z plane, leaning towards +x): the prescribed angle (clamped joint) or the servo's reference "
+              "angle (pinned-spring joint). Its motion loads the arm: with joint1_motion = 0 its rate and "
+              "acceleration are taken from the samples (piecewise linear between communication points)",
+              -_TWO_PI, _TWO_PI),
         _real("theta2", "input", "rad", math.pi / 2,
               "Shoulder angle of link 2 from the vertical axis (pi/2: link 2 horizontal); sets the modes. "
               "Pinned-spring joint: sin(theta2) >= 1e-3", 0.0, math.pi),
@@ -175,11 +187,16 @@ def variable_table(params=None) -> tuple[Variable, ...]:
               "acts with the pinned-spring joint (the clamp absorbs it)"),
         _real("tip_force", "input", "N", 0.0,
               f"Horizontal force at the tip, positive along the deflection direction {n_dir}"),
+        _real("omega1", "input", "rad/s", 0.0,
+              "Rate of theta1 (used only with joint1_motion = 1, e.g. from a multibody host); held over the step"),
+        _real("alpha1", "input", "rad/s2", 0.0,
+              "Angular acceleration of theta1 (used only with joint1_motion = 1); held over the step"),
         _real("tip_deflection", "output", "m", None,
-              f"Horizontal tip deflection y3(L3) along {n_dir} (the way the tip moves when theta1 grows)"),
+              f"Horizontal tip deflection along {n_dir} (the way the tip moves when theta1 grows), relative to "
+              "the rigid arm at theta1 (the prescribed or reference angle): includes the servo's lag"),
         _real("theta1_elastic", "output", "rad", None,
-              "Elastic joint-1 rotation against the servo spring, y2'(0)/sin(theta2), positive in the theta1 "
-              "sense (pinned-spring; 0 when clamped)"),
+              "Joint-1 angle minus theta1: the rotation against the servo spring, y2'(0)/sin(theta2), positive in "
+              "the theta1 sense (pinned-spring; 0 when clamped)"),
         _real("strain_link2", "output", "1", None,
               "Bending surface strain -r2 y2''(x2) at the link-2 gauge (tension positive on the +n side)"),
         _real("strain_link3", "output", "1", None,
@@ -189,7 +206,12 @@ def variable_table(params=None) -> tuple[Variable, ...]:
         _real("joint1_reaction_torque", "output", "N.m", None,
               "Torque link 2 exerts on joint 1 about the vertical axis, sin(theta2) EI2 y2''(0) + cos(theta2) "
               "GJ2 T2'(0), positive in the theta1 sense; with the clamped joint the clamp reacts with the "
-              "opposite torque"),
+              "opposite torque; includes the inertial reaction of the arm's motion"),
+        _real("tip_deflection_elastic", "output", "m", None,
+              "Horizontal tip deflection relative to the rigid arm at the actual joint-1 angle: the elastic "
+              "part (equal to tip_deflection when clamped; bounded for the free joint)"),
+        _real("theta1_joint", "output", "rad", None, "Actual joint-1 angle, theta1 + theta1_elastic"),
+        _real("omega1_joint", "output", "rad/s", None, "Actual joint-1 rate"),
         _real("tip_x", "output", "m", None,
               "Tip position x in the base frame (z up along joint 1's axis): rigid kinematics plus tip_deflection along n"),
         _real("tip_y", "output", "m", None, "Tip position y in the base frame (see tip_x)"),
@@ -201,10 +223,15 @@ def variable_table(params=None) -> tuple[Variable, ...]:
                  "Joint-1 model: 0 = clamped, 1 = pinned with a servo spring K1"),
         _real("K1", "parameter", "N.m/rad", 100.0,
               "Servo proportional gain (joint-1 spring stiffness), pinned-spring joint; 0 = free joint", 0.0),
+        Variable("joint1_motion", "Integer", "parameter", "fixed", "exact", None, 0, 1, 0,
+                 "How the joint-1 motion reaches the model: 0 = from the theta1 samples (linear between "
+                 "communication points; each change of slope is applied exactly as a rate jump once the next "
+                 "sample shows it; input derivatives are used where the host sets them), 1 = from the inputs "
+                 "omega1 and alpha1 (theta1 then only places the arm)"),
     ]
     for name in ARM_PARAMETER_FIELDS:
-        unit, lo, _, desc = _ARM_FIELDS[name]
-        rows.append(_real(name, "parameter", unit, float(values[name]), desc, lo))
+        unit, lo, positive, desc = _ARM_FIELDS[name]
+        rows.append(_real(name, "parameter", unit, float(values[name]), desc, TINY if positive else lo))
     rows += [
         Variable("n_modes", "Integer", "parameter", "fixed", "exact", None, 3, 30, 4,
                  "Number of system modes in the model"),
@@ -319,6 +346,8 @@ def table_from_dicts(rows: list[dict]) -> tuple[Variable, ...]:
 def _md_num(x) -> str:
     if x is None:
         return ""
+    if x == TINY:
+        return "> 0"
     if isinstance(x, bool):
         return "true" if x else "false"
     if isinstance(x, int):

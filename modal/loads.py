@@ -40,6 +40,7 @@ __all__ = [
     "generalized_force",
     "forced_fields",
     "LoadedFieldSet",
+    "cycloidal_slew",
 ]
 
 _POINT_FIELDS = ("elbow_force", "elbow_moment", "elbow_torque", "tip_force", "tip_moment", "tau1")
@@ -455,3 +456,44 @@ def forced_fields(eq: FrequencyEquation, omega: float, loads) -> LoadedFieldSet:
         return out
 
     return LoadedFieldSet(eq, np.repeat(w, n), v.T, np.repeat(s2, n), np.repeat(s3, n), stack(0), stack(1), stack(2))
+
+
+def cycloidal_slew(t, *, amplitude: float, duration: float, start: float = 0.0):
+    """A cycloidal (rest-to-rest, zero jerk-free acceleration at the ends) joint slew.
+
+    ``theta(t) = A (s - sin(2 pi s) / (2 pi))`` with ``s = (t - start)/duration`` in [0, 1], A before
+    and after; its rate and acceleration are continuous, the acceleration
+    ``2 pi A / T^2 sin(2 pi s)``.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    amplitude : float
+        Slew angle A [rad].
+    duration : float
+        Slew time T [s], > 0.
+    start : float, optional
+        Start time [s].
+
+    Returns
+    -------
+    theta, omega, alpha : numpy.ndarray
+        Angle [rad], rate [rad/s] and acceleration [rad/s^2] at ``t``.
+
+    Examples
+    --------
+    >>> th, w, a = cycloidal_slew(np.array([0.0, 0.2, 0.4, 1.0]), amplitude=0.05, duration=0.4)
+    >>> th.round(12).tolist(), round(float(w[1]), 12)   # peak rate 2 A / T at mid-slew
+    ([0.0, 0.025, 0.05, 0.05], 0.25)
+    """
+    check_finite("amplitude", amplitude)
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise ValueError(f"duration = {duration!r} s is not allowed: it must be finite and > 0")
+    tt = np.asarray(t, dtype=float)
+    s = np.clip((tt - start) / duration, 0.0, 1.0)
+    inside = (tt > start) & (tt < start + duration)
+    theta = amplitude * (s - np.sin(2 * math.pi * s) / (2 * math.pi))
+    omega = np.where(inside, amplitude / duration * (1.0 - np.cos(2 * math.pi * s)), 0.0)
+    alpha = np.where(inside, 2 * math.pi * amplitude / duration**2 * np.sin(2 * math.pi * s), 0.0)
+    return theta, omega, alpha

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
     if (!c) { printf("instantiate failed\n"); return 3; }
     if (fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) != fmi2OK) return 4;
     if (fmi2EnterInitializationMode(c) != fmi2OK) return 4;
-    fmi2ValueReference vr_damp = %DAMP%, vr_tau = 3, vr_tip = 5, vr_f1 = %F1%;
+    fmi2ValueReference vr_damp = %DAMP%, vr_tau = %TAU%, vr_tip = %TIP%, vr_f1 = %F1%;
     fmi2Real damp = 0.5, tau = atof(argv[5]);
     fmi2SetReal(c, &vr_damp, 1, &damp);
     if (fmi2ExitInitializationMode(c) != fmi2OK) return 4;
@@ -80,6 +80,7 @@ def host(tmp_path_factory):
     V = read_variables(fmu)
     d = tmp_path_factory.mktemp("chost")
     src = HOST_C.replace("%DAMP%", str(V["damping_ratio"].valueReference)).replace("%F1%", str(V["f1"].valueReference))
+    src = src.replace("%TAU%", str(V["tau1"].valueReference)).replace("%TIP%", str(V["tip_deflection"].valueReference))
     (d / "host.c").write_text(src)
     inc = Path(fmpy.__file__).parent / "c-code"
     subprocess.run(["gcc", "-O1", "-I", str(inc), "-o", str(d / "host"), str(d / "host.c"), "-ldl"], check=True)

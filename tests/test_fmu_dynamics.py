@@ -61,7 +61,7 @@ def test_pulse_response_is_modals_own_response(fmu_file, runner):
     u[t > 0.1 - 1e-9, 1] = 0.5
     _, q = model.simulate(t, u)
     # an FMU reports after each step, with the feedthrough of the inputs held over that step
-    expected = q[1:] @ model.C.T + u[:-1] @ model.D.T
+    expected = (q[1:] @ model.C.T + u[:-1] @ model.D[:, :2].T)[:, :6]
     got = Y[1:, :6]
     err = np.abs(got - expected).max(0) / np.abs(expected).max(0)
     assert err.max() < 1e-9, dict(zip(OUT6, err))

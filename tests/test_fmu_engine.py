@@ -73,7 +73,7 @@ def _exact_reference(joint, steps, n, dt):
             q, v = transfer_state(m, m2, q, v)
             m, mm, cur = m2, ModalModel(m2), (t2, t3)
         Phi, Gam = step_matrices(m.omega, 0.0, dt)
-        u = np.array([tau, F])
+        u = np.array([tau, F, 0.0, 0.0, 0.0])
         Qm = mm.B @ u
         q, v = Phi[:, 0, 0] * q + Phi[:, 0, 1] * v + Gam[:, 0] * Qm, Phi[:, 1, 0] * q + Phi[:, 1, 1] * v + Gam[:, 1] * Qm
         ys.append(mm.C @ q + mm.D @ u)
@@ -86,7 +86,7 @@ def _engine_run(joint, steps, n, dt, h):
     ys, fs = [], []
     for tau, F, t2, t3 in steps:
         eng.set_configuration(t2, t3)
-        ys.append(eng.advance(dt, tau, F).copy())
+        ys.append(eng.advance(dt, (tau, F)).copy())
         fs.append(eng.frequencies_hz[:3].copy())
     return np.array(ys), np.array(fs), eng
 
@@ -123,8 +123,8 @@ def test_a_jump_is_walked_cell_by_cell_like_many_small_moves():
     a = ModalEngine(spec, R(90), R(20), grid_step=R(1), shared=False)
     b = ModalEngine(spec, R(90), R(20), grid_step=R(1), shared=False)
     for e in (a, b):
-        e.advance(0.01, 0.0, 1.0)
-        e.advance(0.01, 0.0, 0.0)
+        e.advance(0.01, (0.0, 1.0))
+        e.advance(0.01, (0.0, 0.0))
     a.set_configuration(R(80), R(27.3))  # one jump across several cells in both angles
     for k in range(1, 2001):
         b.set_configuration(R(90) + (R(80) - R(90)) * k / 2000, R(20) + (R(27.3) - R(20)) * k / 2000)
@@ -152,12 +152,12 @@ def test_engine_state_round_trip_is_bit_exact():
     a = ModalEngine(spec, R(90), R(30), damping_ratio=0.02)
     for k in range(300):
         a.set_configuration(R(90), R(30) + R(5) * k / 300)
-        a.advance(1e-3, 1.0 if k < 20 else 0.0, 0.0)
+        a.advance(1e-3, (1.0 if k < 20 else 0.0, 0.0))
     st = a.get_state()
     b = ModalEngine(spec, R(90), R(30), damping_ratio=0.02, shared=False)  # fresh grid: recomputed nodes
     b.set_state(st)
     for k in range(300):
         for e in (a, b):
             e.set_configuration(R(90), R(35) + R(5) * k / 300)
-            e.advance(1e-3, 0.0, 0.3)
+            e.advance(1e-3, (0.0, 0.3))
     assert np.array_equal(a.x, b.x) and np.array_equal(a.y, b.y)
