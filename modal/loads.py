@@ -219,7 +219,8 @@ def coriolis_loads(params: ArmParameters, *, theta2: float, theta3: float) -> tu
     and ``+omega1 a' sin(a) (I_e + I_n - I_m)`` about their link axis (I_e about the link axis,
     I_m about the in-plane normal, I_n about the horizontal normal). The horizontal model gives
     I_m = Ic (Itip) and I_e = Jc (0 for the tip); I_n, the in-plane inertia, is taken equal to
-    I_m. The centrifugal terms (``omega1^2``, second order) are not included.
+    I_m (it does not change the loads' moment about the axis, which is ``-dJ/d(theta)`` of the rigid
+    inertia J whatever I_n). The centrifugal terms (``omega1^2``, second order) are not included.
 
     Examples
     --------
@@ -233,8 +234,12 @@ def coriolis_loads(params: ArmParameters, *, theta2: float, theta3: float) -> tu
     a3 = theta2 - theta3
     ca3 = math.cos(a3)
     Jc = p.Jc(theta3)
+    # link 2's sections (I_e = b2 per length, no bending rotary inertia) swing with theta2: a twisting
+    # couple b2 sin(theta2) and a bending couple b2 cos(theta2) per length; a uniform bending couple
+    # does the virtual work of a force of the same size at the elbow (y2(0) = 0), which is how it enters
     per_theta2 = Load(q2=(0.0, -2.0 * p.rho2 * c2), q3=(-2.0 * p.rho3 * p.L2 * c2, -2.0 * p.rho3 * ca3),
-                      m2=p.b2 * s2, elbow_force=-2.0 * p.Mc * p.L2 * c2, elbow_moment=-(2.0 * p.Ic - Jc) * c2,
+                      m2=p.b2 * s2, elbow_force=-2.0 * p.Mc * p.L2 * c2 + p.b2 * c2,
+                      elbow_moment=-(2.0 * p.Ic - Jc) * c2,
                       elbow_torque=Jc * s2, tip_force=-2.0 * p.Mtip * (p.L2 * c2 + p.L3 * ca3),
                       tip_moment=-2.0 * p.Itip * ca3)
     per_theta3 = Load(q3=(0.0, 2.0 * p.rho3 * ca3), tip_force=2.0 * p.Mtip * p.L3 * ca3, tip_moment=2.0 * p.Itip * ca3)
@@ -459,7 +464,7 @@ def forced_fields(eq: FrequencyEquation, omega: float, loads) -> LoadedFieldSet:
 
 
 def cycloidal_slew(t, *, amplitude: float, duration: float, start: float = 0.0):
-    """A cycloidal (rest-to-rest, zero jerk-free acceleration at the ends) joint slew.
+    """A cycloidal joint slew: rest to rest, the acceleration starting and ending at zero.
 
     ``theta(t) = A (s - sin(2 pi s) / (2 pi))`` with ``s = (t - start)/duration`` in [0, 1], A before
     and after; its rate and acceleration are continuous, the acceleration

@@ -188,3 +188,26 @@ def test_undamped_slew_energy_balance(joint):
     exchanged = energy(x, om) - e0
     assert exchanged > 0
     assert abs(work - exchanged) < 1e-9 * exchanged
+
+
+@pytest.mark.parametrize("theta2", [math.pi / 2, 1.1, 2.2])
+@pytest.mark.parametrize("which", [2, 3])
+def test_coriolis_loads_turn_the_arm_like_its_changing_inertia(theta2, which):
+    """While the configuration moves, the arm's angular momentum J(theta) omega1 changes by
+    J' theta' omega1: the Coriolis loads' moment about the axis (their virtual work on the rigid
+    field) is -dJ/dtheta per unit omega1 theta', and statically the clamp reacts with exactly that.
+    J from the closed form, differentiated numerically. (Jc_sin2 = 0: the elbow's theta3-dependent
+    inertia is a model of the elbow, not a motion.)"""
+    from modal.loads import coriolis_loads
+
+    p = dataclasses.replace(P, Jc_sin2=0.0)
+    theta3, h = 0.7, 1e-5
+    J = lambda t2, t3: rigid_inertia(p, theta2=t2, theta3=t3, joint=Clamped())
+    dJ = ((J(theta2 + h, theta3) - J(theta2 - h, theta3)) if which == 2 else
+          (J(theta2, theta3 + h) - J(theta2, theta3 - h))) / (2 * h)
+    load = coriolis_loads(p, theta2=theta2, theta3=theta3)[which - 2]
+    turn = static_deflection(p, theta2=theta2, theta3=theta3, joint=PinnedSpring(K1=50.0, root_twist=True),
+                             tau1=50.0)  # the rigid field r, exactly
+    assert float(generalized_force(turn, load)[0]) == pytest.approx(-dJ, rel=1e-7, abs=1e-9)
+    clamp = static_deflection(p, theta2=theta2, theta3=theta3, joint=Clamped(), load=load)
+    assert float(clamp.joint_torque[0]) == pytest.approx(-dJ, rel=1e-7, abs=1e-9)
