@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-__all__ = ["add_arguments", "run", "demo", "simulate_default_arm"]
+__all__ = ["add_arguments", "run", "demo", "simulate_default_arm", "simulate_slew"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -66,6 +66,68 @@ def simulate_default_arm(fmu_path, *, load: str = "pulse", stop_time: float = 3.
                         start_values={"damping_ratio": damping_ratio})
 
 
+def simulate_slew(fmu_path, *, joint: int = 0, amplitude: float = 0.05, duration: float = 0.4,
+                  stop_time: float = 2.0, step: float = 1e-3, damping_ratio: float = 0.01):
+    """A cycloidal joint-1 slew given to the FMU as a plain theta1 table through ``fmpy.simulate_fmu``.
+
+    The default arm (theta2 = 90 deg, theta3 = 30 deg) with the clamped (``joint=0``, theta1
+    prescribed) or the servo joint (``joint=1``, K1 = 100 N m/rad, theta1 its reference); the table
+    holds theta1 sampled at every communication point, nothing else: the FMU takes rate and
+    acceleration from the samples.
+
+    Returns
+    -------
+    numpy.ndarray
+        fmpy's structured result (time and every output).
+    """
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    from modal.loads import cycloidal_slew
+
+    t = np.arange(int(round(stop_time / step)) + 1) * step
+    inp = np.zeros(t.size, dtype=[("time", float), ("theta1", float)])
+    inp["time"] = t
+    inp["theta1"] = cycloidal_slew(t, amplitude=amplitude, duration=duration)[0]
+    # the other inputs keep their start values (fmpy names each one it finds no column for)
+    import contextlib
+    import io
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        return simulate_fmu(str(fmu_path), stop_time=stop_time, output_interval=step, input=inp,
+                            start_values={"damping_ratio": damping_ratio, "joint": joint})
+
+
+def _plot_slew(runs: dict, amplitude: float, duration: float, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for label, res in runs.items():
+        t = res["time"]
+        axs[0].plot(t, 1e3 * res["theta1_joint"], label=f"joint angle, {label}")
+        axs[1].plot(t, 1e3 * res["tip_deflection_elastic"], label=f"elastic tip deflection, {label}")
+        axs[2].plot(t, res["joint1_reaction_torque"], label=f"link 2 on joint 1, {label}")
+    axs[0].set_ylabel("[mrad]")
+    axs[1].set_ylabel("[mm]")
+    axs[2].set_ylabel("torque [N m]")
+    axs[2].set_xlabel("time [s]")
+    for ax in axs:
+        ax.axvspan(0.0, duration, color="0.9", zorder=0)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axs[0].set_title(f"FlexArmHorizontal FMU through fmpy: a {amplitude:g} rad cycloidal joint-1 slew in {duration:g} s "
+                     "(shaded)\ngiven as a plain theta1 table; default arm, theta2 = 90 deg, theta3 = 30 deg, "
+                     "modal damping 1 %", fontsize=9)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _plot(res, path: Path) -> Path:
     import matplotlib
 
@@ -122,4 +184,16 @@ def demo(out_dir="out") -> int:
     print(f"  1 N m step, 30 % damping, after 10 s: tip deflection {1e3 * final:.6f} mm; closed form "
           f"tau1 sin(theta2) (L2 + L3 cos(theta3)) / K1 = {1e3 * static:.6f} mm (rel. diff {abs(final / static - 1):.1e})")
     print(f"  wrote {png}")
+    amplitude, duration = 0.05, 0.4
+    runs = {"clamped": simulate_slew(path, joint=0, amplitude=amplitude, duration=duration),
+            "servo K1 = 100": simulate_slew(path, joint=1, amplitude=amplitude, duration=duration)}
+    print(f"  {amplitude:g} rad cycloidal slew of joint 1 in {duration:g} s, theta1 table only (fmpy.simulate_fmu):")
+    for label, r in runs.items():
+        after = r["time"] > duration + 0.5
+        print(f"    {label:15s} peak elastic tip deflection {1e3 * abs(r['tip_deflection_elastic']).max():7.3f} mm, "
+              f"residual vibration after 0.5 s {1e3 * abs(r['tip_deflection_elastic'][after]).max():6.3f} mm, "
+              f"peak joint torque {abs(r['joint1_reaction_torque']).max():.3f} N m, "
+              f"final joint angle {r['theta1_joint'][-1]:.5f} rad")
+    png2 = _plot_slew(runs, amplitude, duration, out / "fmu_slew.png")
+    print(f"  wrote {png2}")
     return 1 if problems else 0

@@ -30,3 +30,8 @@ def test_demo_simulates_the_default_arm_and_writes_a_png(tmp_path, capsys):
     static = closed_form_static_tip(1.0, 100.0, p.L2, p.L3, math.pi / 2, math.pi / 6)
     assert f"{1e3 * static:.6f} mm" in text
     assert "Warning" not in text
+    slew = tmp_path / "fmu_slew.png"  # the slew and its residual vibration
+    assert slew.is_file() and slew.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    line = next(ln for ln in text.splitlines() if ln.strip().startswith("clamped"))
+    peak = float(line.split("peak elastic tip deflection")[1].split("mm")[0])
+    assert peak > 1.0  # a 0.05 rad slew of this soft arm bends the tip by centimetres, never 0
