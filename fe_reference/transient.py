@@ -279,7 +279,7 @@ def simulate_modal_pulse(pulse: Pulse, times: np.ndarray, *, n_modes: int = 20, 
     # the feedthrough term uses u[k] at t[k]; evaluate it with the pulse's value at t[k] instead
     u_now = np.zeros_like(u)
     u_now[:, _LOADS.index(pulse.load)] = half_sine(t, pulse.amplitude, pulse.duration)
-    y_tip = y[:, 0] + (u_now - u) @ model.D[0]
+    y_tip = y[:, 0] + (u_now - u) @ model.D[0, :2]  # inputs tau1, tip_force
     return y_tip[::substeps]
 
 
