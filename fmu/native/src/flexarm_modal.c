@@ -1409,7 +1409,9 @@ void fa_coriolis_loads(const fa_config *cfg, fa_load *c2l, fa_load *c3l)
     c2l->q3[0] = -2.0 * p->rho3 * p->L2 * c2;
     c2l->q3[1] = -2.0 * p->rho3 * ca3;
     c2l->m2 = p->b2 * s2;
-    c2l->elbow_force = -2.0 * p->Mc * p->L2 * c2;
+    /* link 2's sections swing with theta2: a twisting couple b2 sin(theta2) and a bending couple b2 cos(theta2) per
+       length; the uniform bending couple does the virtual work of a force of its size at the elbow (y2(0) = 0) */
+    c2l->elbow_force = -2.0 * p->Mc * p->L2 * c2 + p->b2 * c2;
     c2l->elbow_moment = -(2.0 * p->Ic - Jc) * c2;
     c2l->elbow_torque = Jc * s2;
     c2l->tip_force = -2.0 * p->Mtip * (p->L2 * c2 + p->L3 * ca3);
