@@ -1,8 +1,9 @@
 """Microseconds per communication step of the FlexArmHorizontal FMU, beside a plain numpy loop of the same math.
 
-For 4 and 10 modes, at a constant configuration and with theta3 ramping (30 -> 60 deg over the
-run), the FMU runs in an fmpy ``FMU2Slave`` loop (setReal of the five inputs, doStep, getReal of
-the twelve outputs per step) and through ``fmpy.simulate_fmu``; the baseline is a plain numpy
+For 4 and 10 modes, at a constant configuration, with theta3 ramping (30 -> 60 deg over the
+run) and with joint 1 moving (theta1 an oscillating slew given as samples: the rate jumps of the
+piecewise-linear theta1 applied every step), the FMU runs in an fmpy ``FMU2Slave`` loop (setReal
+of the seven inputs, doStep, getReal of the fifteen outputs per step) and through ``fmpy.simulate_fmu``; the baseline is a plain numpy
 loop of the same math in this process (exact modal step and outputs; for the ramp also the
 bilinear interpolation of the model between two grid nodes and the state transfer), with the
 node data precomputed. A ramp's first run solves the grid nodes it crosses ("cold"); a second
@@ -38,9 +39,11 @@ DT = 1e-3
 TH2, TH3_A, TH3_B = math.pi / 2, math.radians(30.0), math.radians(60.0)
 
 
-def _inputs(n: int, ramp: bool, a: float = TH3_A, b: float = TH3_B) -> np.ndarray:
+def _inputs(n: int, ramp: bool, a: float = TH3_A, b: float = TH3_B, *, slew: bool = False) -> np.ndarray:
     k = np.arange(n)
-    u = np.zeros((n, 5))
+    u = np.zeros((n, len(INPUTS)))
+    if slew:  # 0.05 rad back and forth with a 0.8 s period: theta1's slope changes at every sample
+        u[:, 0] = 0.05 * np.sin(2 * math.pi * k * DT / 0.8)
     u[:, 1] = TH2
     u[:, 2] = a + (b - a) * (k + 1) / n if ramp else a
     u[:, 3] = np.where(k < 50, 1.0, 0.0)
@@ -100,7 +103,7 @@ def numpy_loop(n_modes: int, u: np.ndarray, ramp: bool) -> float:
     P = np.sign(np.diag(P))[:, None] * P
     S = -(P - P.T) / (2 * h)
     dv = v1 - v0
-    sl = np.cumsum([0, n, 2 * n, 6 * n, 12])
+    sl = np.cumsum([0, n, 5 * n, 7 * n, 35])
     q, v = np.zeros(n), np.zeros(n)
     rows = u.tolist()
     cb, sb = math.cos(TH2), math.sin(TH2)
@@ -108,7 +111,7 @@ def numpy_loop(n_modes: int, u: np.ndarray, ramp: bool) -> float:
     th3_old = TH3_A
     c = step_coefficients(v0[:n], 0.0, DT)
     vec = v0
-    for th1, th2, th3, tau, F in rows:
+    for th1, th2, th3, tau, F, _w1, _a1 in rows:
         if ramp:
             s = ((th3 - TH3_A) / h) % 1.0  # stays within one cell's worth of interpolation work
             vec = v0 + s * dv
@@ -119,9 +122,9 @@ def numpy_loop(n_modes: int, u: np.ndarray, ramp: bool) -> float:
             q, v = Y[0], Y[1]
             th3_old = th3
             c = step_coefficients(vec[:n], 0.0, DT)
-        B = vec[sl[1]:sl[2]].reshape(n, 2)
-        C = vec[sl[2]:sl[3]].reshape(6, n)
-        D = vec[sl[3]:sl[4]].reshape(6, 2)
+        B = vec[sl[1]:sl[2]].reshape(n, 5)
+        C = vec[sl[2]:sl[3]].reshape(7, n)
+        D = vec[sl[3]:sl[4]].reshape(7, 5)
         Q = B[:, 0] * tau + B[:, 1] * F
         q, v = c[0] * q + c[1] * v + c[4] * Q, c[2] * q + c[3] * v + c[5] * Q
         y = C @ q + D[:, 0] * tau + D[:, 1] * F
@@ -152,6 +155,8 @@ def main(argv=None) -> dict:
             r["numpy_constant_us"] = 1e6 * _best(lambda: numpy_loop(n_modes, _inputs(n, False), False), rep)
             r["numpy_ramp_us"] = 1e6 * _best(lambda: numpy_loop(n_modes, _inputs(n, True), True), rep)
             r["fmu2slave_constant_us"] = 1e6 * _best(lambda: fmu2slave_loop(fmu, unzip, n_modes, _inputs(n, False)), rep)
+            r["fmu2slave_slew_us"] = 1e6 * _best(lambda: fmu2slave_loop(fmu, unzip, n_modes, _inputs(n, False, slew=True)),
+                                                 rep)
             r["fmu2slave_ramp_cold_us"] = 1e6 * fmu2slave_loop(fmu, unzip, n_modes, _inputs(n, True))
             r["fmu2slave_ramp_warm_us"] = 1e6 * _best(lambda: fmu2slave_loop(fmu, unzip, n_modes, _inputs(n, True)), rep)
             # the tests' ramp: 0 -> 90 deg in 10 s at 1 ms (91 grid nodes in 10^4 steps)
@@ -162,6 +167,7 @@ def main(argv=None) -> dict:
             r["simulate_fmu_constant_us"] = 1e6 * _best(lambda: simulate(fmu, n_modes, n, False), rep)
             r["simulate_fmu_ramp_warm_us"] = 1e6 * _best(lambda: simulate(fmu, n_modes, n, True), rep)
             r["fmu2slave_over_numpy_constant"] = r["fmu2slave_constant_us"] / r["numpy_constant_us"]
+            r["slew_over_constant"] = r["fmu2slave_slew_us"] / r["fmu2slave_constant_us"]
             r["fmu2slave_over_numpy_ramp_warm"] = r["fmu2slave_ramp_warm_us"] / r["numpy_ramp_us"]
             r["ramp_cold_over_constant"] = r["fmu2slave_ramp_cold_us"] / r["fmu2slave_constant_us"]
             r["ramp_warm_over_constant"] = r["fmu2slave_ramp_warm_us"] / r["fmu2slave_constant_us"]

@@ -63,6 +63,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
+import typing
 
 import numpy as np
 
@@ -513,6 +514,7 @@ class ModalEngine:
     def __init__(self, spec: ModelSpec, theta2: float, theta3: float, *, damping_ratio: float = 0.0,
                  grid_step: float = math.radians(1.0), shared: bool = True):
         self.spec = spec
+        self._pinned = isinstance(spec.joint, PinnedSpring)
         self.zeta = float(damping_ratio)
         self.origin = (float(theta2), float(theta3))
         self.grid_step = float(grid_step)
@@ -683,26 +685,29 @@ class ModalEngine:
         The outputs (``modal.response.OUTPUT_NAMES`` order) use the inputs of the step for the
         feedthrough ``D u``.
         """
-        uu = self._u_of(u)
         M = self._M
         if M is None or abs(dt - self._dt) > 1e-9 * self._dt:
             if self._moved:  # the model changed for this step only (a moving arm): no matrix to build
                 self._moved = False
+                uu = self._u_of(u)
                 self._advance_once(dt, uu)
-                return self._feed(alpha1_feedthrough, uu)
+                return self._feed(alpha1_feedthrough, uu[ALPHA1])
             self._build_step(dt)
         z = self._z
         n2 = 2 * self.n
         z[:n2] = self.x
-        z[n2:] = uu
+        if len(u) == N_INPUTS:
+            z[n2:] = u
+        else:
+            z[n2:] = self._u_of(u)
         r = self._M @ z
         self.x = r[:n2]
         self.y = r[n2:]
-        return self._feed(alpha1_feedthrough, uu)
+        return self._feed(alpha1_feedthrough, z[n2 + ALPHA1])
 
-    def _feed(self, alpha_ft, uu) -> np.ndarray:
-        if alpha_ft is not None and alpha_ft != uu[ALPHA1]:
-            self.y = self.y + self.D[:, ALPHA1] * (alpha_ft - uu[ALPHA1])
+    def _feed(self, alpha_ft, alpha_force) -> np.ndarray:
+        if alpha_ft is not None and alpha_ft != alpha_force:
+            self.y = self.y + self.D[:, ALPHA1] * (alpha_ft - alpha_force)
         return self.y
 
     def _advance_once(self, dt: float, uu: np.ndarray) -> None:
@@ -752,6 +757,8 @@ class ModalEngine:
 
     def joint_rate(self) -> float:
         """Rate of the elastic joint rotation d(theta1_elastic)/dt [rad/s] (0 when clamped)."""
+        if not self._pinned:
+            return 0.0
         return float(self.C[1] @ self.x[self.n:])
 
     def energy(self) -> float:
@@ -829,6 +836,9 @@ class Joint1Motion:
 
     def samples(self, theta1: float, theta2: float, theta3: float, dt: float) -> "StepLoads":
         """Loads of step ``[t, t + dt]`` from the samples: theta1 (and theta2, theta3) at t."""
+        if theta1 == self.theta and self.rate == 0.0 and theta2 == self.t2 and theta3 == self.t3:
+            self.h = dt  # at rest (the common case): nothing moves
+            return NO_MOTION
         r2, r3 = self._config_rates(theta2, theta3)
         if self.h > 0.0:
             slope = (theta1 - self.theta) / self.h
@@ -863,8 +873,7 @@ class Joint1Motion:
         (self.theta, self.rate, self.h, self.t2, self.t3, self.theta_end, self.rate_end) = (float(x) for x in state)
 
 
-@dataclasses.dataclass(frozen=True)
-class StepLoads:
+class StepLoads(typing.NamedTuple):
     """What :class:`Joint1Motion` gives for one step.
 
     Attributes
@@ -887,3 +896,7 @@ class StepLoads:
     alpha1_feedthrough: float
     coriolis2: float
     coriolis3: float
+
+
+#: The loads of a step without joint motion.
+NO_MOTION = StepLoads(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
