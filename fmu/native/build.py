@@ -48,10 +48,11 @@ FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 IMPLEMENTED = frozenset(
     _vars.INPUTS + _vars.OUTPUTS + _vars.ARM_PARAMETER_FIELDS
     + ("joint", "K1", "n_modes", "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear",
-       "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step", "energy"))
-#: The six modal outputs, which the C code writes as one consecutive block.
+       "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step", "energy",
+       "joint1_motion"))
+#: The seven modal outputs (modal.response.OUTPUT_NAMES), which the C code writes as one consecutive block.
 MODAL_OUTPUTS = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
-                 "joint1_reaction_torque")
+                 "joint1_reaction_torque", "tip_deflection_elastic")
 
 _HERE = Path(__file__).resolve().parent
 _TYPES = {"Real": "FA_T_REAL", "Integer": "FA_T_INTEGER", "Boolean": "FA_T_BOOLEAN"}
@@ -111,7 +112,7 @@ def _check_table(table) -> None:
         raise ValueError(f"the variable table (fmu/variables.py) no longer matches the native FMU's C code: missing "
                          f"{missing}, new {extra}; update fmu/native/src/fmi2_flexarm.c and IMPLEMENTED")
     idx = {n: k for k, n in enumerate(names)}
-    if [idx[n] for n in MODAL_OUTPUTS] != list(range(idx[MODAL_OUTPUTS[0]], idx[MODAL_OUTPUTS[0]] + 6)):
+    if [idx[n] for n in MODAL_OUTPUTS] != list(range(idx[MODAL_OUTPUTS[0]], idx[MODAL_OUTPUTS[0]] + len(MODAL_OUTPUTS))):
         raise ValueError(f"the outputs {MODAL_OUTPUTS} must have consecutive value references")
     outs = [idx[n] for n in _vars.OUTPUTS]
     if outs != list(range(idx["tip_deflection"], idx["f3"] + 1)):
@@ -211,7 +212,7 @@ def model_description(table, guid: str) -> bytes:
         "modelIdentifier": MODEL_NAME,
         "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "true",
-        "canInterpolateInputs": "false",
+        "canInterpolateInputs": "true",  # fmi2SetRealInputDerivatives on theta1 (rate, acceleration)
         "maxOutputDerivativeOrder": "0",
         "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",

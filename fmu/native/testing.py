@@ -16,7 +16,7 @@ import numpy as np
 
 from .build import MODEL_NAME, build_native_fmu
 
-__all__ = ["native_fmu", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "c_host",
+__all__ = ["native_fmu", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion", "c_host",
            "run_c_host", "host_script", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
            "N_INPUTS", "N_OUTPUTS"]
 
@@ -142,8 +142,18 @@ class NativeSolver:
         lib.flexarm_gauss_legendre.restype = None
         lib.flexarm_engine_create.argtypes = [vp, vp, i, d, d, vp]
         lib.flexarm_engine_create.restype = vp
-        lib.flexarm_engine_step.argtypes = [vp, d, d, d, vp]
+        lib.flexarm_engine_step.argtypes = [vp, d, vp, i, d, vp]
         lib.flexarm_engine_step.restype = None
+        lib.flexarm_engine_impulse.argtypes = [vp, d, d]
+        lib.flexarm_engine_impulse.restype = None
+        lib.flexarm_engine_joint_rate.argtypes = [vp]
+        lib.flexarm_engine_joint_rate.restype = d
+        lib.flexarm_engine_outputs.argtypes = [vp, vp, vp]
+        lib.flexarm_engine_outputs.restype = None
+        lib.flexarm_motion_init.argtypes = [vp, d, d, d]
+        lib.flexarm_motion_init.restype = None
+        lib.flexarm_motion_step.argtypes = [vp, i, d, d, d, d, d, d, vp]
+        lib.flexarm_motion_step.restype = None
         lib.flexarm_engine_info.argtypes = [vp] * 7
         lib.flexarm_engine_info.restype = None
         lib.flexarm_engine_destroy.argtypes = [vp]
@@ -260,6 +270,36 @@ class NativeSolver:
         """The C port of ``fmu.engine.ModalEngine`` at ``cfg``'s configuration."""
         return NativeEngine(self, cfg, gauges_vector(gauges), static_correction, damping_ratio, grid_step)
 
+    def motion(self, theta1: float, theta2: float, theta3: float) -> "NativeMotion":
+        """The C port of ``fmu.engine.Joint1Motion``."""
+        return NativeMotion(self, theta1, theta2, theta3)
+
+
+class NativeMotion:
+    """The C joint-1 motion bookkeeping (``fa_motion``), stepped like ``fmu.engine.Joint1Motion``."""
+
+    FIELDS = ("impulse", "elapsed", "alpha1", "alpha1_feedthrough", "coriolis2", "coriolis3")
+
+    def __init__(self, solver: NativeSolver, theta1: float, theta2: float, theta3: float):
+        self._lib = solver.lib
+        self.state = np.zeros(7)
+        self._lib.flexarm_motion_init(_ptr(self.state), theta1, theta2, theta3)
+
+    def _step(self, kind, theta1, theta2, theta3, dt, rate=0.0, alpha=0.0) -> dict:
+        out = np.zeros(6)
+        self._lib.flexarm_motion_step(_ptr(self.state), kind, theta1, theta2, theta3, dt, rate, alpha, _ptr(out))
+        return dict(zip(self.FIELDS, out.tolist()))
+
+    def samples(self, theta1, theta2, theta3, dt) -> dict:
+        return self._step(0, theta1, theta2, theta3, dt)
+
+    def derivatives(self, theta1, theta2, theta3, dt, rate, alpha=0.0) -> dict:
+        return self._step(1, theta1, theta2, theta3, dt, rate, alpha)
+
+    def get_state(self) -> list:
+        """As ``Joint1Motion.get_state``: theta, rate, h, t2, t3, theta_end, rate_end."""
+        return self.state.tolist()
+
 
 class NativeEngine:
     """One C engine (see :meth:`NativeSolver.engine`); freed with :meth:`close` or on garbage collection."""
@@ -273,15 +313,36 @@ class NativeEngine:
                                                   damping_ratio, grid_step, err)
         if not self._h:
             raise NativeError(err.value.decode())
-        self._y = np.zeros(6)
+        self._y = np.zeros(N_OUTPUTS)
+        self._u = np.zeros(N_INPUTS)
 
     def set_configuration(self, theta2: float, theta3: float) -> None:
         err = ctypes.create_string_buffer(512)
         NativeSolver._check(self._lib.flexarm_engine_move(self._h, theta2, theta3, err), err)
 
-    def advance(self, dt: float, tau1: float, tip_force: float) -> np.ndarray:
-        self._lib.flexarm_engine_step(self._h, dt, tau1, tip_force, _ptr(self._y))
+    def _inputs(self, u) -> np.ndarray:
+        self._u[:] = 0.0
+        self._u[:len(u)] = u
+        return self._u
+
+    def advance(self, dt: float, u, alpha1_feedthrough: float | None = None) -> np.ndarray:
+        """As ``ModalEngine.advance``: inputs u (up to 5, ``modal.response.INPUT_NAMES``) held over dt."""
+        uu = self._inputs(u)
+        ft = alpha1_feedthrough is not None
+        self._lib.flexarm_engine_step(self._h, dt, _ptr(uu), int(ft), float(alpha1_feedthrough) if ft else 0.0,
+                                      _ptr(self._y))
         return self._y.copy()
+
+    def impulse(self, delta_omega1: float, elapsed: float = 0.0) -> None:
+        self._lib.flexarm_engine_impulse(self._h, delta_omega1, elapsed)
+
+    def joint_rate(self) -> float:
+        return self._lib.flexarm_engine_joint_rate(self._h)
+
+    def outputs(self, u) -> np.ndarray:
+        y = np.zeros(N_OUTPUTS)
+        self._lib.flexarm_engine_outputs(self._h, _ptr(self._inputs(u)), _ptr(y))
+        return y
 
     def info(self) -> dict:
         """``x`` (2n), ``omega`` (n), ``cell``, ``energy``, ``solves``, ``messages`` (queued warnings)."""

@@ -205,10 +205,41 @@ FA_API int flexarm_engine_move(void *e, double theta2, double theta3, char *err)
     return fa_engine_set_configuration((fa_engine *)e, theta2, theta3, err);
 }
 
-FA_API void flexarm_engine_step(void *e, double dt, double tau1, double tip_force, double *y)
+FA_API void flexarm_engine_step(void *e, double dt, const double *u, int has_ft, double alpha1_ft, double *y)
 {
-    const double *r = fa_engine_advance((fa_engine *)e, dt, tau1, tip_force);
-    memcpy(y, r, sizeof(double) * FA_ENGINE_N_OUTPUTS);
+    const double *r = fa_engine_advance((fa_engine *)e, dt, u, has_ft, alpha1_ft);
+    memcpy(y, r, sizeof(double) * FA_N_OUTPUTS);
+}
+
+FA_API void flexarm_engine_impulse(void *e, double delta_omega1, double elapsed)
+{
+    fa_engine_impulse((fa_engine *)e, delta_omega1, elapsed);
+}
+
+FA_API double flexarm_engine_joint_rate(void *e) { return fa_engine_joint_rate((const fa_engine *)e); }
+
+FA_API void flexarm_engine_outputs(void *e, const double *u, double *y) { fa_engine_outputs((const fa_engine *)e, u, y); }
+
+typedef char fa_motion_is_flat[sizeof(fa_motion) == FA_MOTION_STATE * sizeof(double) ? 1 : -1];
+typedef char fa_step_loads_is_flat[sizeof(fa_step_loads) == 6 * sizeof(double) ? 1 : -1];
+
+FA_API void flexarm_motion_init(double *state, double theta1, double theta2, double theta3)
+{
+    fa_motion m;
+    fa_motion_init(&m, theta1, theta2, theta3);
+    memcpy(state, &m, sizeof(m));
+}
+
+FA_API void flexarm_motion_step(double *state, int kind, double theta1, double theta2, double theta3, double dt,
+                                double rate, double alpha, double *loads)
+{
+    fa_motion m;
+    fa_step_loads ld;
+    memcpy(&m, state, sizeof(m));
+    if (kind == 0) fa_motion_samples(&m, theta1, theta2, theta3, dt, &ld);
+    else fa_motion_derivatives(&m, theta1, theta2, theta3, dt, rate, alpha, &ld);
+    memcpy(state, &m, sizeof(m));
+    memcpy(loads, &ld, sizeof(ld));
 }
 
 /* x [2n], omega [n], cell index [2], energy, number of node solves, queued warnings (count). */

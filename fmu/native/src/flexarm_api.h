@@ -8,7 +8,7 @@
 extern "C" {
 #endif
 
-#define FLEXARM_API_VERSION 2
+#define FLEXARM_API_VERSION 3
 
 /* A configuration: the 15 parameters in modal.ArmParameters' field order, angles [rad], joint, torsion, mode count. */
 typedef struct {
@@ -39,7 +39,16 @@ FA_API void flexarm_gauss_legendre(int n, double *t, double *w);
 FA_API void *flexarm_engine_create(const fa_api_config *a, const double *gauges, int static_correction, double zeta,
                                    double grid_step, char *err);
 FA_API int flexarm_engine_move(void *e, double theta2, double theta3, char *err);
-FA_API void flexarm_engine_step(void *e, double dt, double tau1, double tip_force, double *y);
+/* u [FA_N_INPUTS]; y [FA_N_OUTPUTS] */
+FA_API void flexarm_engine_step(void *e, double dt, const double *u, int has_ft, double alpha1_ft, double *y);
+FA_API void flexarm_engine_impulse(void *e, double delta_omega1, double elapsed);
+FA_API double flexarm_engine_joint_rate(void *e);
+FA_API void flexarm_engine_outputs(void *e, const double *u, double *y);
+/* The joint-1 motion bookkeeping on a state of FA_MOTION_STATE doubles: kind 0 = samples, 1 = derivatives;
+   loads [6]: impulse, elapsed, alpha1, alpha1_feedthrough, coriolis2, coriolis3. */
+FA_API void flexarm_motion_init(double *state, double theta1, double theta2, double theta3);
+FA_API void flexarm_motion_step(double *state, int kind, double theta1, double theta2, double theta3, double dt,
+                                double rate, double alpha, double *loads);
 FA_API void flexarm_engine_info(void *e, double *x, double *omega, int *cell, double *energy, int *solves,
                                 int *nmessages);
 FA_API void flexarm_engine_destroy(void *e);

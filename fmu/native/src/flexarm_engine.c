@@ -141,7 +141,7 @@ static fa_grid *grid_new(const fa_spec *spec, double t2, double t3, double step)
     g->lim3[0] = -M_PI;
     g->lim3[1] = M_PI;
     g->n = spec->n_modes;
-    g->vsize = 10 * g->n + 12;
+    g->vsize = FA_VEC_SIZE(g->n);
     g->nodes = (fa_node **)calloc(NBUCKETS, sizeof(fa_node *));
     g->cells = (fa_cell **)calloc(NBUCKETS, sizeof(fa_cell *));
     if (!g->nodes || !g->cells) {
@@ -191,23 +191,11 @@ static fa_node *grid_node(fa_grid *g, int i, int j)
     if (!nd->vec) goto oom;
     if (fa_solve_modes(&cfg, n, &nd->modes, g->err)) goto fail;
     {
-        /* the packed vector [omega | B | C | D | eta(L2)] with the engine's inputs and outputs */
-        double *v = nd->vec, *Bf, *Cf, D[FA_N_OUTPUTS * FA_N_INPUTS];
-        int q, r, c;
-        Bf = (double *)malloc(sizeof(double) * (size_t)n * (FA_N_INPUTS + FA_N_OUTPUTS));
-        if (!Bf) goto oom;
-        Cf = Bf + (size_t)n * FA_N_INPUTS;
+        double *v = nd->vec;
         memcpy(v, nd->modes->omega, sizeof(double) * n);
-        if (fa_modal_model(nd->modes, &s->g, s->static_correction, Bf, Cf, D, v + 9 * n + 12, g->err)) {
-            free(Bf);
+        if (fa_modal_model(nd->modes, &s->g, s->static_correction, v + FA_VEC_B(n), v + FA_VEC_C(n), v + FA_VEC_D(n),
+                           v + FA_VEC_ETA(n), g->err))
             goto fail;
-        }
-        for (q = 0; q < n; q++)
-            for (c = 0; c < FA_ENGINE_N_INPUTS; c++) v[n + FA_ENGINE_N_INPUTS * q + c] = Bf[FA_N_INPUTS * q + c];
-        memcpy(v + 3 * n, Cf, sizeof(double) * FA_ENGINE_N_OUTPUTS * n);
-        for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++)
-            for (c = 0; c < FA_ENGINE_N_INPUTS; c++) v[9 * n + FA_ENGINE_N_INPUTS * r + c] = D[FA_N_INPUTS * r + c];
-        free(Bf);
     }
     g->solves++;
     nd->next = g->nodes[b];
@@ -399,10 +387,9 @@ static const double *cell_corner(fa_grid *g, fa_cell *c, int k)
             const double *s = cell_sigma(g, c, k);
             if (!s) return NULL;
             for (q = 0; q < n; q++) {
-                v[n + 2 * q] *= s[q];
-                v[n + 2 * q + 1] *= s[q];
-                for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++) v[3 * n + r * n + q] *= s[q];
-                v[9 * n + 12 + q] *= s[q];
+                for (r = 0; r < FA_N_INPUTS; r++) v[FA_VEC_B(n) + FA_N_INPUTS * q + r] *= s[q];
+                for (r = 0; r < FA_N_OUTPUTS; r++) v[FA_VEC_C(n) + r * n + q] *= s[q];
+                v[FA_VEC_ETA(n) + q] *= s[q];
             }
         }
         c->have_V[k] = 1;
@@ -445,7 +432,7 @@ static const double *cell_G3(fa_grid *g, fa_cell *c, int r)
             if (!va) return NULL;
             vb = cell_corner(g, c, b);
             if (!vb) return NULL;
-            for (i = 0; i < n; i++) eta[i] = 0.5 * (va[9 * n + 12 + i] + vb[9 * n + 12 + i]);
+            for (i = 0; i < n; i++) eta[i] = 0.5 * (va[FA_VEC_ETA(n) + i] + vb[FA_VEC_ETA(n) + i]);
             f = 0.5 * jc * sin(c->x3[0] + c->x3[1]);
             for (i = 0; i < n; i++)
                 for (j = 0; j < n; j++) G[i * n + j] = G[i * n + j] - f * (eta[i] * eta[j]);
@@ -571,7 +558,7 @@ static void engine_set_model(fa_engine *e, const double *vec)
 fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, double zeta, double grid_step, char *err)
 {
     fa_engine *e = (fa_engine *)calloc(1, sizeof(fa_engine));
-    int n = spec->n_modes, vs = 10 * n + 12;
+    int n = spec->n_modes, vs = FA_VEC_SIZE(n);
     fa_cell *c;
     if (!e) goto oom;
     if (n < 1 || n > FA_MAX_MODES) {
@@ -591,10 +578,10 @@ fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, doub
     e->coef = e->vec + vs;
     e->work = e->coef + 6 * n;
     e->omega = e->vec;
-    e->B = e->vec + n;
-    e->C = e->vec + 3 * n;
-    e->D = e->vec + 9 * n;
-    e->eta = e->vec + 9 * n + 12;
+    e->B = e->vec + FA_VEC_B(n);
+    e->C = e->vec + FA_VEC_C(n);
+    e->D = e->vec + FA_VEC_D(n);
+    e->eta = e->vec + FA_VEC_ETA(n);
     e->t2 = theta2;
     e->t3 = theta3;
     e->ci = e->cj = 0;
@@ -603,7 +590,10 @@ fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, doub
     cell_weights(c, e->t2, e->t3, e->s);
     if (cell_values(e->grid, c, e->s[0], e->s[1], e->work)) goto fail;
     engine_set_model(e, e->work);
-    fa_engine_outputs(e, 0.0, 0.0, e->y);
+    {
+        double u[FA_N_INPUTS] = {0.0};
+        fa_engine_outputs(e, u, e->y);
+    }
     return e;
 oom:
     fa_format_error(err, "out of memory");
@@ -780,9 +770,9 @@ static void engine_build_step(fa_engine *e, double dt)
     e->have_M = 1;
 }
 
-const double *fa_engine_advance(fa_engine *e, double dt, double tau1, double tip_force)
+const double *fa_engine_advance(fa_engine *e, double dt, const double *u, int has_ft, double alpha1_ft)
 {
-    int n = e->n, k, r;
+    int n = e->n, k, r, c;
     double *q = e->x, *v = e->x + n;
     const double *p00, *p01, *p10, *p11, *g0, *g1, *B = e->B, *C = e->C, *D = e->D;
     if (!e->have_M || fabs(dt - e->dt) > 1e-9 * e->dt) engine_build_step(e, dt);
@@ -793,29 +783,70 @@ const double *fa_engine_advance(fa_engine *e, double dt, double tau1, double tip
     g0 = p11 + n;
     g1 = g0 + n;
     for (k = 0; k < n; k++) {
-        double Q = B[2 * k] * tau1 + B[2 * k + 1] * tip_force;
-        double qn = p00[k] * q[k] + p01[k] * v[k] + g0[k] * Q;
-        double vn = p10[k] * q[k] + p11[k] * v[k] + g1[k] * Q;
+        const double *Bk = B + FA_N_INPUTS * k;
+        double Q = Bk[0] * u[0], qn, vn;
+        for (c = 1; c < FA_N_INPUTS; c++) Q += Bk[c] * u[c];
+        qn = p00[k] * q[k] + p01[k] * v[k] + g0[k] * Q;
+        vn = p10[k] * q[k] + p11[k] * v[k] + g1[k] * Q;
         q[k] = qn;
         v[k] = vn;
     }
-    for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++) {
-        const double *Cr = C + r * n;
-        double s = D[2 * r] * tau1 + D[2 * r + 1] * tip_force;
+    for (r = 0; r < FA_N_OUTPUTS; r++) {
+        const double *Cr = C + r * n, *Dr = D + FA_N_INPUTS * r;
+        double s = Dr[0] * u[0];
+        for (c = 1; c < FA_N_INPUTS; c++) s += Dr[c] * u[c];
         for (k = 0; k < n; k++) s += Cr[k] * q[k];
         e->y[r] = s;
     }
+    if (has_ft && alpha1_ft != u[FA_ALPHA1]) /* the static correction of the alpha1 load at another acceleration */
+        for (r = 0; r < FA_N_OUTPUTS; r++) e->y[r] = e->y[r] + D[FA_N_INPUTS * r + FA_ALPHA1] * (alpha1_ft - u[FA_ALPHA1]);
     return e->y;
 }
 
-void fa_engine_outputs(const fa_engine *e, double tau1, double tip_force, double *y)
+void fa_engine_impulse(fa_engine *e, double delta_omega1, double elapsed)
 {
-    int n = e->n, r, k;
-    for (r = 0; r < FA_ENGINE_N_OUTPUTS; r++) {
-        double s = 0.0;
-        for (k = 0; k < n; k++) s += e->C[r * n + k] * e->x[k];
-        y[r] = s + e->D[2 * r] * tau1 + e->D[2 * r + 1] * tip_force;
+    int n = e->n, k;
+    const double *p01, *p11;
+    double tmp[6 * FA_MAX_MODES];
+    if (delta_omega1 == 0.0) return;
+    if (elapsed == 0.0) {
+        for (k = 0; k < n; k++) e->x[n + k] += e->B[FA_N_INPUTS * k + FA_ALPHA1] * delta_omega1;
+        return;
     }
+    if (e->have_M && fabs(elapsed - e->dt) <= 1e-9 * e->dt) {
+        p01 = e->coef + n;
+        p11 = e->coef + 3 * n;
+    } else { /* the free response over `elapsed` at the current modes */
+        fa_step_coefficients(n, e->omega, e->zeta, elapsed, tmp, tmp + n, tmp + 2 * n, tmp + 3 * n, tmp + 4 * n,
+                             tmp + 5 * n);
+        p01 = tmp + n;
+        p11 = tmp + 3 * n;
+    }
+    for (k = 0; k < n; k++) {
+        double b = e->B[FA_N_INPUTS * k + FA_ALPHA1] * delta_omega1;
+        e->x[k] += p01[k] * b;
+        e->x[n + k] += p11[k] * b;
+    }
+}
+
+void fa_engine_outputs(const fa_engine *e, const double *u, double *y)
+{
+    int n = e->n, r, k, c;
+    for (r = 0; r < FA_N_OUTPUTS; r++) {
+        double s = 0.0, d;
+        for (k = 0; k < n; k++) s += e->C[r * n + k] * e->x[k];
+        d = e->D[FA_N_INPUTS * r] * u[0];
+        for (c = 1; c < FA_N_INPUTS; c++) d += e->D[FA_N_INPUTS * r + c] * u[c];
+        y[r] = s + d;
+    }
+}
+
+double fa_engine_joint_rate(const fa_engine *e)
+{
+    int n = e->n, k;
+    double s = 0.0;
+    for (k = 0; k < n; k++) s += e->C[n + k] * e->x[n + k];
+    return s;
 }
 
 double fa_engine_energy(const fa_engine *e)
@@ -854,4 +885,76 @@ int fa_engine_set_state(fa_engine *e, const double *x, const double *y, double t
 fail:
     fa_format_error(err, "%s", e->grid->err);
     return -1;
+}
+
+/* ------------------------------------------------------------------ joint-1 motion (fmu.engine.Joint1Motion) */
+
+void fa_motion_init(fa_motion *m, double theta1, double theta2, double theta3)
+{
+    m->theta = theta1; /* the reference angle at the start of the last step (its sample) */
+    m->rate = 0.0;     /* the reference rate at the end of the last step */
+    m->h = 0.0;        /* the last step's length (0: no step yet) */
+    m->t2 = theta2;
+    m->t3 = theta3;
+    m->theta_end = theta1;
+    m->rate_end = 0.0;
+}
+
+static void motion_config_rates(const fa_motion *m, double theta2, double theta3, double *r2, double *r3)
+{
+    if (m->h > 0.0) {
+        *r2 = (theta2 - m->t2) / m->h;
+        *r3 = (theta3 - m->t3) / m->h;
+    } else {
+        *r2 = *r3 = 0.0;
+    }
+}
+
+static void motion_finish(fa_motion *m, double theta1, double theta2, double theta3, double dt, double rate_start,
+                          double alpha)
+{
+    m->theta = theta1;
+    m->h = dt;
+    m->t2 = theta2;
+    m->t3 = theta3;
+    m->rate = rate_start + alpha * dt;
+    m->theta_end = theta1 + (rate_start + 0.5 * alpha * dt) * dt;
+    m->rate_end = m->rate;
+}
+
+void fa_motion_samples(fa_motion *m, double theta1, double theta2, double theta3, double dt, fa_step_loads *ld)
+{
+    double r2, r3, slope;
+    motion_config_rates(m, theta2, theta3, &r2, &r3);
+    if (m->h > 0.0) {
+        double jump;
+        slope = (theta1 - m->theta) / m->h;
+        jump = slope - m->rate;
+        ld->impulse = jump;
+        ld->elapsed = m->h;
+        ld->alpha1 = 0.0;
+        ld->alpha1_feedthrough = jump / m->h;
+    } else {
+        slope = m->rate;
+        ld->impulse = ld->elapsed = ld->alpha1 = ld->alpha1_feedthrough = 0.0;
+    }
+    ld->coriolis2 = slope * r2;
+    ld->coriolis3 = slope * r3;
+    motion_finish(m, theta1, theta2, theta3, dt, slope, 0.0);
+}
+
+void fa_motion_derivatives(fa_motion *m, double theta1, double theta2, double theta3, double dt, double rate,
+                           double alpha, fa_step_loads *ld)
+{
+    double r2, r3, jump, w_mid;
+    motion_config_rates(m, theta2, theta3, &r2, &r3);
+    jump = rate - m->rate;
+    motion_finish(m, theta1, theta2, theta3, dt, rate, alpha);
+    w_mid = rate + 0.5 * alpha * dt;
+    ld->impulse = jump;
+    ld->elapsed = 0.0;
+    ld->alpha1 = alpha;
+    ld->alpha1_feedthrough = alpha;
+    ld->coriolis2 = w_mid * r2;
+    ld->coriolis3 = w_mid * r3;
 }

@@ -12,9 +12,16 @@ extern "C" {
 #define FA_GRID_BUDGET (64.0 * 1024 * 1024) /* bytes of cached nodes and cells per instance */
 #define FA_AMBIGUOUS_OVERLAP 0.5
 #define FA_MAX_MESSAGES 32
-/* The engine's outputs and inputs: the first ones of the modal model's (FA_N_OUTPUTS, FA_N_INPUTS) */
-#define FA_ENGINE_N_OUTPUTS 6
-#define FA_ENGINE_N_INPUTS 2
+/* The engine's outputs and inputs: the modal model's (modal.response.OUTPUT_NAMES, INPUT_NAMES) */
+#define FA_ENGINE_N_OUTPUTS FA_N_OUTPUTS
+#define FA_ENGINE_N_INPUTS FA_N_INPUTS
+#define FA_ALPHA1 2 /* index of alpha1 among the inputs */
+/* A node's packed vector [omega | B (n x 5) | C (7 x n) | D (7 x 5) | eta(L2)] (fmu.engine._Layout) */
+#define FA_VEC_B(n) (n)
+#define FA_VEC_C(n) ((n) + FA_N_INPUTS * (n))
+#define FA_VEC_D(n) ((n) + (FA_N_INPUTS + FA_N_OUTPUTS) * (n))
+#define FA_VEC_ETA(n) ((n) + (FA_N_INPUTS + FA_N_OUTPUTS) * (n) + FA_N_INPUTS * FA_N_OUTPUTS)
+#define FA_VEC_SIZE(n) (FA_VEC_ETA(n) + (n))
 
 /* Everything the mode tables depend on (fmu.engine.ModelSpec). */
 typedef struct {
@@ -67,14 +74,37 @@ void fa_theta2_limits(int pinned, double *lo, double *hi);
 fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, double zeta, double grid_step, char *err);
 void fa_engine_free(fa_engine *e);
 int fa_engine_set_configuration(fa_engine *e, double theta2, double theta3, char *err);
-const double *fa_engine_advance(fa_engine *e, double dt, double tau1, double tip_force);
-void fa_engine_outputs(const fa_engine *e, double tau1, double tip_force, double *y);
+/* Advance exactly over dt with the inputs u [FA_N_INPUTS] held (fmu.engine.ModalEngine.advance); with has_ft the
+   outputs' feedthrough uses the joint-1 acceleration alpha1_ft instead of u[FA_ALPHA1]. */
+const double *fa_engine_advance(fa_engine *e, double dt, const double *u, int has_ft, double alpha1_ft);
+/* A jump of the joint-1 reference rate `elapsed` seconds ago (ModalEngine.impulse). */
+void fa_engine_impulse(fa_engine *e, double delta_omega1, double elapsed);
+void fa_engine_outputs(const fa_engine *e, const double *u, double *y);
+/* Rate of the elastic joint rotation, C[theta1_elastic] q' (ModalEngine.joint_rate). */
+double fa_engine_joint_rate(const fa_engine *e);
 double fa_engine_energy(const fa_engine *e);
 /* Restore x, y, t2, t3, cell and dt (has_dt = 0: none). */
 int fa_engine_set_state(fa_engine *e, const double *x, const double *y, double t2, double t3, int ci, int cj,
                         int has_dt, double dt, char *err);
 /* Pop the oldest queued warning (caller frees), NULL when none. */
 char *fa_grid_pop_message(fa_grid *g);
+
+/* The joint-1 reference motion (fmu.engine.Joint1Motion) and what it gives for one step (StepLoads). */
+typedef struct {
+    double theta, rate, h, t2, t3, theta_end, rate_end;
+} fa_motion;
+#define FA_MOTION_STATE 7 /* doubles of an fa_motion, in get_state's order */
+
+typedef struct {
+    double impulse, elapsed, alpha1, alpha1_feedthrough, coriolis2, coriolis3;
+} fa_step_loads;
+
+void fa_motion_init(fa_motion *m, double theta1, double theta2, double theta3);
+/* From the samples of theta1 (and theta2, theta3) at the start of the step [t, t + dt]. */
+void fa_motion_samples(fa_motion *m, double theta1, double theta2, double theta3, double dt, fa_step_loads *ld);
+/* From theta1 with its rate (and acceleration) at t given by the host (input derivatives, or omega1/alpha1). */
+void fa_motion_derivatives(fa_motion *m, double theta1, double theta2, double theta3, double dt, double rate,
+                           double alpha, fa_step_loads *ld);
 
 #ifdef __cplusplus
 }

@@ -16,9 +16,13 @@
 #define THETA1_LIMIT (2.0 * M_PI)
 #define MAX_PENDING 16
 #define STATE_MAGIC 0x46414e31u /* "FAN1" */
-#define N_IN 5
+#define N_IN 7
+/* Elastic tip deflection, as a fraction of the arm's length L2 + L3, beyond which the FMU warns that the linear
+   model leaves its envelope (slave.ENVELOPE_RATIO) */
+#define ENVELOPE_RATIO 0.15
 
-static const int IN_VR[N_IN] = {FA_VR_theta1, FA_VR_theta2, FA_VR_theta3, FA_VR_tau1, FA_VR_tip_force};
+static const int IN_VR[N_IN] = {FA_VR_theta1, FA_VR_theta2, FA_VR_theta3, FA_VR_tau1, FA_VR_tip_force, FA_VR_omega1,
+                                FA_VR_alpha1};
 
 typedef struct {
     double v[FA_N_VARS];
@@ -33,10 +37,14 @@ typedef struct {
     double origin[2];
     int n;
     double x[2 * FA_MAX_MODES];
-    double y[FA_ENGINE_N_OUTPUTS];
+    double y[FA_N_OUTPUTS];
     double t2, t3;
     int ci, cj, has_dt;
     double dt;
+    fa_motion motion;
+    int envelope_warned;
+    int has_d1, has_d2; /* theta1's input derivatives set for the next step */
+    double d1, d2;
 } fa_snapshot;
 
 typedef struct {
@@ -56,10 +64,16 @@ typedef struct {
     char pending[MAX_PENDING][FA_ERRLEN];
     double time;
     int terminated; /* the last step was discarded: fmi2Terminated (a host such as fmpy then stops) */
+    fa_motion motion; /* the joint-1 reference motion (fmu.engine.Joint1Motion) */
+    int envelope_warned;
+    int has_d1, has_d2; /* fmi2SetRealInputDerivatives on theta1 for the next step: order 1 (rate), 2 (acceleration) */
+    double d1, d2;
     /* derived */
     fa_engine *engine;
     fa_spec spec;
     double zeta, grid_step;
+    int motion_mode; /* joint1_motion: 0 samples (or input derivatives), 1 inputs omega1 and alpha1 */
+    double envelope_limit;
     double lim2[2];
     double geom[2], fcache[3];
     int t1valid;
@@ -115,6 +129,12 @@ static void set_defaults(Instance *c)
     c->error[0] = 0;
     c->time = 0.0;
     c->terminated = 0;
+    fa_motion_init(&c->motion, 0.0, 0.0, 0.0);
+    c->envelope_warned = 0;
+    c->has_d1 = c->has_d2 = 0;
+    c->d1 = c->d2 = 0.0;
+    c->motion_mode = 0;
+    c->envelope_limit = 0.0;
     fa_engine_free(c->engine);
     c->engine = NULL;
     c->lim2[0] = 0.0;
@@ -137,7 +157,7 @@ static void reject(Instance *c, const char *msg)
 static int param_i(const Instance *c, int vr) { return (int)c->v[vr]; }
 
 /* Validate the parameters into a spec (slave._build_spec); 0, or -1 with the message. */
-static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, char *err)
+static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, int *motion, char *err)
 {
     static const int arm[FA_N_PARAMS] = {FA_VR_L2, FA_VR_L3, FA_VR_rho2, FA_VR_rho3, FA_VR_Mc,  FA_VR_Mtip,
                                          FA_VR_Ic, FA_VR_Itip, FA_VR_J1, FA_VR_EI2, FA_VR_EI3, FA_VR_GJ2,
@@ -150,6 +170,13 @@ static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, ch
     joint = param_i(c, FA_VR_joint);
     if (joint != 0 && joint != 1) {
         snprintf(err, FA_ERRLEN, "joint = %d is out of range: it must be 0 (clamped) or 1 (pinned-spring)", joint);
+        return -1;
+    }
+    *motion = param_i(c, FA_VR_joint1_motion);
+    if (*motion != 0 && *motion != 1) {
+        snprintf(err, FA_ERRLEN,
+                 "joint1_motion = %d is out of range: it must be 0 (theta1 samples) or 1 (inputs omega1 and alpha1)",
+                 *motion);
         return -1;
     }
     K1 = c->v[FA_VR_K1];
@@ -306,6 +333,7 @@ static void config_changed(Instance *c)
     fa_engine *e = c->engine;
     const fa_params *p = &c->spec.p;
     double a3 = e->t2 - e->t3;
+    c->envelope_limit = ENVELOPE_RATIO * (p->L2 + p->L3);
     c->geom[0] = p->L2 * sin(e->t2) + p->L3 * sin(a3);
     c->geom[1] = p->L2 * cos(e->t2) + p->L3 * cos(a3);
     c->fcache[0] = e->omega[0] / (2.0 * M_PI);
@@ -315,7 +343,7 @@ static void config_changed(Instance *c)
 
 static void write_outputs(Instance *c, const double *y)
 {
-    double t1 = c->v[FA_VR_theta1], r = c->geom[0], d = y[0];
+    double t1 = c->motion.theta_end, r = c->geom[0], d = y[0]; /* the reference angle at the outputs' time */
     double *o = c->v + FA_VR_tip_deflection;
     int k;
     if (!c->t1valid || c->t1cache[0] != t1) {
@@ -324,13 +352,25 @@ static void write_outputs(Instance *c, const double *y)
         c->t1cache[2] = sin(t1);
         c->t1valid = 1;
     }
-    for (k = 0; k < FA_ENGINE_N_OUTPUTS; k++) o[k] = y[k];
+    for (k = 0; k < FA_N_OUTPUTS; k++) o[k] = y[k];
+    c->v[FA_VR_theta1_joint] = t1 + y[1];
+    c->v[FA_VR_omega1_joint] = c->motion.rate_end + fa_engine_joint_rate(c->engine);
     c->v[FA_VR_tip_x] = r * c->t1cache[1] - d * c->t1cache[2];
     c->v[FA_VR_tip_y] = r * c->t1cache[2] + d * c->t1cache[1];
     c->v[FA_VR_tip_z] = c->geom[1];
     c->v[FA_VR_f1] = c->fcache[0];
     c->v[FA_VR_f2] = c->fcache[1];
     c->v[FA_VR_f3] = c->fcache[2];
+    if (!c->envelope_warned && fabs(y[6]) > c->envelope_limit) {
+        const fa_params *p = &c->spec.p;
+        double ratio = fabs(y[6]) / (p->L2 + p->L3);
+        c->envelope_warned = 1;
+        logmsg(c, fmi2Warning,
+               "the elastic tip deflection reached %.4g m, %.3g percent of the arm's length L2 + L3: beyond about %g "
+               "percent the linear model deviates from the geometrically exact arm by more than 1 percent (about 0.45 "
+               "(d/L)^2 = %.2g percent here); the results are qualitative from here on",
+               fabs(y[6]), 100 * ratio, 100 * ENVELOPE_RATIO, 45 * ratio * ratio);
+    }
 }
 
 static void drain(Instance *c)
@@ -352,7 +392,7 @@ static void no_outputs(Instance *c)
 
 static int start_engine(Instance *c)
 {
-    double t2 = c->v[FA_VR_theta2], t3 = c->v[FA_VR_theta3], y[FA_ENGINE_N_OUTPUTS];
+    double t2 = c->v[FA_VR_theta2], t3 = c->v[FA_VR_theta3], y[FA_N_OUTPUTS], u[FA_N_INPUTS];
     char err[FA_ERRLEN], r2[40], r3[40];
     c->engine = fa_engine_new(&c->spec, t2, t3, c->zeta, c->grid_step, err);
     if (!c->engine) {
@@ -361,8 +401,15 @@ static int start_engine(Instance *c)
         logmsg(c, fmi2Error, "the model cannot be built at theta2 = %s, theta3 = %s rad: %s", r2, r3, err);
         return 0;
     }
+    fa_motion_init(&c->motion, c->v[FA_VR_theta1], t2, t3);
+    c->envelope_warned = 0;
     config_changed(c);
-    fa_engine_outputs(c->engine, c->v[FA_VR_tau1], c->v[FA_VR_tip_force], y);
+    u[0] = c->v[FA_VR_tau1];
+    u[1] = c->v[FA_VR_tip_force];
+    u[2] = c->motion_mode == 1 ? c->v[FA_VR_alpha1] : 0.0;
+    u[3] = u[4] = 0.0;
+    if (c->motion_mode == 1) c->motion.rate_end = c->motion.rate = c->v[FA_VR_omega1];
+    fa_engine_outputs(c->engine, u, y);
     write_outputs(c, y);
     drain(c);
     return 1;
@@ -500,7 +547,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     int k, problems = 0;
     if (!c) return fmi2Error;
     c->initialized = 1;
-    if (build_spec(c, &c->spec, &c->zeta, &c->grid_step, err)) {
+    if (build_spec(c, &c->spec, &c->zeta, &c->grid_step, &c->motion_mode, err)) {
         c->has_error = 1;
         snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", err);
         logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
@@ -673,7 +720,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
 {
     Instance *c = (Instance *)comp;
     fa_engine *e;
-    double t1, t2, t3, tau, F, h = communicationStepSize;
+    fa_step_loads ld;
+    double t1, t2, t3, tau, F, w1, a1, u[FA_N_INPUTS], h = communicationStepSize;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!c) return fmi2Error;
     e = c->engine;
@@ -682,15 +730,28 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     t3 = c->v[FA_VR_theta3];
     tau = c->v[FA_VR_tau1];
     F = c->v[FA_VR_tip_force];
+    w1 = c->v[FA_VR_omega1];
+    a1 = c->v[FA_VR_alpha1];
     if (!e || c->npending
         || !(-THETA1_LIMIT <= t1 && t1 <= THETA1_LIMIT && c->lim2[0] <= t2 && t2 <= c->lim2[1] && -M_PI <= t3
-             && t3 <= M_PI && -1e300 < tau && tau < 1e300 && -1e300 < F && F < 1e300 && 0.0 < h && h < 1e300)) {
+             && t3 <= M_PI && -1e300 < tau && tau < 1e300 && -1e300 < F && F < 1e300 && -1e300 < w1 && w1 < 1e300
+             && -1e300 < a1 && a1 < 1e300 && 0.0 < h && h < 1e300)) {
         if (!step_allowed(c, h)) {
             c->terminated = 1;
             return fmi2Discard;
         }
         e = c->engine;
     }
+    /* the joint-1 motion over the step: rate jumps, acceleration, Coriolis products (fmu.engine.Joint1Motion) */
+    if (c->motion_mode == 1)
+        fa_motion_derivatives(&c->motion, t1, t2, t3, h, w1, a1, &ld);
+    else if (c->has_d1 || c->has_d2) /* input derivatives (native only); without a rate: the rate reached */
+        fa_motion_derivatives(&c->motion, t1, t2, t3, h, c->has_d1 ? c->d1 : c->motion.rate, c->has_d2 ? c->d2 : 0.0,
+                              &ld);
+    else
+        fa_motion_samples(&c->motion, t1, t2, t3, h, &ld);
+    c->has_d1 = c->has_d2 = 0; /* input derivatives hold for one step */
+    if (ld.impulse != 0.0) fa_engine_impulse(e, ld.impulse, ld.elapsed); /* in the model of the last step */
     if (t2 != e->t2 || t3 != e->t3) {
         char err[FA_ERRLEN], r[40];
         if (fa_engine_set_configuration(e, t2, t3, err)) {
@@ -702,7 +763,12 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
         config_changed(c);
         if (e->grid->nmessages) drain(c);
     }
-    write_outputs(c, fa_engine_advance(e, h, tau, F));
+    u[0] = tau;
+    u[1] = F;
+    u[2] = ld.alpha1;
+    u[3] = ld.coriolis2;
+    u[4] = ld.coriolis3;
+    write_outputs(c, fa_engine_advance(e, h, u, 1, ld.alpha1_feedthrough));
     c->time = currentCommunicationPoint + h;
     c->terminated = 0;
     return fmi2OK;
@@ -714,15 +780,62 @@ fmi2Status fmi2CancelStep(fmi2Component comp)
     return fmi2Error;
 }
 
+/* Native only (canInterpolateInputs = true): theta1's rate over the coming step (order 1) and its acceleration held
+   over it (order 2), for the next fmi2DoStep only (fmu/engine.py, "Joint motion"). Derivatives of the other inputs
+   are accepted and not used (their samples are held over the step). */
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
 {
-    (void)vr;
-    (void)nvr;
-    (void)order;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2SetRealInputDerivatives is not supported (canInterpolateInputs = false)");
-    return fmi2Error;
+    Instance *c = (Instance *)comp;
+    fmi2Status status = fmi2OK;
+    size_t k;
+    if (!c) return fmi2Error;
+    for (k = 0; k < nvr; k++) {
+        int r = (int)vr[k];
+        char shown[40];
+        if (bad_vr(c, vr[k], FA_T_REAL)) {
+            status = fmi2Error;
+            continue;
+        }
+        if (!is_input(r)) {
+            logmsg(c, fmi2Error, "fmi2SetRealInputDerivatives: %s is not an input (value reference %d)",
+                   FA_VARIABLES[r].name, r);
+            status = fmi2Error;
+            continue;
+        }
+        if (order[k] != 1 && order[k] != 2) {
+            logmsg(c, fmi2Error,
+                   "fmi2SetRealInputDerivatives: order = %d of the derivative of %s is out of range: it must be 1 "
+                   "(the rate over the coming step) or 2 (the acceleration held over it)",
+                   (int)order[k], FA_VARIABLES[r].name);
+            if (r == FA_VR_theta1) c->has_d1 = c->has_d2 = 0;
+            status = fmi2Error;
+            continue;
+        }
+        if (!(isfinite(value[k]) && -1e300 < value[k] && value[k] < 1e300)) {
+            fa_repr(value[k], shown);
+            logmsg(c, fmi2Error,
+                   "fmi2SetRealInputDerivatives: the derivative of order %d of %s = %s %s is out of range: it must be "
+                   "a finite number in [-1e+300, 1e+300] (not used: the step takes %s from its samples)",
+                   (int)order[k], FA_VARIABLES[r].name, shown, order[k] == 1 ? "rad/s" : "rad/s2",
+                   order[k] == 1 ? "the rate" : "the acceleration");
+            if (r == FA_VR_theta1) {
+                if (order[k] == 1) c->has_d1 = 0;
+                else c->has_d2 = 0;
+            }
+            status = fmi2Error;
+            continue;
+        }
+        if (r != FA_VR_theta1) continue;
+        if (order[k] == 1) {
+            c->has_d1 = 1;
+            c->d1 = value[k];
+        } else {
+            c->has_d2 = 1;
+            c->d2 = value[k];
+        }
+    }
+    return status;
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
@@ -825,6 +938,12 @@ static void snapshot_take(const Instance *c, fa_snapshot *s)
         s->has_dt = e->have_M;
         s->dt = e->have_M ? e->dt : 0.0;
     }
+    s->motion = c->motion;
+    s->envelope_warned = c->envelope_warned;
+    s->has_d1 = c->has_d1;
+    s->has_d2 = c->has_d2;
+    s->d1 = c->d1;
+    s->d2 = c->d2;
 }
 
 /* slave._restore: values and flags, then the model (re-validated) and the engine state. */
@@ -839,6 +958,12 @@ static void snapshot_restore(Instance *c, const fa_snapshot *s)
     memcpy(c->pending, s->pending, sizeof(c->pending));
     c->time = s->time;
     c->terminated = s->terminated;
+    c->motion = s->motion;
+    c->envelope_warned = s->envelope_warned;
+    c->has_d1 = s->has_d1;
+    c->has_d2 = s->has_d2;
+    c->d1 = s->d1;
+    c->d2 = s->d2;
     if (!c->initialized || c->has_error) {
         fa_engine_free(c->engine);
         c->engine = NULL;
@@ -847,7 +972,9 @@ static void snapshot_restore(Instance *c, const fa_snapshot *s)
     {
         fa_spec spec;
         double zeta, step;
-        if (build_spec(c, &spec, &zeta, &step, err)) goto fail;
+        int motion;
+        if (build_spec(c, &spec, &zeta, &step, &motion, err)) goto fail;
+        c->motion_mode = motion;
         fa_theta2_limits(spec.pinned, &c->lim2[0], &c->lim2[1]);
         if (!s->has_engine) {
             c->spec = spec;
