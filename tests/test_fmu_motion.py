@@ -213,3 +213,29 @@ def test_leaving_the_linear_envelope_is_logged_not_failed(fmu_file):
             s.step(dt)
         warnings = [m for st, _, m in s.messages if st == 1]
     assert any("of the arm's length" in m and "linear model" in m for m in warnings), warnings
+
+
+@pytest.mark.parametrize("which", ["theta2", "theta3"])
+def test_coriolis_load_reaches_the_fmu(fmu_file, which):
+    """Joint 1 turning at a constant 1 rad/s (rates mode) while theta2 or theta3 moves slowly at a
+    constant rate: the heavily damped arm sits on the exact static deflection under the Coriolis
+    load omega1 theta' at the current configuration (quasi-static to O(rate))."""
+    from modal.loads import coriolis_loads
+
+    dt, n, w1 = 2e-3, 2500, 1.0
+    rate = R(10) / (n * dt)  # 10 deg over the run
+    t = np.arange(n + 1) * dt
+    th2 = R(60) - rate * t if which == "theta2" else np.full(t.size, TH2)  # where cos(theta2) varies slowly
+    th3 = TH3 + rate * t if which == "theta3" else np.full(t.size, TH3)
+    table = input_table(t, theta2=th2, theta3=th3, omega1=np.full(t.size, w1))
+    sv = {"joint": 0, "joint1_motion": 1, "damping_ratio": 0.7, "n_modes": 6, "config_grid_step": R(0.5)}
+    _, Y = RUNNERS["fmpy_loop"](fmu_file, start_values=sv, dt=dt, n_steps=n, outputs=OUT, table=table)
+    k = n // 2 + 1  # output after step k-1: configuration of sample k-1, rate over the step
+    c2, c3 = coriolis_loads(P, theta2=th2[k - 1], theta3=th3[k - 1])
+    load = (c2.scaled(-w1 * rate) if which == "theta2" else c3.scaled(w1 * rate))
+    exact = output_matrix(static_deflection(P, theta2=th2[k - 1], theta3=th3[k - 1], joint=Clamped(), load=load))[:, 0]
+    tip = OUT.index("tip_deflection")
+    assert abs(exact[tip]) > 1e-6
+    assert Y[k, tip] == pytest.approx(exact[tip], rel=0.02)
+    torque = OUT.index("joint1_reaction_torque")
+    assert Y[k, torque] == pytest.approx(exact[torque], rel=0.02)
