@@ -610,7 +610,7 @@ def simulate_fe_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per
         joint_torque = case.K1 * (ref - theta) if case.drive == "pinned" else case.motion.torque(grid)
         # the multiplier of  theta_root - theta_joint = 0: +lambda on the joint body, -lambda on link 2
         reaction = lam
-    if H is None and angular_momentum:
+    if angular_momentum:
         h = np.array(H_list)
         H = np.interp(grid, np.concatenate([[0.0], h[:, 0]]), np.concatenate([[0.0], h[:, 1]]))
     return FESlewResponse(case=case, step=float(step), elements_per_link=int(elements_per_link), t=grid,
@@ -751,7 +751,7 @@ def standard_slews(t_end: float = 2.0) -> tuple[SlewCase, SlewCase, SlewCase]:
 
     A 0.05 rad cycloidal slew in 0.4 s with the clamp and with the servo K1 = 100 N m/rad,
     and the free joint under a 1 N m half-sine torque of 0.1 s (impulse 0.064 N m s: the arm
-    turns at 0.077 rad/s after it). Peak tip deflections 46, 27 and 17 mm, 2-4 % of the arm's
+    turns at 0.077 rad/s after it). Peak elastic tip deflections 46, 27 and 17 mm, 1.6-4.4 % of the arm's
     length: inside the linear range.
 
     Parameters

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from modal import ArmParameters
+from modal import ArmParameters, PinnedSpring
 
+from fe_reference.model import build_arm_model
 from fe_reference.slew import (
     COMPARED,
     AccelerationRamp,
@@ -20,8 +21,6 @@ from fe_reference.slew import (
     simulate_fe_slew,
     standard_slews,
 )
-from fe_reference.model import build_arm_model
-from modal import PinnedSpring
 
 TIME_BOUND = 0.01  # issue 8: tip deflection and reaction torque within 1 % of their peaks
 
