@@ -105,7 +105,7 @@ def test_fe_rigid_inertia_is_the_closed_form_of_the_default_arm():
 
 
 def test_modal_rigid_inertia_agrees_with_the_fe_mass_matrix():
-    loads = pytest.importorskip("modal.loads", reason="modal.loads (rigid_inertia) not written yet")
+    from modal import loads
     p = ArmParameters.preset("paper")
     for theta2, theta3 in ((math.pi / 2, math.radians(30)), (math.radians(60), math.radians(-45))):
         m = build_arm_model(p, theta2=theta2, theta3=theta3, joint=PinnedSpring(100.0), elements_per_link=4)
@@ -193,8 +193,6 @@ def test_pinned_joint_body_balance_and_spring_torque():
 
 @pytest.fixture(scope="module")
 def comparisons():
-    pytest.importorskip("modal.loads", reason="the modal side of joint motion (modal.loads, alpha1 input) "
-                                              "is not written yet")
     clamped, pinned, free = standard_slews(t_end=2.0)
     # the free joint over 1 s: its ~9 Hz mode's 32-element frequency error (2e-4) drifts in phase
     # and would eat most of the 1 % over 2 s (the 2 s run is the slow test below)
@@ -223,7 +221,6 @@ def test_small_slews_move_the_tip_but_stay_linear(comparisons, drive):
 def test_free_joint_over_2_s_at_64_elements():
     """The free joint over the full 2 s: with 64 elements (and h = 0.25 ms) the mesh's phase drift of
     the ~9 Hz mode is quartered and every output stays well inside 1 %."""
-    pytest.importorskip("modal.loads", reason="the modal side of joint motion is not written yet")
     r = compare_slew(standard_slews(t_end=2.0)[2], step=2.5e-4, elements_per_link=64, n_modes=20)
     for output in COMPARED:
         assert r.errors[output] <= TIME_BOUND / 2
