@@ -89,6 +89,13 @@ class FEOptions:
     torsion_off_factor : float, optional
         ``torsion=False`` multiplies GJ2 by this (>= 1); default 1e6 (T2 -> 0, as the paper's
         Table 3 model; the remaining twist lowers the frequencies by < 1e-6).
+    inplane_bending_factor : float, optional
+        Multiplies the *in-plane* bending rigidity of both links (about the normal to the arm's
+        plane; the section's EIz) against the out-of-plane EI2, EI3 of the analytic model (> 0);
+        default 1 (the real, isotropic round section). In-plane motion is decoupled from the
+        horizontal modes of the arm at rest, so it changes none of them; it matters only when
+        the arm moves (a moving elbow sets off in-plane vibration that joint 1's rate couples
+        into the horizontal plane): a large factor takes that vibration out.
 
     Raises
     ------
@@ -121,6 +128,7 @@ class FEOptions:
     elbow_inplane_inertia: float | None = None
     tip_inplane_inertia: float | None = None
     torsion_off_factor: float = 1.0e6
+    inplane_bending_factor: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("youngs_modulus", "GA2", "GA3"):
@@ -141,6 +149,8 @@ class FEOptions:
         if f < 1.0:
             raise ValueError(f"torsion_off_factor = {f!r} is out of range: it must be finite and >= 1")
         object.__setattr__(self, "torsion_off_factor", f)
+        object.__setattr__(self, "inplane_bending_factor",
+                           _check_real("inplane_bending_factor", self.inplane_bending_factor, positive=True))
 
     def radius(self, EI: float) -> float:
         """Radius [m] of the solid round section of rigidity ``EI`` [N m^2] and modulus E.
@@ -158,7 +168,7 @@ class FEOptions:
         dict
             Keys ``r2, r3, EA2, EA3, GA2, GA3, GJ3, polar_inertia3, rotary_inertia2,
             rotary_inertia3, tip_axial_inertia, elbow_inplane_inertia, tip_inplane_inertia,
-            torsion_off_factor``.
+            torsion_off_factor, inplane_bending_factor``.
 
         Examples
         --------
@@ -186,6 +196,7 @@ class FEOptions:
             "tip_inplane_inertia": (self.tip_inplane_inertia if self.tip_inplane_inertia is not None
                                     else params.Itip),
             "torsion_off_factor": self.torsion_off_factor,
+            "inplane_bending_factor": self.inplane_bending_factor,
         }
 
 
@@ -223,6 +234,8 @@ class ArmFEModel:
         Link axes and in-plane normals (bending rotation axes) in the exudyn frame.
     tip_marker, root_marker : int
         Rigid node markers at the tip and at link 2's root (loads).
+    elbow_joint : int
+        Object number of the elbow kink's ``ObjectJointGeneric`` (prescribed with ``elbow_offset``).
     """
 
     def __init__(self, system_container, mbs, **attributes):
@@ -287,6 +300,7 @@ def build_arm_model(
     torsion: bool = True,
     elements_per_link: int = 32,
     options: FEOptions | None = None,
+    elbow_offset=None,
 ) -> ArmFEModel:
     """Build and assemble the exudyn model of the arm in one configuration.
 
@@ -314,6 +328,13 @@ def build_arm_model(
         Elements on each link, 2..512.
     options : FEOptions, optional
         Section and body data not in the analytic model (defaults: :class:`FEOptions`).
+    elbow_offset : callable, optional
+        ``f(t) -> theta3(t) - theta3`` [rad]: a prescribed elbow motion. The kink joint then
+        turns link 3's first node against link 2's end node by ``f(t)`` about the normal to the
+        arm's plane (the offset user function of the same ``ObjectJointGeneric``, all six axes
+        still constrained; ``f(0)`` should be 0, the built configuration). The elbow body stays
+        on link 2 with the inertia ``Jc(theta3)`` of the built configuration. Default ``None``:
+        the rigid kink.
 
     Returns
     -------
@@ -352,6 +373,8 @@ def build_arm_model(
     opts = FEOptions() if options is None else options
     if not isinstance(opts, FEOptions):
         raise TypeError(f"options must be an FEOptions, got {type(opts).__name__}")
+    if elbow_offset is not None and not callable(elbow_offset):
+        raise TypeError(f"elbow_offset must be a callable f(t) -> angle [rad] or None, got {elbow_offset!r}")
     sec = opts.resolved(params)
     theta2, theta3 = float(theta2), float(theta3)
     n = int(elements_per_link)
@@ -371,7 +394,8 @@ def build_arm_model(
 
     def section(EA, GA, GJ, EI, rho, polar, rotary):
         s = exu.BeamSection()
-        s.stiffnessMatrix = np.diag([EA, GA, GA, GJ, EI, EI])
+        # local y = the link's in-plane normal (out-of-plane bending), local z = the plane's normal
+        s.stiffnessMatrix = np.diag([EA, GA, GA, GJ, EI, EI * sec["inplane_bending_factor"]])
         s.inertia = np.diag([polar, rotary, rotary])
         s.massPerLength = rho
         return s
@@ -409,9 +433,14 @@ def build_arm_model(
         return mbs.AddMarker(eu.MarkerNodeRigid(nodeNumber=node,
                                                 localHT=exu.HT(rotation=_rot_z(-alpha), translation=[0.0, 0.0, 0.0])))
 
-    # the elbow kink: link 2's end node and link 3's first node tied rigidly
-    mbs.AddObject(eu.ObjectJointGeneric(markerNumbers=[node_marker(nodes2[-1], alpha2), node_marker(nodes3[0], alpha3)],
-                                        constrainedAxes=[1, 1, 1, 1, 1, 1]))
+    # the elbow kink: link 2's end node and link 3's first node tied rigidly (or turned against
+    # each other by the prescribed offset about the joint frame's Z: the normal to the arm's plane)
+    kink = {}
+    if elbow_offset is not None:
+        kink["offsetUserFunction"] = lambda mbs_, t, item, par: [0.0, 0.0, 0.0, 0.0, 0.0, float(elbow_offset(t))]
+    elbow_joint = mbs.AddObject(eu.ObjectJointGeneric(
+        markerNumbers=[node_marker(nodes2[-1], alpha2), node_marker(nodes3[0], alpha3)],
+        constrainedAxes=[1, 1, 1, 1, 1, 1], **kink))
     root_marker = node_marker(nodes2[0], alpha2)
     if isinstance(joint, Clamped):
         mbs.AddObject(eu.ObjectJointGeneric(markerNumbers=[m_ground, root_marker], constrainedAxes=[1, 1, 1, 1, 1, 1]))
@@ -432,5 +461,5 @@ def build_arm_model(
     return ArmFEModel(
         SC, mbs, params=p, theta2=theta2, theta3=theta3, joint=joint, torsion=torsion, elements_per_link=n,
         section=sec, x2=x2, x3=x3, nodes2=nodes2, nodes3=nodes3, e2=e2, e3=e3, n2=n2, n3=n3,
-        alpha2=alpha2, alpha3=alpha3, tip_marker=tip_marker, root_marker=load_root_marker,
+        alpha2=alpha2, alpha3=alpha3, tip_marker=tip_marker, root_marker=load_root_marker, elbow_joint=elbow_joint,
     )

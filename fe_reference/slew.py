@@ -15,6 +15,14 @@ which this module adds the joint:
   ``K1 theta_ref(t)`` on the joint body (the same force, exactly).
 - ``"free"``: the same joint body without the spring, under a half-sine joint torque.
 
+A case may also move the elbow while joint 1 moves (``SlewCase(elbow=Slew(...))``, the combined
+slew): the kink joint between links 2 and 3 then turns link 3 by the prescribed change of theta3
+about the normal to the arm's plane (``build_arm_model(elbow_offset=...)``). The FE arm is 3-D, so
+this also sets off in-plane (vertical) vibration, which joint 1's rate couples back into the
+horizontal plane (``FEOptions(inplane_bending_factor=...)`` stiffens it away). The linear
+counterpart with a moving configuration is the FMU's (``benchmarks/combined_slew.py``), not
+:func:`simulate_modal_slew`, which holds one configuration.
+
 Frames: exudyn's global Y is joint 1's axis and the arm lies in the X-Y plane; the base frame of
 :mod:`modal.geometry` is ``x = X, y = -Z, z = Y``, so a rotation theta about +Y is the rotation
 theta1 about +z, and the horizontal deflection direction is ``n(theta) = (-sin theta, cos theta, 0)``.
@@ -261,6 +269,10 @@ class SlewCase:
         ``ArmParameters.preset`` name, unless ``params`` is given.
     params : ArmParameters, optional
         The arm's parameters (overrides ``preset``). The clamp ignores J1 (prescribed motion).
+    elbow : Slew, optional
+        A prescribed elbow motion while joint 1 moves (the combined slew): ``theta3(t) = theta3 +
+        elbow.theta1(t)``, the Slew's angle read as the change of theta3 [rad]. Default ``None``:
+        the elbow is held at ``theta3``.
 
     Examples
     --------
@@ -281,6 +293,7 @@ class SlewCase:
     t_end: float = 2.0
     preset: str = "paper"
     params: ArmParameters | None = None
+    elbow: Slew | None = None
 
     def __post_init__(self) -> None:
         if self.drive not in DRIVES:
@@ -298,6 +311,13 @@ class SlewCase:
         object.__setattr__(self, "t_end", _check_number("t_end", self.t_end, positive=True))
         if self.params is not None and not isinstance(self.params, ArmParameters):
             raise TypeError(f"params must be an ArmParameters or None, got {type(self.params).__name__}")
+        if self.elbow is not None:
+            if not isinstance(self.elbow, Slew):
+                raise TypeError(f"elbow must be a Slew (the change of theta3) or None, got {self.elbow!r}")
+            final = self.theta3 + self.elbow.amplitude
+            if not -math.pi <= final <= math.pi:
+                raise ValueError(f"elbow = {self.elbow!r} is out of range: theta3 would reach {final!r} rad, "
+                                 "outside [-pi, pi]")
 
     @property
     def arm(self) -> ArmParameters:
@@ -315,7 +335,26 @@ class SlewCase:
         else:
             what = f"half-sine torque {m.amplitude:g} N m, {m.duration * 1e3:g} ms"
         drive = f"pinned K1={self.K1:g}" if self.drive == "pinned" else self.drive
-        return f"{drive}, {what}, th2={math.degrees(self.theta2):.0f} th3={math.degrees(self.theta3):.0f}"
+        label = f"{drive}, {what}, th2={math.degrees(self.theta2):.0f} th3={math.degrees(self.theta3):.0f}"
+        if self.elbow is not None:
+            e = self.elbow
+            label += (f", th3 {math.degrees(e.amplitude):+g} deg in {e.duration:g} s"
+                      + (f" from {e.start:g} s" if e.start else ""))
+        return label
+
+    def elbow_angle(self, t) -> np.ndarray:
+        """theta3 [rad] at times ``t`` [s] (constant unless :attr:`elbow` moves it)."""
+        t = np.asarray(t, dtype=float)
+        if self.elbow is None:
+            return np.full(t.shape, float(self.theta3))
+        return self.theta3 + self.elbow.theta1(t)
+
+    def elbow_rate(self, t) -> np.ndarray:
+        """theta3' [rad/s] at times ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        if self.elbow is None:
+            return np.zeros(t.shape)
+        return self.elbow.omega1(t)
 
     def reference(self, t) -> np.ndarray:
         """The prescribed (clamped) or reference (pinned) angle [rad]; 0 for the free drive."""
@@ -368,6 +407,11 @@ class FESlewResponse:
         Angular momentum about the vertical of arm plus joint body [N m s] (if requested).
     seconds : float
         Wall time of the exudyn simulation [s].
+    tip_deflection_inplane : numpy.ndarray or None
+        In-plane (vertical-plane) tip deflection from the rigid arm at theta3(t): the tip turned
+        back by the actual joint angle, minus the rigid tip ``L2 e2 + L3 e3(theta3(t))``, along
+        link 3's in-plane normal at theta3(t) (positive away from link 2's side) [m]. It is the
+        vibration of the vertical subsystem, which the horizontal model does not have.
     """
 
     case: SlewCase
@@ -383,6 +427,7 @@ class FESlewResponse:
     joint1_reaction_torque: np.ndarray
     angular_momentum: np.ndarray | None
     seconds: float
+    tip_deflection_inplane: np.ndarray | None = None
 
 
 def _check_step(step: float, t_end: float) -> int:
@@ -403,8 +448,13 @@ def _rot_y(angle: float) -> np.ndarray:
 def _build(case: SlewCase, elements_per_link: int, options: FEOptions | None, torsion: bool):
     """The arm with a revolute root and no joint inertia, plus the drive. Returns (model, items)."""
     params = dataclasses.replace(case.arm, J1=0.0)
+    elbow_offset = None
+    if case.elbow is not None:
+        elbow = case.elbow
+        elbow_offset = lambda t: float(elbow.theta1(t))  # noqa: E731
     model = build_arm_model(params, theta2=case.theta2, theta3=case.theta3, joint=PinnedSpring(0.0),
-                            torsion=torsion, elements_per_link=elements_per_link, options=options)
+                            torsion=torsion, elements_per_link=elements_per_link, options=options,
+                            elbow_offset=elbow_offset)
     mbs = model.mbs
     ground = mbs.AddNode(eu.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
     m_ground = mbs.AddMarker(eu.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
@@ -594,7 +644,7 @@ def simulate_fe_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per
             return np.interp(grid, d[:, 0], d[:, column])
         return d[:, column]
 
-    X, Z = series(s_tip, 1), series(s_tip, 3)
+    X, Y, Z = series(s_tip, 1), series(s_tip, 2), series(s_tip, 3)
     x, y = X, -Z  # modal base frame
     theta = series(s_q, 1 + 4)
     omega = series(s_v, 1 + 4)
@@ -602,6 +652,13 @@ def simulate_fe_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per
     ref = case.reference(grid)
     d_el = -x * np.sin(theta) + y * np.cos(theta)
     d_ref = -x * np.sin(ref) + y * np.cos(ref)
+    # in the arm's plane: the tip turned back by the joint angle about the vertical, against the rigid arm
+    p = case.arm
+    a2 = 0.5 * math.pi - case.theta2
+    a3 = a2 + case.elbow_angle(grid)
+    X_back = x * np.cos(theta) + y * np.sin(theta)
+    d_in = ((X_back - p.L2 * math.cos(a2) - p.L3 * np.cos(a3)) * -np.sin(a3)
+            + (Y - p.L2 * math.sin(a2) - p.L3 * np.sin(a3)) * np.cos(a3))
     if case.drive == "clamped":
         # the multiplier of  theta_root - theta1(t) = 0  acts on the root as -lambda
         joint_torque = -lam
@@ -616,7 +673,7 @@ def simulate_fe_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per
     return FESlewResponse(case=case, step=float(step), elements_per_link=int(elements_per_link), t=grid,
                           theta1_ref=ref, theta1=theta, omega1=omega, tip_deflection_elastic=d_el,
                           tip_deflection=d_ref, joint_torque=joint_torque, joint1_reaction_torque=reaction,
-                          angular_momentum=H, seconds=seconds)
+                          angular_momentum=H, seconds=seconds, tip_deflection_inplane=d_in)
 
 
 def simulate_modal_slew(case: SlewCase, times, *, n_modes: int = 20, substeps: int = 10,
@@ -656,6 +713,9 @@ def simulate_modal_slew(case: SlewCase, times, *, n_modes: int = 20, substeps: i
     from modal import Clamped, solve_modes
     from modal.response import INPUT_NAMES, OUTPUT_NAMES, ModalModel
 
+    if case.elbow is not None:
+        raise ValueError(f"case {case.label!r} moves the elbow: the modal model here holds one configuration; "
+                         "the FMU carries a moving one (benchmarks/combined_slew.py)")
     times = np.asarray(times, dtype=float)
     if case.drive == "clamped":
         joint = Clamped()
