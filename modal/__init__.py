@@ -1,11 +1,13 @@
-"""The analytic horizontal system-mode model of the two-link flexible arm (numpy and scipy only)."""
+"""The analytic system-mode model of the two-link flexible arm (numpy and scipy only): the horizontal
+(out-of-plane) subsystem (:func:`solve_modes`) and the vertical (in-plane) one (:func:`solve_vertical_modes`)."""
 
 from importlib import metadata as _metadata
 
 from .frequency import FrequencyEquation, SIN_THETA2_MIN
-from .joints import Clamped, PinnedSpring
+from .joints import Clamped, PinnedSpring, SpringHinge
 from .modes import FieldSet, ModeSet, solve_modes
 from .parameters import ArmParameters, load_paper_tables
+from .vertical import VerticalModeSet, solve_vertical_modes
 
 try:
     __version__ = _metadata.version("flexarm")
@@ -16,7 +18,10 @@ __all__ = [
     "ArmParameters",
     "Clamped",
     "PinnedSpring",
+    "SpringHinge",
     "solve_modes",
+    "solve_vertical_modes",
+    "VerticalModeSet",
     "ModeSet",
     "FieldSet",
     "FrequencyEquation",

@@ -25,7 +25,8 @@ from .basis import bending_end_values, torsion_end_values, use_series
 from .joints import Clamped, Joint, PinnedSpring
 from .parameters import ArmParameters
 
-__all__ = ["FrequencyEquation", "SIN_THETA2_MIN", "check_configuration", "negative_eigenvalue_count"]
+__all__ = ["FrequencyEquation", "RootFinder", "SIN_THETA2_MIN", "bending_member", "rod_member", "check_configuration",
+           "negative_eigenvalue_count"]
 
 #: Smallest |sin(theta2)| accepted with the pinned-spring joint.
 SIN_THETA2_MIN = 1e-3
@@ -127,7 +128,218 @@ def _bending_count(b: np.ndarray) -> np.ndarray:
     return (i - (1.0 - (-1.0) ** i * sg) / 2.0).astype(int)
 
 
-class FrequencyEquation:
+def bending_member(B: np.ndarray, EI: float) -> np.ndarray:
+    """Exact dynamic stiffness of a bending member on ``(w(0), w'(0), w(L), w'(L))``, shape (m, 4, 4).
+
+    The member's end forces, conjugate to those displacements (``EI w'''(0), -EI w''(0),
+    -EI w'''(L), EI w''(L)``), times the inverse of its end displacements, both in the basis whose
+    end values ``B`` (m, end, derivative, function) are given (:func:`modal.basis.bending_end_values`).
+    It has poles at the member's clamped-clamped frequencies.
+
+    Parameters
+    ----------
+    B : numpy.ndarray, shape (m, 2, 4, 4)
+    EI : float
+        Flexural rigidity [N m^2].
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 4, 4)
+
+    Examples
+    --------
+    >>> from modal.basis import bending_end_values
+    >>> K = bending_member(bending_end_values(np.array([0.0]), 2.0, np.array([True])), 1.0)
+    >>> (K[0, 0] * 2.0**3).round(12).tolist()   # static beam, L^3 times (12, 6 L, -12, 6 L) EI / L^3
+    [12.0, 12.0, -12.0, 12.0]
+    """
+    P, Q = B[:, 0], B[:, 1]
+    D = np.stack([P[:, 0], P[:, 1], Q[:, 0], Q[:, 1]], axis=1)
+    F = EI * np.stack([P[:, 3], -P[:, 2], -Q[:, 3], Q[:, 2]], axis=1)
+    return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
+
+
+def rod_member(Tb: np.ndarray, EA: float) -> np.ndarray:
+    """Exact dynamic stiffness of a rod member (axial or torsional) on ``(u(0), u(L))``.
+
+    Equal to ``EA k / sin(k L) [[cos kL, -1], [-1, cos kL]]``, formed like :func:`bending_member`
+    from the end values of the basis ``sin(k x)/k, cos(k x)`` (:func:`modal.basis.torsion_end_values`).
+
+    Parameters
+    ----------
+    Tb : numpy.ndarray, shape (m, 2, 2, 2)
+    EA : float
+        Axial (or torsional) rigidity [N or N m^2].
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 2, 2)
+
+    Examples
+    --------
+    >>> from modal.basis import torsion_end_values
+    >>> rod_member(torsion_end_values(np.array([0.0]), 2.0), 4.0)[0].tolist()   # static: EA / L
+    [[2.0, -2.0], [-2.0, 2.0]]
+    """
+    D = np.stack([Tb[:, 0, 0], Tb[:, 1, 0]], axis=1)
+    F = EA * np.stack([-Tb[:, 0, 1], Tb[:, 1, 1]], axis=1)
+    return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
+
+
+class RootFinder:
+    """Root isolation (Wittrick-Williams) and polishing (det H), shared by every frequency equation.
+
+    A subclass provides ``count(omega)`` (natural frequencies strictly below omega),
+    ``frequency_scale()`` (a typical circular frequency), ``series_masks(omega)`` (the basis choice
+    of links 2 and 3), ``h_matrix(omega, series2, series3)`` (the equilibrated H) and
+    ``det_h(omega, series2, series3)`` (its determinant, continuous for a fixed basis).
+    :class:`FrequencyEquation` (horizontal) and :class:`modal.vertical.VerticalFrequencyEquation`
+    (in-plane) are the two.
+    """
+
+    def isolate(self, indices: np.ndarray, *, w_hint: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Brackets ``[lo, hi]`` with ``count(lo) < k <= count(hi)`` holding one root each.
+
+        Parameters
+        ----------
+        indices : array_like of int
+            1-based root numbers (root k is the k-th natural frequency, counting a rigid
+            mode at 0 as root 1).
+        w_hint : float, optional
+            A typical circular frequency to start the search from [rad/s].
+
+        Returns
+        -------
+        lo, hi : numpy.ndarray
+            Brackets of each root.
+        multiplicity : numpy.ndarray of int
+            1 for an isolated root; m > 1 where m roots coincide to round-off (the bracket
+            is then narrower than 8 ulp).
+        """
+        ks = np.asarray(indices, dtype=int)
+        kmax = int(ks.max())
+        w0 = self.frequency_scale() if w_hint is None else w_hint
+        grid = w0 * 2.0 ** (np.arange(-48, 48) / 4.0)
+        J = self.count(grid)
+        while J[-1] < kmax:  # far beyond the usual scale: extend the geometric grid
+            more = grid[-1] * 2.0 ** (np.arange(1, 65) / 4.0)
+            grid, J = np.concatenate([grid, more]), np.concatenate([J, self.count(more)])
+        top = int(np.searchsorted(J, kmax, side="left"))
+        pts = np.concatenate([[0.0], grid[: top + 1]])
+        Jp = np.maximum.accumulate(np.concatenate([[0], J[: top + 1]]))
+        for _ in range(400):
+            pos = np.searchsorted(Jp, ks, side="left")  # first point with J >= k
+            a, b = pts[pos - 1], pts[pos]
+            jump = Jp[pos] - Jp[pos - 1]
+            need = (jump > 1) & (b - a > 8 * _EPS * b)
+            if not need.any():
+                break
+            intervals = np.unique(np.stack([a[need], b[need]], axis=1), axis=0)
+            new = np.concatenate([np.linspace(x0, x1, 9)[1:-1] for x0, x1 in intervals])
+            pts = np.concatenate([pts, new])
+            Jp = np.concatenate([Jp, self.count(new)])
+            order = np.argsort(pts, kind="stable")
+            pts, Jp = pts[order], np.maximum.accumulate(Jp[order])  # the count never decreases
+        return a, b, np.where(jump > 1, jump, 1)
+
+    def bisect(self, lo: np.ndarray, hi: np.ndarray, indices: np.ndarray) -> np.ndarray:
+        """Root k in ``[lo, hi]`` by bisection on the count, to a few ulp; checked on H.
+
+        Raises
+        ------
+        FloatingPointError
+            If H is not (numerically) singular at the result: the count was wrong, which only
+            numerically ill-conditioned parameters (extreme stiffness or length ratios) cause.
+        """
+        lo = np.asarray(lo, dtype=float).copy(); hi = np.asarray(hi, dtype=float).copy()
+        ks = np.asarray(indices, dtype=int)
+        for _ in range(200):
+            open_ = hi - lo > 4 * _EPS * hi
+            if not open_.any():
+                break
+            mid = 0.5 * (lo + hi)
+            above = self.count(mid[open_]) >= ks[open_]
+            idx = np.flatnonzero(open_)
+            hi[idx[above]] = mid[open_][above]
+            lo[idx[~above]] = mid[open_][~above]
+        w = 0.5 * (lo + hi)
+        sv = np.linalg.svd(self.h_matrix(w), compute_uv=False)
+        if np.any(sv[:, -1] > 1e-8 * sv[:, 0]):
+            raise FloatingPointError(
+                f"root isolation failed near {w.tolist()} rad/s: the Wittrick-Williams count changes there but "
+                "H is not singular; the parameters are numerically ill-conditioned (extreme stiffness or "
+                "length ratios)")
+        return w
+
+    def polish(self, lo: np.ndarray, hi: np.ndarray, *, indices: np.ndarray | None = None, xtol: float = 1e-14,
+               maxiter: int = 100) -> np.ndarray:
+        """Roots of det H inside brackets that each hold exactly one root (Chandrupatla).
+
+        The basis of each root is fixed over its bracket, so det H is continuous there and
+        changes sign exactly once. Where two roots lie so close that det H (quadratic between
+        them) is below its round-off, the sign change is lost; with ``indices`` (the roots'
+        numbers) such brackets are narrowed by bisection on the Wittrick-Williams count instead,
+        whose eigenvalue signs stay resolvable.
+
+        Raises
+        ------
+        FloatingPointError
+            If a bracket shows no sign change and cannot be resolved by the count either (the
+            parameters are numerically ill-conditioned).
+        """
+        lo = np.asarray(lo, dtype=float).copy(); hi = np.asarray(hi, dtype=float).copy()
+        s2, s3 = self.series_masks(hi)
+        lo = np.maximum(lo, hi * 1e-12)  # det H vanishes at omega = 0: start just above
+        f = lambda w: self.det_h(w, s2, s3)
+        a, b = hi, lo
+        fa, fb = f(a), f(b)
+        no_change = np.sign(fa) * np.sign(fb) > 0
+        if np.any(no_change):
+            bad = np.flatnonzero(no_change)
+            if indices is None:
+                raise FloatingPointError(
+                    f"root polishing failed: det H does not change sign over the bracket(s) "
+                    f"{[(float(lo[i]), float(hi[i])) for i in bad]} rad/s")
+            roots = self.bisect(lo[bad], hi[bad], np.asarray(indices)[bad])
+            good = ~no_change
+            out = np.empty_like(lo)
+            out[bad] = roots
+            if good.any():
+                out[good] = self.polish(lo[good], hi[good], xtol=xtol, maxiter=maxiter)
+            return out
+        c, fc = a.copy(), fa.copy()
+        done = (fa == 0) | (fb == 0)
+        x = np.where(fa == 0, a, b)
+        t = np.full_like(a, 0.5)
+        for _ in range(maxiter):
+            xt = a + t * (b - a)
+            ft = f(xt)
+            same = np.sign(ft) == np.sign(fa)
+            c, fc = np.where(same, a, b), np.where(same, fa, fb)
+            b, fb = np.where(same, b, a), np.where(same, fb, fa)
+            a, fa = xt, ft
+            small_a = np.abs(fa) < np.abs(fb)
+            xm = np.where(small_a, a, b)
+            fm = np.where(small_a, fa, fb)
+            tol = 2 * _EPS * np.abs(xm) + xtol * np.abs(xm)
+            tl = tol / np.abs(b - a)  # converged once the bracket [a, b] is narrower than 2 tol
+            newly = ~done & ((tl > 0.5) | (fm == 0))
+            x = np.where(newly, xm, x)
+            done |= newly
+            if done.all():
+                break
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xi = (a - b) / (c - b)
+                ph = (fa - fb) / (fc - fb)
+                iqi = (ph**2 < xi) & ((1 - ph) ** 2 < 1 - xi)
+                tq = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
+            t = np.where(iqi, tq, 0.5)
+            t = np.clip(np.nan_to_num(t, nan=0.5), np.minimum(tl, 0.5), 1 - np.minimum(tl, 0.5))
+        x = np.where(done, x, 0.5 * (a + b))
+        return x
+
+
+class FrequencyEquation(RootFinder):
     """The frequency equation of one configuration, evaluated for arrays of omega.
 
     Parameters
@@ -341,18 +553,10 @@ class FrequencyEquation:
         series2, series3 = self.series_masks(omega)
         B2, B3, Tb = self._end_values(omega, series2, series3)
 
-        def bending_member(B, EI):
-            P, Q = B[:, 0], B[:, 1]
-            D = np.stack([P[:, 0], P[:, 1], Q[:, 0], Q[:, 1]], axis=1)
-            F = EI * np.stack([P[:, 3], -P[:, 2], -Q[:, 3], Q[:, 2]], axis=1)
-            return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
-
         K = self._T2b.T @ bending_member(B2, p.EI2) @ self._T2b
         K += self._T3b.T @ bending_member(B3, p.EI3) @ self._T3b
         if self.torsion:
-            D = np.stack([Tb[:, 0, 0], Tb[:, 1, 0]], axis=1)
-            F = p.GJ2 * np.stack([-Tb[:, 0, 1], Tb[:, 1, 1]], axis=1)
-            Kt = np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
+            Kt = rod_member(Tb, p.GJ2)
             K += self._Tt.T @ Kt @ self._Tt
         diag = self._lumped_stiff[None, :] - (omega**2)[:, None] * self._lumped_mass[None, :]
         K[:, np.arange(len(self.dofs)), np.arange(len(self.dofs))] += diag
@@ -387,144 +591,3 @@ class FrequencyEquation:
         """A typical circular frequency of the arm [rad/s] (link 2 as a cantilever)."""
         p = self.params
         return (1.8751 / p.L2) ** 2 * math.sqrt(p.EI2 / p.rho2)
-
-    def isolate(self, indices: np.ndarray, *, w_hint: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Brackets ``[lo, hi]`` with ``count(lo) < k <= count(hi)`` holding one root each.
-
-        Parameters
-        ----------
-        indices : array_like of int
-            1-based root numbers (root k is the k-th natural frequency, counting a rigid
-            mode at 0 as root 1).
-        w_hint : float, optional
-            A typical circular frequency to start the search from [rad/s].
-
-        Returns
-        -------
-        lo, hi : numpy.ndarray
-            Brackets of each root.
-        multiplicity : numpy.ndarray of int
-            1 for an isolated root; m > 1 where m roots coincide to round-off (the bracket
-            is then narrower than 8 ulp).
-        """
-        ks = np.asarray(indices, dtype=int)
-        kmax = int(ks.max())
-        w0 = self.frequency_scale() if w_hint is None else w_hint
-        grid = w0 * 2.0 ** (np.arange(-48, 48) / 4.0)
-        J = self.count(grid)
-        while J[-1] < kmax:  # far beyond the usual scale: extend the geometric grid
-            more = grid[-1] * 2.0 ** (np.arange(1, 65) / 4.0)
-            grid, J = np.concatenate([grid, more]), np.concatenate([J, self.count(more)])
-        top = int(np.searchsorted(J, kmax, side="left"))
-        pts = np.concatenate([[0.0], grid[: top + 1]])
-        Jp = np.maximum.accumulate(np.concatenate([[0], J[: top + 1]]))
-        for _ in range(400):
-            pos = np.searchsorted(Jp, ks, side="left")  # first point with J >= k
-            a, b = pts[pos - 1], pts[pos]
-            jump = Jp[pos] - Jp[pos - 1]
-            need = (jump > 1) & (b - a > 8 * _EPS * b)
-            if not need.any():
-                break
-            intervals = np.unique(np.stack([a[need], b[need]], axis=1), axis=0)
-            new = np.concatenate([np.linspace(x0, x1, 9)[1:-1] for x0, x1 in intervals])
-            pts = np.concatenate([pts, new])
-            Jp = np.concatenate([Jp, self.count(new)])
-            order = np.argsort(pts, kind="stable")
-            pts, Jp = pts[order], np.maximum.accumulate(Jp[order])  # the count never decreases
-        return a, b, np.where(jump > 1, jump, 1)
-
-    def bisect(self, lo: np.ndarray, hi: np.ndarray, indices: np.ndarray) -> np.ndarray:
-        """Root k in ``[lo, hi]`` by bisection on the count, to a few ulp; checked on H.
-
-        Raises
-        ------
-        FloatingPointError
-            If H is not (numerically) singular at the result: the count was wrong, which only
-            numerically ill-conditioned parameters (extreme stiffness or length ratios) cause.
-        """
-        lo = np.asarray(lo, dtype=float).copy(); hi = np.asarray(hi, dtype=float).copy()
-        ks = np.asarray(indices, dtype=int)
-        for _ in range(200):
-            open_ = hi - lo > 4 * _EPS * hi
-            if not open_.any():
-                break
-            mid = 0.5 * (lo + hi)
-            above = self.count(mid[open_]) >= ks[open_]
-            idx = np.flatnonzero(open_)
-            hi[idx[above]] = mid[open_][above]
-            lo[idx[~above]] = mid[open_][~above]
-        w = 0.5 * (lo + hi)
-        sv = np.linalg.svd(self.h_matrix(w), compute_uv=False)
-        if np.any(sv[:, -1] > 1e-8 * sv[:, 0]):
-            raise FloatingPointError(
-                f"root isolation failed near {w.tolist()} rad/s: the Wittrick-Williams count changes there but "
-                "H is not singular; the parameters are numerically ill-conditioned (extreme stiffness or "
-                "length ratios)")
-        return w
-
-    def polish(self, lo: np.ndarray, hi: np.ndarray, *, indices: np.ndarray | None = None, xtol: float = 1e-14,
-               maxiter: int = 100) -> np.ndarray:
-        """Roots of det H inside brackets that each hold exactly one root (Chandrupatla).
-
-        The basis of each root is fixed over its bracket, so det H is continuous there and
-        changes sign exactly once. Where two roots lie so close that det H (quadratic between
-        them) is below its round-off, the sign change is lost; with ``indices`` (the roots'
-        numbers) such brackets are narrowed by bisection on the Wittrick-Williams count instead,
-        whose eigenvalue signs stay resolvable.
-
-        Raises
-        ------
-        FloatingPointError
-            If a bracket shows no sign change and cannot be resolved by the count either (the
-            parameters are numerically ill-conditioned).
-        """
-        lo = np.asarray(lo, dtype=float).copy(); hi = np.asarray(hi, dtype=float).copy()
-        s2, s3 = self.series_masks(hi)
-        lo = np.maximum(lo, hi * 1e-12)  # det H vanishes at omega = 0: start just above
-        f = lambda w: self.det_h(w, s2, s3)
-        a, b = hi, lo
-        fa, fb = f(a), f(b)
-        no_change = np.sign(fa) * np.sign(fb) > 0
-        if np.any(no_change):
-            bad = np.flatnonzero(no_change)
-            if indices is None:
-                raise FloatingPointError(
-                    f"root polishing failed: det H does not change sign over the bracket(s) "
-                    f"{[(float(lo[i]), float(hi[i])) for i in bad]} rad/s")
-            roots = self.bisect(lo[bad], hi[bad], np.asarray(indices)[bad])
-            good = ~no_change
-            out = np.empty_like(lo)
-            out[bad] = roots
-            if good.any():
-                out[good] = self.polish(lo[good], hi[good], xtol=xtol, maxiter=maxiter)
-            return out
-        c, fc = a.copy(), fa.copy()
-        done = (fa == 0) | (fb == 0)
-        x = np.where(fa == 0, a, b)
-        t = np.full_like(a, 0.5)
-        for _ in range(maxiter):
-            xt = a + t * (b - a)
-            ft = f(xt)
-            same = np.sign(ft) == np.sign(fa)
-            c, fc = np.where(same, a, b), np.where(same, fa, fb)
-            b, fb = np.where(same, b, a), np.where(same, fb, fa)
-            a, fa = xt, ft
-            small_a = np.abs(fa) < np.abs(fb)
-            xm = np.where(small_a, a, b)
-            fm = np.where(small_a, fa, fb)
-            tol = 2 * _EPS * np.abs(xm) + xtol * np.abs(xm)
-            tl = tol / np.abs(b - a)  # converged once the bracket [a, b] is narrower than 2 tol
-            newly = ~done & ((tl > 0.5) | (fm == 0))
-            x = np.where(newly, xm, x)
-            done |= newly
-            if done.all():
-                break
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xi = (a - b) / (c - b)
-                ph = (fa - fb) / (fc - fb)
-                iqi = (ph**2 < xi) & ((1 - ph) ** 2 < 1 - xi)
-                tq = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
-            t = np.where(iqi, tq, 0.5)
-            t = np.clip(np.nan_to_num(t, nan=0.5), np.minimum(tl, 0.5), 1 - np.minimum(tl, 0.5))
-        x = np.where(done, x, 0.5 * (a + b))
-        return x

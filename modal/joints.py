@@ -1,13 +1,18 @@
-"""Joint-1 boundary models: a clamped joint, or a servo-controlled pinned-spring joint."""
+"""Joint models: a clamped joint, joint 1's servo-controlled pinned-spring joint, and the in-plane
+joints' (2 and 3) servo-controlled spring hinge."""
 
 from __future__ import annotations
 
 import dataclasses
 from typing import Union
 
-from ._validation import check_bool, check_nonnegative
+from ._validation import check_bool, check_in_range, check_nonnegative
 
-__all__ = ["Clamped", "PinnedSpring", "Joint"]
+__all__ = ["Clamped", "PinnedSpring", "SpringHinge", "Joint", "PlanarJoint", "MAX_HINGE_STIFFNESS"]
+
+#: Largest SpringHinge stiffness accepted [N m/rad]: beyond it the exact dynamic stiffness loses the
+#: links' own stiffness to round-off (use Clamped()).
+MAX_HINGE_STIFFNESS = 1e12
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,4 +72,49 @@ class PinnedSpring:
         return "pinned"
 
 
+@dataclasses.dataclass(frozen=True)
+class SpringHinge:
+    """An in-plane joint (joint 2 at the shoulder or joint 3 at the elbow) turning against a servo spring.
+
+    The hinge's axis is the normal to the arm's plane; a proportional servo holds it with
+    ``tau = -K gamma`` (gamma the joint's deflection from its commanded angle). The hub/rotor
+    inertia comes from the parameters: ``ArmParameters.J2`` (shoulder, turning with link 2's root)
+    or ``J3`` (elbow rotor, turning with link 3's root).
+
+    Parameters
+    ----------
+    K : float
+        Proportional servo gain [N m/rad], in [0, 1e12]. ``K = 0`` is a free hinge, whose rigid
+        mode (0 Hz) is returned among the first modes.
+
+    Raises
+    ------
+    ValueError
+        If K is not finite, negative or above :data:`MAX_HINGE_STIFFNESS` (use ``Clamped()``).
+
+    Examples
+    --------
+    >>> SpringHinge(K=100.0)
+    SpringHinge(K=100.0)
+    >>> SpringHinge(K=1e13)
+    Traceback (most recent call last):
+    ...
+    ValueError: K = 10000000000000.0 N m/rad is out of range: it must lie in [0, 1e+12] N m/rad
+    """
+
+    K: float
+
+    def __post_init__(self) -> None:
+        check_nonnegative("K", self.K)
+        check_in_range("K", self.K, 0.0, MAX_HINGE_STIFFNESS, unit="N m/rad")
+        object.__setattr__(self, "K", float(self.K))
+
+    @property
+    def name(self) -> str:
+        """Short name used in reports, ``"spring"``."""
+        return "spring"
+
+
 Joint = Union[Clamped, PinnedSpring]
+#: The in-plane joints' models (joint 2, joint 3).
+PlanarJoint = Union[Clamped, SpringHinge]

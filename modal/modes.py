@@ -406,7 +406,13 @@ def solve_modes(
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
     eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
     rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
-    ks = np.arange(2 if rigid else 1, n_modes + 1)
+    return _build_modeset(eq, _roots(eq, n_modes, 1 if rigid else 0, guess))
+
+
+def _roots(eq, n_modes: int, n_rigid: int, guess) -> np.ndarray:
+    """The ``n_modes`` lowest circular frequencies of ``eq`` (a :class:`~modal.frequency.RootFinder`),
+    the first ``n_rigid`` of them the rigid modes at exactly 0."""
+    ks = np.arange(n_rigid + 1, n_modes + 1)
     omega = np.zeros(n_modes)
     if ks.size:
         brackets = _seeded_brackets(eq, ks, guess) if guess is not None else None
@@ -419,7 +425,7 @@ def solve_modes(
         if single.any():
             w[single] = eq.polish(lo[single], hi[single], indices=ks[single])
         omega[ks - 1] = w
-    return _build_modeset(eq, omega)
+    return omega
 
 
 def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess) -> tuple | None:
@@ -452,7 +458,8 @@ def _clusters(omega: np.ndarray) -> list[np.ndarray]:
     return groups
 
 
-def _build_modeset(eq: FrequencyEquation, omega: np.ndarray) -> ModeSet:
+def _build_modeset(eq: FrequencyEquation, omega: np.ndarray, *, cls: type | None = None,
+                   sign_rows: tuple[int, ...] = (2, 4, 0, 5)) -> ModeSet:
     """Mass-normalized shapes for the roots ``omega``.
 
     An isolated root's shape is the null vector of H there. Within a cluster of nearly or exactly
@@ -461,21 +468,32 @@ def _build_modeset(eq: FrequencyEquation, omega: np.ndarray) -> ModeSet:
     singular vectors of H at the cluster's mean frequency span its modes, and a Rayleigh-Ritz
     solve with the Eq. (37) mass and the strain-energy products separates them (to first order
     in the roots' spacing, below CLUSTER_RTOL).
+
+    Shared by both subsystems: ``cls`` is the mode-set class (default :class:`ModeSet`; the
+    vertical subsystem's :class:`modal.vertical.VerticalModeSet`), built as
+    ``cls(eq, omega, coefficients, series2, series3, basis_omega=...)``, and ``sign_rows`` the
+    rows of its samples' ``"points"`` that fix each mode's sign, in order of preference. The
+    null vectors come from ``eq.right_singular_vectors`` when it exists (an H solved with
+    column scaling returns them unscaled), else from the SVD of ``eq.h_matrix``.
     """
+    cls = ModeSet if cls is None else cls
     n = omega.size
     groups = _clusters(omega)
     basis = omega.copy()
     for g in groups:
         basis[g] = omega[g].mean()
     s2, s3 = eq.series_masks(basis)
-    H = eq.h_matrix(basis, s2, s3)
-    _, _, vh = np.linalg.svd(H)
+    if hasattr(eq, "right_singular_vectors"):
+        vh = eq.right_singular_vectors(basis, s2, s3)
+    else:
+        H = eq.h_matrix(basis, s2, s3)
+        _, _, vh = np.linalg.svd(H)
     coef = vh[:, -1, :].copy()
     for g in groups:
         m = g.size
         if m > 1:
             coef[g] = vh[g[0], -m:, :][::-1]
-    raw = ModeSet(eq, omega, coef, s2, s3, basis_omega=basis)
+    raw = cls(eq, omega, coef, s2, s3, basis_omega=basis)
     M = raw.inner_product()
     factors = 1.0 / np.sqrt(np.diag(M))
     if any(g.size > 1 for g in groups):
@@ -488,17 +506,17 @@ def _build_modeset(eq: FrequencyEquation, omega: np.ndarray) -> ModeSet:
                 coef[g] = (Li.T @ X).T @ coef[g]
             else:
                 coef[g] *= factors[g][:, None]
-        raw = ModeSet(eq, omega, coef, s2, s3, basis_omega=basis)
+        raw = cls(eq, omega, coef, s2, s3, basis_omega=basis)
         factors = np.ones(n)
     # deterministic sign: tip deflection positive (else elbow twist, else elbow deflection, else theta1)
     pts = raw._samples(raw._n_quad())["points"] * factors[None, :]
-    ref = pts[[2, 4, 0, 5]]
+    ref = pts[list(sign_rows)]
     scale = np.abs(ref).max(axis=0, initial=0.0)
     for j in range(n):
         for r in range(ref.shape[0]):
             if abs(ref[r, j]) > 1e-6 * max(scale[j], 1e-300):
                 factors[j] = math.copysign(factors[j], ref[r, j])
                 break
-    modes = ModeSet(eq, omega, coef * factors[:, None], s2, s3, basis_omega=basis)
+    modes = cls(eq, omega, coef * factors[:, None], s2, s3, basis_omega=basis)
     raw._scaled_copy_of_samples(modes, factors)
     return modes

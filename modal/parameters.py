@@ -13,6 +13,8 @@ from ._validation import check_finite, check_nonnegative, check_positive
 
 __all__ = [
     "ArmParameters",
+    "HORIZONTAL_FIELDS",
+    "VERTICAL_FIELDS",
     "STEEL_DENSITY",
     "STEEL_SHEAR_MODULUS",
     "load_paper_tables",
@@ -26,6 +28,15 @@ STEEL_SHEAR_MODULUS = 80.0e9
 
 _POSITIVE = ("L2", "L3", "rho2", "rho3", "EI2", "EI3", "GJ2")
 _NONNEGATIVE = ("Mc", "Mtip", "Ic", "Itip", "J1", "b2", "Jc0")
+#: The horizontal model's fields, in declaration order: what the FMUs, the presets file and
+#: :meth:`ArmParameters.as_dict` carry.
+HORIZONTAL_FIELDS = ("L2", "L3", "rho2", "rho3", "Mc", "Mtip", "Ic", "Itip", "J1", "EI2", "EI3", "GJ2", "b2",
+                     "Jc0", "Jc_sin2")
+#: The vertical (in-plane) subsystem's own fields, all with documented defaults (docs/model.md,
+#: "Vertical (in-plane) subsystem"); ``EI2v``/``EI3v`` default to ``None``: equal to EI2/EI3.
+VERTICAL_FIELDS = ("EI2v", "EI3v", "EA2", "EA3", "Icv", "Itipv", "J2", "J3")
+_VERTICAL_POSITIVE = ("EA2", "EA3")
+_VERTICAL_NONNEGATIVE = ("Icv", "Itipv", "J2", "J3")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,6 +65,25 @@ class ArmParameters:
     Jc0, Jc_sin2 : float
         Elbow inertia about link 2's axis, ``Jc(theta3) = Jc0 + Jc_sin2 sin^2(theta3)``
         [kg m^2]; ``Jc0 >= 0`` and ``Jc0 + Jc_sin2 >= 0``.
+    EI2v, EI3v : float or None, optional
+        In-plane flexural rigidities for the vertical subsystem [N m^2], > 0; ``None`` (default):
+        equal to EI2, EI3 (round sections, as Table 1's single values imply). Read them resolved
+        with :meth:`in_plane_rigidities`.
+    EA2, EA3 : float, optional
+        Axial rigidities [N]; defaults 1.121e7 and 4.076e6 N: a steel section of the links' mass
+        per length, ``EA = 200 GPa * rho / 7850 kg/m^3``.
+    Icv, Itipv : float, optional
+        Inertia of the elbow body and of the tip mass about the normal to the arm's plane (the
+        in-plane rotation) [kg m^2]; defaults Table 1's Ic = 0.00365 and Itip = 2.93e-5 (assumed:
+        Table 1 gives them only about the other axis).
+    J2, J3 : float, optional
+        Hub/rotor inertia of joint 2 (shoulder, on link 2's root) and of joint 3 (elbow rotor, on
+        link 3's root) about the plane's normal [kg m^2]; defaults 0.0531 (the horizontal model's
+        effective J1, rounded) and 0 (no data). Used by spring-hinged joints only.
+
+    The vertical fields come last and all have defaults, so every call, preset and FMU that
+    names only the 15 horizontal fields keeps working; :meth:`field_names` and :meth:`as_dict`
+    list those 15 unless asked for ``vertical=True``.
 
     Raises
     ------
@@ -88,12 +118,23 @@ class ArmParameters:
     b2: float
     Jc0: float
     Jc_sin2: float
+    EI2v: float | None = None
+    EI3v: float | None = None
+    EA2: float = 1.121e7
+    EA3: float = 4.076e6
+    Icv: float = 0.00365
+    Itipv: float = 2.93e-5
+    J2: float = 0.0531
+    J3: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in _POSITIVE:
+        for name in _POSITIVE + _VERTICAL_POSITIVE:
             check_positive(name, getattr(self, name))
-        for name in _NONNEGATIVE:
+        for name in _NONNEGATIVE + _VERTICAL_NONNEGATIVE:
             check_nonnegative(name, getattr(self, name))
+        for name in ("EI2v", "EI3v"):
+            if getattr(self, name) is not None:
+                check_positive(name, getattr(self, name))
         check_finite("Jc_sin2", self.Jc_sin2)
         if self.Jc0 + self.Jc_sin2 < 0.0:
             raise ValueError(
@@ -102,7 +143,8 @@ class ArmParameters:
             )
         # store plain floats so that equality and hashing behave
         for f in dataclasses.fields(self):
-            object.__setattr__(self, f.name, float(getattr(self, f.name)))
+            if getattr(self, f.name) is not None:
+                object.__setattr__(self, f.name, float(getattr(self, f.name)))
 
     def Jc(self, theta3: float) -> float:
         """Elbow inertia about link 2's axis at elbow angle ``theta3`` [rad], in kg m^2.
@@ -113,22 +155,45 @@ class ArmParameters:
         """
         return self.Jc0 + self.Jc_sin2 * math.sin(theta3) ** 2
 
-    def as_dict(self) -> dict[str, float]:
+    def in_plane_rigidities(self) -> tuple[float, float]:
+        """The in-plane flexural rigidities ``(EI2v, EI3v)`` [N m^2], ``None`` resolved to EI2, EI3.
+
+        >>> ArmParameters.preset("paper").in_plane_rigidities()
+        (24.4, 6.35)
+        """
+        return (self.EI2 if self.EI2v is None else self.EI2v, self.EI3 if self.EI3v is None else self.EI3v)
+
+    def as_dict(self, *, vertical: bool = False) -> dict[str, Any]:
         """The fields as a plain ``{name: value}`` dict (SI units).
+
+        Parameters
+        ----------
+        vertical : bool, optional
+            Also the vertical subsystem's fields (:data:`VERTICAL_FIELDS`; ``EI2v``/``EI3v`` may be
+            None). Default: the 15 horizontal fields only, as the FMUs and the presets file have them.
 
         >>> sorted(ArmParameters.preset("paper").as_dict())[:3]
         ['EI2', 'EI3', 'GJ2']
+        >>> len(ArmParameters.preset("paper").as_dict(vertical=True))
+        23
         """
-        return dataclasses.asdict(self)
+        return {name: getattr(self, name) for name in self.field_names(vertical=vertical)}
 
     @classmethod
-    def field_names(cls) -> tuple[str, ...]:
+    def field_names(cls, *, vertical: bool = False) -> tuple[str, ...]:
         """Names of the fields, in declaration order.
+
+        Parameters
+        ----------
+        vertical : bool, optional
+            Include the vertical subsystem's fields (default: the 15 horizontal ones).
 
         >>> ArmParameters.field_names()[:4]
         ('L2', 'L3', 'rho2', 'rho3')
+        >>> ArmParameters.field_names(vertical=True)[15:]
+        ('EI2v', 'EI3v', 'EA2', 'EA3', 'Icv', 'Itipv', 'J2', 'J3')
         """
-        return tuple(f.name for f in dataclasses.fields(cls))
+        return HORIZONTAL_FIELDS + VERTICAL_FIELDS if vertical else HORIZONTAL_FIELDS
 
     @classmethod
     def preset_names(cls) -> tuple[str, ...]:
