@@ -15,14 +15,17 @@ from fmpy.validation import validate_fmu
 from fmu.native.build import MODEL_NAME
 from fmu.native.testing import host_script, native_fmu, native_library, native_unzipdir, run_c_host
 from fmu.testing import RUNNERS, Slave, built_fmu, input_table, read_variables
+from fmu import variables as _vars
 from fmu.engine import theta2_limits
-from modal import ArmParameters, PinnedSpring
+from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
+from modal.loads import cycloidal_slew
+from modal.response import ModalModel
 
 P = ArmParameters.preset("paper")
 R = math.radians
-INPUTS = ["theta1", "theta2", "theta3", "tau1", "tip_force"]
-OUTPUTS = ["tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
-           "joint1_reaction_torque", "tip_x", "tip_y", "tip_z", "f1", "f2", "f3", "energy"]
+INPUTS = list(_vars.INPUTS)  # theta1, theta2, theta3, tau1, tip_force, omega1, alpha1
+OUTPUTS = list(_vars.OUTPUTS) + ["energy"]
+N_MODAL = 7  # the modal outputs (modal.response.OUTPUT_NAMES) lead OUTPUTS
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +68,9 @@ def test_variables_are_the_pythonfmu_fmus(nat, pyfmu):
 
 
 def _random_scenario(seed):
-    """Random parameters (x0.7..x1.4 of the preset), joint, switches, configuration and smooth input histories."""
+    """Random parameters (x0.7..x1.4 of the preset), joint, switches, configuration and smooth input histories;
+    a theta1 slew (cycloidal, random amplitude and timing) on a small oscillation, given as samples
+    (joint1_motion = 0) or as omega1/alpha1 (joint1_motion = 1, every third scenario)."""
     rng = np.random.default_rng(seed)
     sv = {k: v * float(rng.uniform(0.7, 1.4)) for k, v in P.as_dict().items()}
     joint = int(rng.integers(0, 2))
@@ -80,10 +85,16 @@ def _random_scenario(seed):
     if moving:
         sv["config_grid_step"] = float(rng.uniform(R(0.8), R(3.0)))
     T = 0.5
-    t = np.linspace(0.0, T, 26)
+    t = np.linspace(0.0, T, 101)
     f = rng.uniform(1.0, 4.0, 5)
+    amp, dur, t0 = float(rng.uniform(-0.6, 0.6)), float(rng.uniform(0.1, 0.3)), float(rng.uniform(0.0, 0.15))
+    th1, w1, a1 = cycloidal_slew(t, amplitude=amp, duration=dur, start=t0)
+    wig = 0.02 * np.sin(2 * np.pi * f[0] * t)
+    sv["joint1_motion"] = int(seed % 3 == 2)
     cols = {
-        "theta1": 0.6 * np.sin(2 * np.pi * f[0] * t),
+        "theta1": th1 + wig,
+        "omega1": w1 + 0.02 * 2 * np.pi * f[0] * np.cos(2 * np.pi * f[0] * t),
+        "alpha1": a1 - 0.02 * (2 * np.pi * f[0]) ** 2 * np.sin(2 * np.pi * f[0] * t),
         "theta2": th2 + (0.12 * np.sin(2 * np.pi * f[1] * t) if moving else 0.0 * t),
         "theta3": th3 + (0.25 * np.sin(2 * np.pi * f[2] * t + 1.0) if moving else 0.0 * t),
         "tau1": rng.normal(0.0, 1.0) + np.sin(2 * np.pi * f[3] * t),
@@ -96,17 +107,19 @@ def _range_scale(Y):
     return np.maximum(np.nanmax(Y, axis=0) - np.nanmin(Y, axis=0), np.nanmax(np.abs(Y), axis=0))
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(9))
 def test_outputs_agree_with_the_pythonfmu_fmu(nat, pyfmu, seed):
-    """Same start values and input histories (fmpy loop): outputs agree to 1e-6 of their range (exact port)."""
+    """Same start values and input histories (fmpy loop), theta1 slews in both motion modes: all outputs agree
+    to 1e-9 of their range (exact port)."""
     sv, table = _random_scenario(seed)
     kw = dict(start_values=sv, dt=1e-3, n_steps=500, outputs=OUTPUTS, table=table)
     _, Yp = RUNNERS["fmpy_loop"](pyfmu, **kw)
     _, Yn = RUNNERS["fmpy_loop"](nat, **kw)
     scale = _range_scale(Yp)
     err = np.abs(Yn - Yp)
-    assert np.all(err <= 1e-6 * scale), (err.max(axis=0) / np.where(scale > 0, scale, 1.0))
+    assert np.all(err <= 1e-9 * scale), (err.max(axis=0) / np.where(scale > 0, scale, 1.0))
     assert np.all(np.isfinite(Yn))
+    assert np.ptp(Yp[:, OUTPUTS.index("theta1_joint")]) > 0.01  # the slew moved the arm
 
 
 def test_the_c_host_runs_it_without_libpython_bit_identical_to_fmpy(nat):
@@ -180,7 +193,8 @@ def test_fmu_state_round_trip_is_bit_exact(nat):
 
 def test_state_round_trip_in_the_c_host(nat):
     V = read_variables(nat)
-    steps = np.tile([0.1, R(80), R(20), 1.0, 0.2], (50, 1))
+    steps = np.tile([0.1, R(80), R(20), 1.0, 0.2, 0.0, 0.0], (50, 1))
+    steps[:, 0] += np.linspace(0.0, 0.02, 50) ** 2 * 50  # a theta1 slew: the motion state matters
     steps[:, 2] += np.linspace(0.0, 0.05, 50)
     cmds = host_script(V, start_values={"damping_ratio": 0.02}, inputs=INPUTS, outputs=OUTPUTS, steps=steps[:25])
     tail = [f"S 25 {1e-3!r}"] + [" ".join(repr(float(v)) for v in row) for row in steps[25:]]
@@ -255,6 +269,14 @@ BAD = [
     ({"root_twist": True, "joint": 0}, [("step", 1e-3)]),
     ({"root_twist": True, "torsion": False}, [("step", 1e-3)]),
     ({"K1": 0.0}, [("set", "tau1", 1.0), ("step", 1e-3)]),  # a warning: no static correction with a free joint
+    ({}, [("set", "omega1", NAN), ("step", 1e-3), ("set", "omega1", 0.0), ("step", 1e-3)]),
+    ({"joint1_motion": 1}, [("set", "alpha1", INF), ("step", 1e-3), ("set", "alpha1", 2.0), ("set", "omega1", 0.5),
+                            ("step", 1e-3)]),
+    ({"joint1_motion": 2}, [("step", 1e-3)]),
+    ({"EI3": 1e-310}, [("step", 1e-3)]),  # > 0 but below the declared min (DBL_MIN)
+    # a 0.9 rad joint kick in 1 ms: the envelope warning, once
+    ({}, [("set", "theta1", 0.9), ("step", 1e-3), ("set", "theta1", 1.8), ("step", 1e-3), ("step", 1e-3),
+          ("step", 0.1), ("step", 0.1)]),
     ({}, [("set", "theta2", HI2), ("step", 1e-3), ("set", "theta2", math.nextafter(HI2, 4.0)), ("step", 1e-3),
           ("set", "theta2", LO2), ("step", 1e-3), ("set", "theta2", math.nextafter(LO2, 0.0)), ("step", 1e-3)]),
 ]
@@ -281,17 +303,19 @@ def _play(fmu, start, actions):
             except FMICallException as exc:
                 status = exc.status
             out.append((act[0], status))
-        out.append(("outputs", tuple(repr(round(x, 9)) for x in s.get(*OUTPUTS[:6]))))  # repr: nan == nan
-        return out, [(st, m) for st, _, m in s.messages]
+        outputs = np.array(s.get(*OUTPUTS[:N_MODAL + 2]))
+        return out, [(st, m) for st, _, m in s.messages], outputs
 
 
 @pytest.mark.parametrize("case", range(len(BAD)))
 def test_bad_input_is_handled_exactly_as_by_the_pythonfmu_fmu(nat, pyfmu, case):
     start, actions = BAD[case]
-    res_p, log_p = _play(pyfmu, start, actions)
-    res_n, log_n = _play(nat, start, actions)
+    res_p, log_p, y_p = _play(pyfmu, start, actions)
+    res_n, log_n, y_n = _play(nat, start, actions)
     assert res_n == res_p
     assert log_n == log_p
+    # NaN without a model; 1e-8: case 27 kicks the arm with a 900 rad/s rate jump (round-off grows with it)
+    np.testing.assert_allclose(y_n, y_p, rtol=1e-8, atol=1e-15, equal_nan=True)
     assert any(st >= 1 for st, _ in log_n)  # something was reported
 
 
@@ -307,7 +331,8 @@ def test_the_shipped_sources_compile_with_their_cmakelists(nat, tmp_path):
         assert proc.returncode == 0, proc.stdout + proc.stderr
     lib = build / f"{MODEL_NAME}.so"
     V = read_variables(nat)
-    steps = np.tile([0.0, R(90), R(30), 1.0, 0.0], (40, 1))
+    steps = np.tile([0.0, R(90), R(30), 1.0, 0.0, 0.0, 0.0], (40, 1))
+    steps[:, 0] = np.linspace(0.0, 0.04, 40)
     cmds = host_script(V, start_values={}, inputs=INPUTS, outputs=OUTPUTS, steps=steps)
     mine, shipped = run_c_host(cmds, library=lib), run_c_host(cmds)
     assert mine["returncode"] == 0 and mine["libpython"] is False
@@ -345,3 +370,122 @@ def test_a_discarded_step_asks_the_host_to_terminate_like_the_pythonfmu_fmu(nat,
                 s.step(1e-3)
             seen.append((ok, s.fmu.getBooleanStatus(fmi2Terminated), s.fmu.getRealStatus(fmi2LastSuccessfulTime)))
     assert seen[1] == seen[0] == ((False, 1e-3), True, 1e-3)
+
+
+# ---------------------------------------------------------------- theta1 input derivatives (native only)
+
+def _pwl_theta1(dt, n_steps, every, seed):
+    """A piecewise-linear theta1 with random slopes, kinks every `every` steps (at communication points)."""
+    rng = np.random.default_rng(seed)
+    tb = np.arange(0, n_steps + every, every) * dt  # the same floats as fmpy's time grid (k * dt)
+    slopes = rng.uniform(-0.6, 0.6, tb.size - 1)
+    th = np.concatenate([[0.0], np.cumsum(slopes * np.diff(tb))])
+    return tb, th, slopes
+
+
+def _exact_pwl_response(model, tb, slopes, zeta, t):
+    """Independent reference: the modal outputs C q(t) of the arm (relative to the rigidly turning reference)
+    under the piecewise-linear theta1, whose acceleration is the impulse train sum_i ds_i delta(t - t_i):
+    q_j(t) = sum_i ds_i B_j,alpha1 h_j(t - t_i), h the damped oscillator's impulse response (modal/ B, C)."""
+    ds = np.diff(np.concatenate([[0.0], slopes]))  # rate jumps at tb[:-1], from rest
+    w = model.omega
+    wd = w * math.sqrt(1.0 - zeta**2)
+    b = model.B[:, 2]
+    q = np.zeros((t.size, w.size))
+    for ti, d in zip(tb[:-1], ds):
+        tau = t - ti
+        on = tau > 0
+        h = np.exp(-zeta * w[None, :] * tau[on, None]) * np.sin(wd[None, :] * tau[on, None]) / wd[None, :]
+        q[on] += d * b[None, :] * h
+    return q @ model.C.T
+
+
+@pytest.mark.parametrize("joint", [Clamped(), PinnedSpring(K1=100.0)])
+def test_input_derivatives_give_the_exact_response_to_a_piecewise_linear_theta1(nat, joint):
+    """An FMU2Slave loop that sets theta1 and its rate over the coming step (order 1): every kink is applied at its
+    time, so the modal outputs are the exact response to the piecewise-linear theta1 at every communication point
+    (the samples mode learns each kink one step late). theta1_joint is theta1 plus the elastic joint angle."""
+    dt, n, zeta = 1e-3, 400, 0.02
+    tb, th, slopes = _pwl_theta1(dt, n, 10, 1)
+    th2, th3 = R(90), R(30)
+    sv = {"joint": int(isinstance(joint, PinnedSpring)), "damping_ratio": zeta, "theta2": th2, "theta3": th3}
+    model = ModalModel(solve_modes(P, theta2=th2, theta3=th3, joint=joint, n_modes=4))
+    t = np.arange(n + 1) * dt
+    Y = np.empty((n + 1, len(OUTPUTS)))
+    with Slave(nat, start_values=sv) as s:
+        vr, ovr = s.vr("theta1"), [s.vr(o) for o in OUTPUTS]
+        Y[0] = s.fmu.getReal(ovr)
+        for k in range(n):
+            i = min(k // 10, slopes.size - 1)
+            s.fmu.setReal([vr], [th[i] + slopes[i] * (t[k] - tb[i])])
+            s.fmu.setRealInputDerivatives([vr], [1], [slopes[i]])
+            s.fmu.doStep(t[k], dt)
+            Y[k + 1] = s.fmu.getReal(ovr)
+        assert s.errors() == []
+    ref = _exact_pwl_response(model, tb, slopes, zeta, t)
+    scale = _range_scale(ref)
+    assert np.all(np.abs(Y[:, :N_MODAL] - ref) <= 1e-9 * scale + 1e-300), np.abs(Y[:, :N_MODAL] - ref).max(axis=0) / scale
+    theta_ref = np.interp(t, tb, th)
+    j = OUTPUTS.index("theta1_joint")
+    np.testing.assert_allclose(Y[:, j], theta_ref + ref[:, 1], rtol=0, atol=1e-12)
+
+
+@pytest.fixture
+def fmpy_input_derivatives(monkeypatch):
+    """fmpy's Input keeps its input derivatives in a buffer of 9 values whatever the number of continuous inputs
+    (fmpy 0.3.x: `derivatives=(value_type * 9)()`), so `set_input_derivatives=True` fails for any other count:
+    size the buffer to the inputs."""
+    import fmpy.simulation as sim
+
+    orig = sim.Input.__init__
+
+    def init(self, fmu, modelDescription, signals, set_input_derivatives=False):
+        orig(self, fmu, modelDescription, signals, set_input_derivatives)
+        if signals is not None:
+            self.continuous = [c._replace(derivatives=(type(c.values)._type_ * len(c.vrs))()) for c in self.continuous]
+
+    monkeypatch.setattr(sim.Input, "__init__", init)
+
+
+@pytest.mark.parametrize("joint", [Clamped(), PinnedSpring(K1=100.0)])
+def test_simulate_fmu_with_input_derivatives_is_the_exact_response_one_step_late(nat, joint, fmpy_input_derivatives):
+    """fmpy's simulate_fmu(set_input_derivatives=True) gives at a table point the slope of the interval ending
+    there (and 0 at the start): the FMU then sees every kink one step late, exactly, so its modal outputs are the
+    exact response to the piecewise-linear theta1 table delayed by one step, y(t_k) = Y(t_(k-1)) (Y: the
+    independent modal superposition above); without derivatives (samples) it differs."""
+    from fmpy import simulate_fmu
+
+    dt, n, zeta = 1e-3, 400, 0.02
+    tb, th, slopes = _pwl_theta1(dt, n, 10, 2)
+    th2, th3 = R(80), R(20)
+    sv = {"joint": int(isinstance(joint, PinnedSpring)), "damping_ratio": zeta, "theta2": th2, "theta3": th3}
+    model = ModalModel(solve_modes(P, theta2=th2, theta3=th3, joint=joint, n_modes=4))
+    table = input_table(tb, theta1=th)
+    out = OUTPUTS[:N_MODAL]
+    kw = dict(start_values=sv, input=table, output=out, output_interval=dt, stop_time=n * dt)
+    r = simulate_fmu(str(nat), set_input_derivatives=True, **kw)
+    Y = np.stack([r[o] for o in out], axis=1)
+    ref = _exact_pwl_response(model, tb, slopes, zeta, np.asarray(r["time"]) - dt)
+    scale = _range_scale(ref)
+    assert Y.shape[0] == n + 1 and scale.max() > 0
+    assert np.all(np.abs(Y - ref) <= 1e-9 * scale + 1e-300), np.abs(Y - ref).max(axis=0) / scale
+    rs = simulate_fmu(str(nat), **kw)  # samples: the kinks' effect arrives otherwise
+    Ys = np.stack([rs[o] for o in out], axis=1)
+    assert np.abs(Ys - ref).max(axis=0)[0] > 1e-3 * scale[0]
+
+
+def test_input_derivatives_bad_calls_are_errors_naming_the_value(nat):
+    from fmpy.fmi2 import fmi2Error
+
+    with Slave(nat) as s:
+        vr = s.vr("theta1")
+        for vrs, order, value, words in (([vr], [3], [0.1], "order = 3 of the derivative of theta1 is out of range"),
+                                         ([vr], [1], [NAN], "derivative of order 1 of theta1 = nan rad/s is out of range"),
+                                         ([s.vr("f1")], [1], [0.1], "f1 is not an input")):
+            with pytest.raises(FMICallException) as exc:
+                s.fmu.setRealInputDerivatives(vrs, order, value)
+            assert exc.value.status == fmi2Error
+            assert any(words in m for _, _, m in s.messages), (words, s.messages)
+        s.fmu.setRealInputDerivatives([s.vr("tau1")], [1], [5.0])  # accepted, not used (held samples)
+        s.step(1e-3)
+        assert np.isfinite(s.get(*OUTPUTS)).all()
