@@ -100,6 +100,17 @@ def check_vertical_configuration(params: object, theta3: object, shoulder: objec
     check_in_range("theta3", theta3, -math.pi, math.pi, unit="rad")
 
 
+def _column_scales(H: np.ndarray) -> np.ndarray:
+    """Largest magnitude of each column of the batch ``H`` (m, n, n), shape (m, 1, n); 1 for a zero column.
+
+    A column vanishes only at omega = 0 exactly, for the unknown of a free hinge's rigid rotation
+    (link 3's root slope with K3 = 0), which is then that rigid mode's null vector.
+    """
+    col = np.abs(H).max(axis=1, keepdims=True)
+    col[col == 0.0] = 1.0
+    return col
+
+
 class VerticalFrequencyEquation(RootFinder):
     """The in-plane frequency equation of one configuration, evaluated for arrays of omega.
 
@@ -222,7 +233,7 @@ class VerticalFrequencyEquation(RootFinder):
         H = self._raw_h(omega, series2, series3)
         if equilibrate:
             H /= np.abs(H).max(axis=2, keepdims=True)
-            H /= np.abs(H).max(axis=1, keepdims=True)
+            H /= _column_scales(H)
         return H
 
     def _raw_h(self, omega, series2=None, series3=None) -> np.ndarray:
@@ -243,12 +254,18 @@ class VerticalFrequencyEquation(RootFinder):
         """
         H = self._raw_h(omega, series2, series3)
         H /= np.abs(H).max(axis=2, keepdims=True)
-        col = np.abs(H).max(axis=1, keepdims=True)  # (m, 1, 12)
+        col = _column_scales(H)  # (m, 1, 12)
         _, _, vh = np.linalg.svd(H / col)
         return vh / col
 
     def _h_linear_map(self) -> np.ndarray:
-        """The constant matrix G with ``H(omega).ravel() = features(omega) @ G`` (probing :meth:`_assemble`)."""
+        """The constant matrix G with ``H(omega).ravel() = features(omega) @ G`` (probing :meth:`_assemble`).
+
+        H is affine in w^2 and linear in the end values. The w^2 coefficients are probed at
+        ``w^2 = 2^60`` and divided back (exactly, a power of two): probing at ``w^2 = 1`` would give
+        them as a difference ``(K - J) - K`` that loses ``eps K / J`` of a hub inertia J beside a hinge
+        stiffness K up to 1e12 (a 5e-7 frequency error at K = 1e8).
+        """
         ne = 1 + 32 + 32 + 8 + 8
         probes = np.eye(ne)
         B2 = probes[:, 1:33].reshape(ne, 2, 4, 4)
@@ -256,8 +273,9 @@ class VerticalFrequencyEquation(RootFinder):
         A2 = probes[:, 65:73].reshape(ne, 2, 2, 2)
         A3 = probes[:, 73:81].reshape(ne, 2, 2, 2)
         at0 = self._assemble(B2, B3, A2, A3, np.zeros(ne)).reshape(ne, -1)
-        at1 = self._assemble(B2, B3, A2, A3, np.ones(ne)).reshape(ne, -1)
-        return np.concatenate([at0, at1 - at0], axis=0)
+        big = 2.0**60
+        at1 = self._assemble(B2, B3, A2, A3, np.full(ne, big)).reshape(ne, -1)
+        return np.concatenate([at0, (at1 - at0) / big], axis=0)
 
     def _assemble(self, B2, B3, A2, A3, w2) -> np.ndarray:
         """The 12 rows of H (docs/model.md, vertical subsystem) from basis end values."""
@@ -779,7 +797,7 @@ def _forced(eq: VerticalFrequencyEquation, omega: float, rhs: np.ndarray) -> Ver
     H = eq._raw_h(w, s2, s3)[0]
     r = np.abs(H).max(axis=1)
     Hs = H / r[:, None]
-    col = np.abs(Hs).max(axis=0)
+    col = _column_scales(Hs[None])[0, 0]
     v = np.linalg.solve(Hs / col[None, :], rhs / r[:, None]) / col[:, None]
     n = rhs.shape[1]
     return VerticalFieldSet(eq, np.full(n, float(omega)), v.T, np.repeat(s2, n), np.repeat(s3, n))
