@@ -140,6 +140,17 @@ def _add_config(p: argparse.ArgumentParser, *, defaults: dict) -> None:
     p.add_argument("--n", type=int, default=defaults["n"], help="number of modes (1..60)")
 
 
+def _add_vertical(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--plane", choices=("horizontal", "vertical"), default="horizontal",
+                   help="subsystem: horizontal (out-of-plane, joint 1) or vertical (in-plane, joints 2 and 3; "
+                        "theta2 only sets the drawing, --joint is not used)")
+    for k, where in ((2, "shoulder"), (3, "elbow")):
+        p.add_argument(f"--{where}", choices=("clamped", "spring"), default="clamped",
+                       help=f"vertical plane: joint-{k} ({where}) model, clamped or a spring hinge with K{k}")
+        p.add_argument(f"--K{k}", type=_finite_float, default=None,
+                       help=f"vertical plane, spring {where} only: servo gain K{k} [N m/rad] (default 100)")
+
+
 def _config(args):
     from modal import ArmParameters, Clamped, PinnedSpring
 
@@ -162,6 +173,76 @@ def _modes_table(m) -> str:
     for j in range(m.n_modes):
         lines.append(f"{j + 1:>4} {m.frequencies_hz[j]:>12.6f} {m.omega[j]:>14.6f} {tip[j]:>12.5f} {th1[j]:>10.5f} {tw[j]:>10.5f}")
     return "\n".join(lines)
+
+
+def _vertical_joints(args):
+    from modal import Clamped, SpringHinge
+
+    if getattr(args, "plane", "horizontal") != "vertical":
+        given = [o for o, v in (("--K2", args.K2), ("--K3", args.K3)) if v is not None]
+        given += [o for o, v in (("--shoulder", args.shoulder), ("--elbow", args.elbow)) if v != "clamped"]
+        if given:
+            raise ValueError(f"{', '.join(given)}: the joint-2/3 options apply to --plane vertical only")
+        return None
+    given = [o for o, v in (("--K1", args.K1), ("--root-twist", args.root_twist), ("--no-torsion", args.no_torsion))
+             if v not in (None, False)]
+    if given:
+        raise ValueError(f"{', '.join(given)}: the joint-1 and torsion options apply to the horizontal plane only")
+    out = []
+    for where, k, K in (("shoulder", 2, args.K2), ("elbow", 3, args.K3)):
+        if getattr(args, where) == "clamped":
+            if K is not None:
+                raise ValueError(f"--K{k} applies to a spring {where} only: add --{where} spring, or leave it out")
+            out.append(Clamped())
+        else:
+            out.append(SpringHinge(K=100.0 if K is None else K))
+    return tuple(out)
+
+
+def _solve_vertical(args, joints):
+    from modal import ArmParameters, solve_vertical_modes
+
+    _check_angle("--theta2", args.theta2, 0.0, 180.0)
+    _check_angle("--theta3", args.theta3, -180.0, 180.0)
+    return solve_vertical_modes(ArmParameters.preset(args.preset), theta3=math.radians(args.theta3),
+                                shoulder=joints[0], elbow=joints[1], n_modes=args.n)
+
+
+def _vertical_table(m) -> str:
+    lines = [f"{'mode':>4} {'f [Hz]':>12} {'omega [rad/s]':>14} {'tip w3(L3)':>12} {'tip u3(L3)':>12} "
+             f"{'theta2_el':>10} {'theta3_el':>10}"]
+    tip, t2, t3 = m.tip_displacement, m.theta2_elastic, m.theta3_elastic
+    for j in range(m.n_modes):
+        lines.append(f"{j + 1:>4} {m.frequencies_hz[j]:>12.6f} {m.omega[j]:>14.6f} {tip[j, 1]:>12.5f} "
+                     f"{tip[j, 0]:>12.5f} {t2[j]:>10.5f} {t3[j]:>10.5f}")
+    return "\n".join(lines)
+
+
+def _vertical_record(args, m) -> dict:
+    def jrec(j):
+        return {"model": j.name, "K": j.K if j.name == "spring" else None}
+
+    rec = {
+        "configuration": {"plane": "vertical", "preset": args.preset, "shoulder": jrec(m.shoulder),
+                          "elbow": jrec(m.elbow), "theta3": args.theta3},
+        "n_modes": m.n_modes,
+        "frequencies_hz": m.frequencies_hz.tolist(),
+        "omega": m.omega.tolist(),
+        "tip_displacement_axial": m.tip_displacement[:, 0].tolist(),
+        "tip_displacement_normal": m.tip_displacement[:, 1].tolist(),
+        "theta2_elastic": m.theta2_elastic.tolist(),
+        "theta3_elastic": m.theta3_elastic.tolist(),
+        "units": {"K": "N m/rad", "theta3": "deg", "frequencies_hz": "Hz", "omega": "rad/s",
+                  "tip_displacement_axial": "m", "tip_displacement_normal": "m", "theta2_elastic": "rad",
+                  "theta3_elastic": "rad", "x2": "m", "x3": "m", "w2": "m", "w3": "m", "u2": "m", "u3": "m"},
+        "normalization": "in-plane kinetic-energy inner product, modal mass 1; shapes per unit modal coordinate",
+    }
+    if args.shapes:
+        p = m.params
+        x2, x3 = np.linspace(0.0, p.L2, args.shapes), np.linspace(0.0, p.L3, args.shapes)
+        rec["shapes"] = {"x2": x2.tolist(), "x3": x3.tolist(), "w2": m.w2(x2).tolist(), "w3": m.w3(x3).tolist(),
+                         "u2": m.u2(x2).tolist(), "u3": m.u3(x3).tolist()}
+    return rec
 
 
 def _solve(args):
@@ -208,6 +289,9 @@ def cmd_modes(args) -> int:
 
     if args.shapes and not args.json:
         raise ValueError(f"--shapes = {args.shapes} is part of the --json output: add --json")
+    joints = _vertical_joints(args)
+    if joints is not None:
+        return _cmd_modes_vertical(args, joints)
     m = _solve(args)
     if args.json:
         print(json.dumps(_modes_record(args, m), indent=1))
@@ -217,6 +301,56 @@ def cmd_modes(args) -> int:
         print(_modes_table(m))
     path = plot_mode_shapes(m, Path(args.out) / f"modes_{args.joint}_t2_{args.theta2:g}_t3_{args.theta3:g}.png")
     print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _cmd_modes_vertical(args, joints) -> int:
+    from .figures import describe_vertical, plot_vertical_mode_shapes
+
+    m = _solve_vertical(args, joints)
+    if args.json:
+        print(json.dumps(_vertical_record(args, m), indent=1))
+    else:
+        print(f"Vertical (in-plane) system modes ({args.preset} preset): {describe_vertical(m)}")
+        print("(shapes mass-normalized; columns: tip displacement along n3 and e3, joint-2 and joint-3 deflections)")
+        print(_vertical_table(m))
+    tag = "_".join(j.name + (f"{j.K:g}" if j.name == "spring" else "") for j in joints)
+    path = plot_vertical_mode_shapes(m, Path(args.out) / f"modes_vertical_{tag}_t3_{args.theta3:g}.png",
+                                     theta2=math.radians(args.theta2))
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+#: the vertical reference table's hub inertia: docs/model.md, "Vertical (in-plane) subsystem"
+VERTICAL_TABLE_J2 = 0.0531035
+
+
+def cmd_vertical_table(args) -> int:
+    """The vertical reference table of docs/model.md: clamped/clamped and spring/spring K = 100."""
+    import dataclasses
+
+    from modal import ArmParameters, Clamped, SpringHinge, solve_vertical_modes
+
+    p = ArmParameters.preset(args.preset)
+    ps = dataclasses.replace(p, J2=args.J2)
+    angles = [0.0, 30.0, 60.0, 90.0, 120.0]
+    rows = []
+    for th in angles:
+        cc = solve_vertical_modes(p, theta3=math.radians(th), shoulder=Clamped(), elbow=Clamped(), n_modes=4)
+        ss = solve_vertical_modes(ps, theta3=math.radians(th), shoulder=SpringHinge(K=args.K),
+                                  elbow=SpringHinge(K=args.K), n_modes=4)
+        rows.append((th, cc.frequencies_hz.tolist(), ss.frequencies_hz.tolist()))
+    if args.json:
+        print(json.dumps({"preset": args.preset, "J2_spring": args.J2, "K": args.K, "units": {"f": "Hz", "theta3": "deg",
+                          "K": "N m/rad", "J2_spring": "kg m^2"},
+                          "rows": [{"theta3": th, "clamped_clamped": cc, "spring_spring": ss} for th, cc, ss in rows]},
+                         indent=1))
+        return 0
+    print(f"Vertical reference frequencies [Hz] ({args.preset} preset; spring/spring K2 = K3 = {args.K:g} N m/rad, "
+          f"J2 = {args.J2:g} kg m^2, J3 = {p.J3:g})")
+    print(f"{'theta3':>6} | {'c/c f1':>9} {'f2':>9} {'f3':>9} {'f4':>9} | {'s/s f1':>9} {'f2':>9} {'f3':>9} {'f4':>9}")
+    for th, cc, ss in rows:
+        print(f"{th:>6g} | " + " ".join(f"{f:>9.5f}" for f in cc) + " | " + " ".join(f"{f:>9.5f}" for f in ss))
     return 0
 
 
@@ -417,8 +551,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print a JSON document (configuration with units, frequencies) instead of the table")
     p.add_argument("--shapes", type=_int_at_least(2), default=0, metavar="N",
                    help="with --json: add the mode shapes y2, y3, T2 at N evenly spaced points per link (0: none)")
+    _add_vertical(p)
     p.add_argument("--out", default="out", help="folder for the PNG")
     p.set_defaults(func=cmd_modes)
+
+    p = add("vertical-table", "the vertical (in-plane) reference table of docs/model.md: clamped/clamped and "
+                              "spring/spring frequencies at theta3 = 0..120 deg")
+    p.add_argument("--preset", default="paper", help="parameter preset")
+    p.add_argument("--J2", type=_finite_float, default=VERTICAL_TABLE_J2,
+                   help="shoulder hub inertia of the spring/spring columns [kg m^2] (the table's; the "
+                        "ArmParameters default is 0.0531)")
+    p.add_argument("--K", type=_finite_float, default=100.0, help="K2 = K3 of the spring/spring columns [N m/rad]")
+    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    p.set_defaults(func=cmd_vertical_table)
 
     p = add("tables", "the paper's Tables 2-4 beside the model with percent errors, and PNGs of f1..f3 against theta3")
     p.add_argument("--preset", default="paper", help="parameter preset")

@@ -11,7 +11,7 @@ import numpy as np
 from modal import ModeSet
 from modal.tables import PaperTable
 
-__all__ = ["plot_mode_shapes", "plot_table", "plot_frequency_sweep"]
+__all__ = ["plot_mode_shapes", "plot_vertical_mode_shapes", "describe_vertical", "plot_table", "plot_frequency_sweep"]
 
 
 def _pyplot():
@@ -159,4 +159,85 @@ def plot_frequency_sweep(theta_deg: np.ndarray, frequencies_hz: np.ndarray, path
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)
+    return _save(fig, path)
+
+
+def describe_vertical(modes) -> str:
+    """One line describing a vertical configuration: both joints and theta3 (degrees).
+
+    >>> from modal import ArmParameters, Clamped, SpringHinge, solve_vertical_modes
+    >>> describe_vertical(solve_vertical_modes(ArmParameters.preset(), theta3=0.0, shoulder=Clamped(),
+    ...                                        elbow=SpringHinge(K=50.0), n_modes=1))
+    'shoulder clamped, elbow spring K3 = 50 N m/rad, theta3 = 0 deg'
+    """
+    def joint(j, k):
+        return "clamped" if j.name == "clamped" else f"spring K{k} = {j.K:g} N m/rad"
+
+    return (f"shoulder {joint(modes.shoulder, 2)}, elbow {joint(modes.elbow, 3)}, "
+            f"theta3 = {math.degrees(modes.theta3):.4g} deg")
+
+
+def plot_vertical_mode_shapes(modes, path: str | Path, *, theta2: float = math.pi / 2, n_points: int = 101) -> Path:
+    """Draw each in-plane mode on the arm in its own plane: the two links at their angle, deformed.
+
+    Link 2 leaves the shoulder at ``theta2`` from the upward vertical (the drawing only: without
+    gravity theta2 does not enter the modes), link 3 is turned from it by theta3; each point moves
+    by ``u e_i + w n_i`` (axial and bending), scaled so that the largest displacement is 15% of the
+    arm's length. A 0 Hz rigid mode is drawn the same way.
+
+    Parameters
+    ----------
+    modes : modal.VerticalModeSet
+    path : str or Path
+        PNG file to write.
+    theta2 : float, optional
+        Drawing angle of link 2 from the upward vertical [rad].
+    n_points : int, optional
+        Points per link.
+
+    Returns
+    -------
+    Path
+    """
+    plt = _pyplot()
+    p = modes.params
+    x2 = np.linspace(0.0, p.L2, n_points)
+    x3 = np.linspace(0.0, p.L3, n_points)
+    a2 = 0.5 * math.pi - theta2                 # angle of link 2 from the horizontal, in the plane
+    a3 = a2 + modes.theta3
+    e2, n2 = np.array([math.cos(a2), math.sin(a2)]), np.array([-math.sin(a2), math.cos(a2)])
+    e3, n3 = np.array([math.cos(a3), math.sin(a3)]), np.array([-math.sin(a3), math.cos(a3)])
+    elbow = p.L2 * e2
+    r2 = x2[:, None] * e2
+    r3 = elbow + x3[:, None] * e3
+    w2, u2, w3, u3 = modes.w2(x2), modes.u2(x2), modes.w3(x3), modes.u3(x3)
+    span = p.L2 + p.L3
+    n = modes.n_modes
+    cols = min(n, 2)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 4.2 * rows), squeeze=False)
+    for j in range(n):
+        ax = axes[j // cols][j % cols]
+        d2 = u2[j][:, None] * e2 + w2[j][:, None] * n2
+        d3 = u3[j][:, None] * e3 + w3[j][:, None] * n3
+        amp = max(np.linalg.norm(d2, axis=1).max(), np.linalg.norm(d3, axis=1).max(), 1e-300)
+        k = 0.15 * span / amp
+        ax.plot([0, elbow[0], r3[-1, 0]], [0, elbow[1], r3[-1, 1]], color="0.7", lw=4, solid_capstyle="round",
+                label="arm (undeformed)")
+        for r, d in ((r2, d2), (r3, d3)):
+            q = r + k * d
+            ax.plot(q[:, 0], q[:, 1], color="C0", lw=2, label="mode (u e + w n)" if r is r2 else None)
+        ax.plot(*(elbow + k * d2[-1]), "s", color="C1", ms=8, label="elbow body")
+        ax.plot(*(r3[-1] + k * d3[-1]), "o", color="C3", ms=7, label="tip mass")
+        ax.plot(0, 0, "k^", ms=10)
+        ax.set_aspect("equal")
+        ax.set_title(f"mode {j + 1}: {modes.frequencies_hz[j]:.4f} Hz")
+        ax.set_xlabel("horizontal [m]")
+        ax.set_ylabel("vertical [m]")
+        ax.grid(alpha=0.3)
+        if j == 0:
+            ax.legend(fontsize=7, loc="best")
+    for j in range(n, rows * cols):
+        axes[j // cols][j % cols].axis("off")
+    fig.suptitle(f"Vertical (in-plane) system modes: {describe_vertical(modes)}", fontsize=10)
     return _save(fig, path)
