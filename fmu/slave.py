@@ -34,8 +34,8 @@ _INPUT, _OUTPUT, _PARAM, _LOCAL = range(4)
 _KIND = {"input": _INPUT, "output": _OUTPUT, "parameter": _PARAM, "local": _LOCAL}
 #: Elastic tip deflection, as a fraction of the arm's length L2 + L3, beyond which the FMU warns
 #: that the linear model leaves its envelope (deviation from the geometrically exact arm about
-#: 0.45 (d/L)^2: 1 % at 15 %).
-ENVELOPE_RATIO = 0.15
+#: 0.5 (d/L)^2, measured against the exudyn FE in fe_reference/README.md: 1 % at 14 %).
+ENVELOPE_RATIO = 0.14
 
 
 _TABLE: list = []
@@ -397,7 +397,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
             ratio = abs(ys[6]) / (p.L2 + p.L3)
             self.log(f"the elastic tip deflection reached {abs(ys[6]):.4g} m, {100 * ratio:.3g} percent of the arm's length "
                      f"L2 + L3: beyond about {100 * ENVELOPE_RATIO:g} percent the linear model deviates from the geometrically "
-                     f"exact arm by more than 1 percent (about 0.45 (d/L)^2 = {45 * ratio * ratio:.2g} percent here); the results "
+                     f"exact arm by more than 1 percent (about 0.5 (d/L)^2 = {50 * ratio * ratio:.2g} percent here); the results "
                      "are qualitative from here on", Fmi2Status.warning)
 
     def _drain(self) -> None:

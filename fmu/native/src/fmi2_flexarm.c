@@ -19,7 +19,7 @@
 #define N_IN 7
 /* Elastic tip deflection, as a fraction of the arm's length L2 + L3, beyond which the FMU warns that the linear
    model leaves its envelope (slave.ENVELOPE_RATIO) */
-#define ENVELOPE_RATIO 0.15
+#define ENVELOPE_RATIO 0.14
 
 static const int IN_VR[N_IN] = {FA_VR_theta1, FA_VR_theta2, FA_VR_theta3, FA_VR_tau1, FA_VR_tip_force, FA_VR_omega1,
                                 FA_VR_alpha1};
@@ -367,9 +367,9 @@ static void write_outputs(Instance *c, const double *y)
         c->envelope_warned = 1;
         logmsg(c, fmi2Warning,
                "the elastic tip deflection reached %.4g m, %.3g percent of the arm's length L2 + L3: beyond about %g "
-               "percent the linear model deviates from the geometrically exact arm by more than 1 percent (about 0.45 "
+               "percent the linear model deviates from the geometrically exact arm by more than 1 percent (about 0.5 "
                "(d/L)^2 = %.2g percent here); the results are qualitative from here on",
-               fabs(y[6]), 100 * ratio, 100 * ENVELOPE_RATIO, 45 * ratio * ratio);
+               fabs(y[6]), 100 * ratio, 100 * ENVELOPE_RATIO, 50 * ratio * ratio);
     }
 }
 
