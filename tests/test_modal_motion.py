@@ -125,10 +125,12 @@ def test_servo_reference_is_the_response_to_K1_theta_ref(joint, theta2):
         shift = np.zeros(len(OUTPUT_NAMES))
         shift[OUTPUT_NAMES.index("tip_deflection")] = r.tip
         shift[OUTPUT_NAMES.index("theta1_elastic")] = 1.0
-        np.testing.assert_allclose(relative + shift, absolute, rtol=0, atol=1e-10 * np.abs(absolute).max())
+        # two separate exact solves of an 11 x 11 system with condition ~1e4..1e5: round-off ~1e-12
+        np.testing.assert_allclose(relative + shift, absolute, rtol=0, atol=1e-11 * np.abs(absolute).max())
     m = solve_modes(P, **cfg, n_modes=8)
     B = ModalModel(m).B
-    np.testing.assert_allclose(B[:, ALPHA], -joint.K1 * B[:, 0] / m.omega**2, rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(B[:, ALPHA], -joint.K1 * B[:, 0] / m.omega**2, rtol=0,
+                               atol=1e-12 * np.abs(B[:, ALPHA]).max())
 
 
 @pytest.mark.parametrize("joint, theta2", [(PinnedSpring(K1=0.0), math.pi / 2),
