@@ -15,7 +15,9 @@ prescribed by the kink joint's offset (``SlewCase(elbow=...)``), in two versions
   horizontal-only model cannot have it.
 
 For reference: the theta1 slew alone (theta3 held at 30 deg) and the theta3 move alone (joint 1 at
-rest: no horizontal response at all in either model; its in-plane vibration is reported).
+rest: no horizontal response at all in either model; its in-plane vibration is reported); the
+theta1 slew once the elbow has arrived (the arm still vibrating in its plane); and the elbow moving
+(from 0.5 s) during a slow 0.2 rad turn in 2 s, where the elbow's share of the response is large.
 
 The elbow body's inertia about link 2's axis is held at Jc(30 deg) in both models (``Jc_sin2 = 0``,
 ``Jc0 = Jc(30 deg)``): the FE's elbow body rides on link 2 and does not change with theta3, and
@@ -73,6 +75,10 @@ def cases(amplitude: float = 0.05, duration: float = 0.4, *, elbow_move: float =
         # the same theta1 slew once the elbow has arrived, while the arm still vibrates in its plane
         "theta1 after theta3": SlewCase("clamped", Slew(amplitude, duration, start=elbow.end), theta2=TH2, theta3=TH3,
                                         t_end=t_end, params=p, elbow=elbow),
+        # the elbow moving while joint 1 turns slowly at speed (0.2 rad in 2 s, omega1 up to 0.2 rad/s,
+        # alpha1 small): the slew's own response is small and the elbow's share large
+        "elbow during a slow turn": SlewCase("clamped", Slew(0.2, 2.0), theta2=TH2, theta3=TH3, t_end=t_end, params=p,
+                                             elbow=Slew(elbow_move, elbow_duration, start=0.5)),
     }
 
 
@@ -162,7 +168,7 @@ def measure(elements_per_link: int = 32, step: float = 5e-4, fmu_dt: float = 5e-
     res["added_by_elbow"] = added
     # what the in-plane vibration feeds into the horizontal plane: FE (b) - FE (a)
     res["vertical_feedback"] = {}
-    for name in ("combined", "theta1 after theta3"):
+    for name in ("combined", "theta1 after theta3", "elbow during a slow turn"):
         a, b = fe_parts[(name, "a")], fe_parts[(name, "b")]
         res["vertical_feedback"][name] = {k: _peak(getattr(b, k) - getattr(a, k)) / _peak(getattr(a, k))
                                           for k in COMPARED}

@@ -90,3 +90,17 @@ def test_isotropic_fe_shows_what_the_horizontal_model_misses(combined, fmu_combi
     fb = np.abs(fe_b.joint1_reaction_torque - fe_a.joint1_reaction_torque).max() / np.abs(fe_a.joint1_reaction_torque).max()
     assert fb > 0.01
     assert math.isfinite(fb)
+
+
+@pytest.mark.slow
+def test_elbow_during_a_slow_turn_is_where_the_vertical_feedback_counts():
+    """The elbow moving while joint 1 turns at speed with little acceleration (0.2 rad in 2 s): the
+    stiff-in-plane FE still agrees with the FMU (measured 0.88 % / 0.78 %), the isotropic one is off
+    by a fifth of the peak (measured 20.9 % tip, 18.1 % root moment)."""
+    case = cs.cases()["elbow during a slow turn"]
+    lin = cs.fmu_response(case)
+    dev_a = cs.deviation(cs.fe_run(case, stiff_inplane=True), lin)
+    dev_b = cs.deviation(cs.fe_run(case, stiff_inplane=False), lin)
+    for k in cs.COMPARED:
+        assert dev_a[k] < TOLERANCE_A, (k, dev_a)
+        assert dev_b[k] > 0.1, (k, dev_b)
