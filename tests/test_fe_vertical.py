@@ -1,0 +1,44 @@
+"""The exudyn FE witness of the vertical subsystem: its in-plane modes against modal.vertical."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("exudyn")
+
+from modal import ArmParameters, Clamped, SpringHinge  # noqa: E402
+from fe_reference.vertical import compare_vertical_case, vertical_cases  # noqa: E402
+
+P = dataclasses.replace(ArmParameters.preset("paper"), J3=0.005)
+CASES = dict(vertical_cases())
+
+
+@pytest.mark.parametrize("label", ["c/c th3=90", "c/s th3=-120", "s/s th3=150 K2=2000 K3=5"])
+def test_fe_in_plane_modes_converge_onto_the_analytic_ones(label):
+    r = compare_vertical_case(P, n_modes=5, meshes=(16, 32, 64), label=label, **CASES[label])
+    # the two-node beam element is second order; a mode whose discretization error is already
+    # within a few 1e-6 (a spring-dominated f1) shows the shear penalty's round-off instead
+    assert np.all(np.abs(r.errors[64]) < np.abs(r.errors[32]))
+    clear = np.abs(r.errors[32]) > 3e-5
+    np.testing.assert_allclose(r.order[clear], 2.0, atol=0.05)
+    # issue 9: Richardson (32, 64) within 2e-5 of the exact frequencies for the first five modes
+    assert np.all(np.abs(r.richardson_error) < 2e-5), r.richardson_error
+    # MAC in the FE mass metric: the same shapes, and no other
+    assert np.diag(r.mac).min() > 0.99999
+    assert (r.mac - np.diag(np.diag(r.mac))).max() < 1e-5
+    # the analytic modes, sampled at the nodes, orthogonal in the FE mass matrix to its
+    # discretization error (the FE mass of a 64-element mesh: ~1e-4)
+    assert np.abs(r.orthogonality - np.eye(5)).max() < 2e-4
+
+
+def test_fe_in_plane_modes_do_not_depend_on_theta2():
+    """Without gravity theta2 does not enter the in-plane modes (checked on the 3-D model)."""
+    from fe_reference.vertical import solve_fe_vertical_modes
+
+    kw = dict(theta3=math.radians(40), shoulder=SpringHinge(K=100.0), elbow=Clamped(), n_modes=4, elements_per_link=8)
+    a = solve_fe_vertical_modes(P, theta2=math.radians(35), **kw).frequencies_hz
+    b = solve_fe_vertical_modes(P, theta2=math.radians(170), **kw).frequencies_hz
+    # to the linearization's round-off (the shear penalty GA / h; docs/model.md quotes 1e-6)
+    np.testing.assert_allclose(a, b, rtol=1e-6)
