@@ -100,6 +100,29 @@ def check_vertical_configuration(params: object, theta3: object, shoulder: objec
     check_in_range("theta3", theta3, -math.pi, math.pi, unit="rad")
 
 
+def _rod_end_values(k: np.ndarray, L: float) -> np.ndarray:
+    """:func:`modal.basis.torsion_end_values` (the basis ``sin(kx)/k, cos(kx)`` at both ends), without
+    ``np.sinc``'s overhead: the axial wavenumbers are tiny (kL < 1e-2 below 5 Hz) and never negative.
+
+    >>> k = np.array([0.0, 1e-9, 3.0])
+    >>> bool(np.allclose(_rod_end_values(k, 0.5), torsion_end_values(k, 0.5), rtol=1e-15, atol=0))
+    True
+    """
+    out = np.zeros((k.shape[0], 2, 2, 2))
+    out[:, 0, 0, 1] = 1.0
+    out[:, 0, 1, 0] = 1.0
+    kL = k * L
+    small = kL < 1e-4
+    safe = np.where(small, 1.0, k)
+    sn = np.where(small, L * (1.0 - kL * kL / 6.0), np.sin(kL) / safe)   # sin(kL)/k, series below 1e-4
+    cs = np.cos(kL)
+    out[:, 1, 0, 0] = sn
+    out[:, 1, 0, 1] = cs
+    out[:, 1, 1, 0] = cs
+    out[:, 1, 1, 1] = -(k * k) * sn
+    return out
+
+
 def _column_scales(H: np.ndarray) -> np.ndarray:
     """Largest magnitude of each column of the batch ``H`` (m, n, n), shape (m, 1, n); 1 for a zero column.
 
@@ -208,7 +231,7 @@ class VerticalFrequencyEquation(RootFinder):
         lam, mu, k2, k3 = self.wavenumbers(omega)
         p = self.params
         return (bending_end_values(lam, p.L2, series2), bending_end_values(mu, p.L3, series3),
-                torsion_end_values(k2, p.L2), torsion_end_values(k3, p.L3))
+                _rod_end_values(k2, p.L2), _rod_end_values(k3, p.L3))
 
     # ------------------------------------------------------------------ H(omega)
     def h_matrix(self, omega: np.ndarray, series2: np.ndarray | None = None, series3: np.ndarray | None = None,
