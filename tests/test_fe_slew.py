@@ -224,3 +224,35 @@ def test_free_joint_over_2_s_at_64_elements():
     r = compare_slew(standard_slews(t_end=2.0)[2], step=2.5e-4, elements_per_link=64, n_modes=20)
     for output in COMPARED:
         assert r.errors[output] <= TIME_BOUND / 2
+
+
+@pytest.mark.parametrize("drive", ["clamped", "pinned", "free"])
+def test_the_fmu_matches_the_fe_slews_within_1_percent(comparisons, drive):
+    """The built FlexArmHorizontal FMU itself, driven as a host would drive it: a plain theta1 table
+    (the prescribed angle or the servo reference, sampled at the FE's 0.5 ms steps; no rates), or
+    tau1 held over each step (free joint). Elastic tip deflection and the torque of link 2 on the
+    joint against the exudyn responses, within 1 % of their peaks."""
+    from fmu.testing import Slave, built_fmu
+
+    fe = comparisons[drive].fe
+    case = fe.case
+    t = fe.t
+    dt = float(t[1] - t[0])
+    sv = {"n_modes": 20, "damping_ratio": 0.0, "theta2": case.theta2, "theta3": case.theta3}
+    if drive == "clamped":
+        sv["joint"] = 0
+    else:
+        sv.update(joint=1, K1=case.K1 if drive == "pinned" else 0.0, root_twist=True)
+    y = np.zeros((t.size, 2))
+    with Slave(built_fmu(), sv) as s:
+        for k in range(t.size - 1):
+            if drive == "free":
+                s.set(tau1=float(case.motion.torque(np.array([t[k] + 0.5 * dt]))[0]))
+            else:
+                s.set(theta1=float(case.motion.theta1(t[k])))
+            s.step(dt)
+            y[k + 1] = s.get("tip_deflection_elastic", "joint1_reaction_torque")
+    for j, ref in enumerate((fe.tip_deflection_elastic, fe.joint1_reaction_torque)):
+        peak = np.abs(ref).max()
+        assert peak > 0
+        assert np.abs(y[:, j] - ref).max() <= TIME_BOUND * peak
