@@ -3,11 +3,16 @@
 :class:`FlexArmHorizontalBase` holds everything; the script a build generates only names a
 subclass of it (see :mod:`fmu.build`). The numerics are in :mod:`fmu.engine`.
 
-Errors never raise out of an FMI call (pythonfmu turns any exception into fmi2Fatal and
-destroys the instance): a bad value is stored, logged at once with status fmi2Error naming the
-variable, its value and the accepted range, and the next ``fmi2DoStep`` returns fmi2Discard
-(the state is not advanced) until the input is corrected. Bad parameters make every step
-discard until the instance is reset.
+Errors never raise out of an FMI call (pythonfmu turns any exception into fmi2Fatal, destroys the
+Python object and releases it a second time in fmi2FreeInstance, which crashes the host). A bad
+input is stored, logged at once with status fmi2Error naming the variable, its value and the
+accepted range, and the next ``fmi2DoStep`` returns fmi2Discard (the state is not advanced) until
+the input is corrected. A parameter value outside its static range is refused when it is set (not
+stored; the instance is refused: every step discards until it is reset); a combination known to be
+wrong only at ``fmi2ExitInitializationMode`` refuses the instance there. The native FMU returns
+fmi2Error from those set and exit-initialization calls; pythonfmu 0.7 can return only fmi2OK or
+fmi2Fatal from them, so here the first ``fmi2DoStep`` reports it (fmi2Discard, fmi2Terminated).
+Outputs are never NaN: an instance without a model reports 0.0.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from .engine import Joint1Motion, ModalEngine, ModelSpec, THETA3_LIMITS, theta2_
 __all__ = ["FlexArmHorizontalBase", "load_table"]
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
-_THETA1_LIMIT = 2.0 * math.pi
+_BIG = 1e300  #: inputs beyond this magnitude are refused (finite check with margin)
 _INPUT, _OUTPUT, _PARAM, _LOCAL = range(4)
 _KIND = {"input": _INPUT, "output": _OUTPUT, "parameter": _PARAM, "local": _LOCAL}
 #: Elastic tip deflection, as a fraction of the arm's length L2 + L3, beyond which the FMU warns
@@ -109,6 +114,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
             raise RuntimeError("outputs must have consecutive value references")  # table invariant
         self._energy_vr = ix.get("energy")
         self._real_vrs = frozenset(k for k, t in enumerate(self._type) if t == "Real")
+        self._tunable = frozenset(k for k, v in enumerate(table) if v.variability == "tunable")
+        self._tuned = False  # a tunable parameter changed after initialization: applied at the next step
+        self._preview_key = None  # the values the initialization-mode outputs were computed from
         self._initialized = False
         self._error: str | None = None  # bad parameters: every step discards
         self._pending: list[str] = []  # rejected sets: the next step discards once
@@ -127,7 +135,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
     def _set_input_limits(self) -> None:
         """Quick accept ranges of the inputs (a value outside gets the detailed check)."""
         big = 1e300
-        self._input_limits = dict(zip(self._in, ((-_THETA1_LIMIT, _THETA1_LIMIT), self._lim2, THETA3_LIMITS,
+        self._input_limits = dict(zip(self._in, ((-big, big), self._lim2, THETA3_LIMITS,
                                                  (-big, big), (-big, big), (-big, big), (-big, big))))
 
     @staticmethod
@@ -138,6 +146,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
 
     # --- variable access -------------------------------------------------------------------
     def _value(self, vr: int):
+        if not self._initialized and self._out0 <= vr < self._out1:
+            self._preview()
         if vr == self._energy_vr:
             return self._engine.energy() if self._engine is not None else 0.0
         return self._v[vr]
@@ -149,11 +159,24 @@ class FlexArmHorizontalBase(Fmi2Slave):
             self._v[vr] = value
             self._check_input_now(vr)
         elif kind == _PARAM:
-            if self._initialized:
+            if self._initialized and vr not in self._tunable:
                 self._reject(f"{name} is a fixed parameter: it can only be set before "
                              f"fmi2ExitInitializationMode (value {value!r} ignored; reset the instance to change it)")
-            else:
-                self._v[vr] = value
+                return
+            msg = self._static_problem(name, value)
+            if msg is not None:
+                if self._initialized:  # a tunable parameter: the model keeps its value, the next step discards once
+                    self._reject(f"{msg} (value refused: the model keeps {name} = {self._v[vr]!r})")
+                elif self._error is None:
+                    self._error = f"bad parameter: {msg}"
+                    self.log(f"{self._error} (value refused: the instance cannot run until it is reset)",
+                             Fmi2Status.error)
+                else:
+                    self.log(f"bad parameter: {msg} (value refused)", Fmi2Status.error)
+                return
+            self._v[vr] = value
+            if self._initialized:
+                self._tuned = True
         else:
             self._reject(f"{name} is an {self._table[vr].causality}: it cannot be set (value {value!r} ignored)")
 
@@ -180,7 +203,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
         if not self._real_vrs.issuperset(vrs):
             return [float("nan") if self._bad_vr(vr, "Real") else float(self._value(vr)) for vr in vrs]
         v = self._v
-        if self._energy_vr in vrs:
+        if self._energy_vr in vrs or not self._initialized:
             return [self._value(vr) for vr in vrs]
         return [v[vr] for vr in vrs]
 
@@ -235,6 +258,47 @@ class FlexArmHorizontalBase(Fmi2Slave):
         var = self._table[self._index[name]]
         u = _unit(var)
         return f"{name} = {value!r}{u} is out of range: it must lie in [{lo:.6g}, {hi:.6g}]{u}{extra}"
+
+    def _static_problem(self, name: str, x) -> str | None:
+        """A message if parameter ``name`` = ``x`` is outside its static range (known without the other
+        parameters), else None. The same texts as :meth:`_build_spec`'s."""
+        var = self._table[self._index[name]]
+        u = _unit(var)
+        if name == "joint":
+            return None if x in (0, 1) else (f"joint = {x!r} is out of range: it must be 0 (clamped) or 1 "
+                                              "(pinned-spring)")
+        if name == "joint1_motion":
+            return None if x in _vars.JOINT1_MOTION else (f"joint1_motion = {x!r} is out of range: it must be 0 "
+                                                           "(theta1 samples) or 1 (inputs omega1 and alpha1)")
+        if name == "n_modes":
+            return None if var.min <= x <= var.max else (f"n_modes = {x!r} is out of range: it must be an integer "
+                                                          f"in [{var.min}, {var.max}]")
+        if var.type != "Real":
+            return None
+        if name == "K1":
+            return None if (math.isfinite(x) and x >= 0.0) else (
+                f"K1 = {x!r} N.m/rad is not allowed: it must be finite and >= 0 (a negative stiffness has no "
+                "equilibrium)")
+        if name in _vars.ARM_PARAMETER_FIELDS:
+            if not math.isfinite(x):
+                return f"{name} = {x!r}{u} is not allowed: it must be a finite number"
+            if name in _vars.POSITIVE_FIELDS and not x > 0.0:
+                return f"{name} = {x!r}{u} is not allowed: it must be > 0"
+            if var.min is not None and x < var.min:
+                return f"{name} = {x!r}{u} is not allowed: it must be >= {var.min:g}"
+            return None
+        if name == "damping_ratio":
+            return None if 0.0 <= x <= MAX_DAMPING_RATIO else self._range_msg(name, x, 0.0, MAX_DAMPING_RATIO)
+        if name in ("gauge_x2", "gauge_x3", "gauge_x2_shear"):  # the upper bound (L2 or L3) is checked at exit
+            Lname = "L3" if name == "gauge_x3" else "L2"
+            return None if (math.isfinite(x) and x >= 0.0) else self._range_msg(
+                name, x, 0.0, self._param(Lname), f" (0..{Lname})")
+        if name in ("gauge_r2", "gauge_r3", "gauge_r2_shear"):
+            return None if (math.isfinite(x) and x >= 0.0) else (
+                f"{name} = {x!r} m is not allowed: it must be finite and >= 0")
+        if name == "config_grid_step":
+            return None if var.min <= x <= var.max else self._range_msg(name, x, var.min, var.max)
+        return None
 
     def _build_spec(self):
         """Validate the parameters; return (spec, damping_ratio, grid_step, joint1_motion) or raise ValueError."""
@@ -305,8 +369,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
         name = var.name
         if not isinstance(x, float) or not math.isfinite(x):
             return f"{name} = {x!r}{_unit(var)} is not allowed: it must be a finite number"
-        if name == "theta1" and not (-_THETA1_LIMIT <= x <= _THETA1_LIMIT):
-            return self._range_msg(name, x, -_THETA1_LIMIT, _THETA1_LIMIT)
+        if not -_BIG <= x <= _BIG:
+            return self._range_msg(name, x, -_BIG, _BIG)
         if name == "theta3" and not (THETA3_LIMITS[0] <= x <= THETA3_LIMITS[1]):
             return self._range_msg(name, x, *THETA3_LIMITS)
         if name == "theta2":
@@ -324,15 +388,49 @@ class FlexArmHorizontalBase(Fmi2Slave):
         self._time = float(start_time)
 
     def exit_initialization_mode(self):
+        key = self._key()
+        if self._error is None and self._engine is not None and key == self._preview_key:
+            self._initialized = True  # the model of the initialization-mode outputs is this one
+            self._preview_key = None
+            return
         self._initialized = True
+        self._preview_key = None
+        self._engine = None
+        self._prepare()
+
+    def _key(self) -> tuple:
+        return tuple(self._v[:self._out0]) + tuple(self._v[self._out1:])
+
+    def _preview(self) -> None:
+        """Initialization Mode: compute the initial outputs from the current values (once per change)."""
+        key = self._key()
+        if key == self._preview_key:
+            return
+        self._preview_key = key
+        self._engine = None
+        self._prepare()
+
+    def _prepare(self) -> None:
+        """Validate the parameters and inputs, build the model and write the initial outputs."""
+        if self._error is not None:
+            if self._initialized:
+                self.log(self._error + " (every step will be discarded; reset the instance)", Fmi2Status.error)
+            self._no_outputs()
+            return
         try:
             self._spec, self._zeta, self._grid_step, self._motion_mode = self._build_spec()
         except (ValueError, TypeError) as exc:
+            if not self._initialized:  # Initialization Mode: reported at fmi2ExitInitializationMode
+                self._no_outputs()
+                return
             self._error = f"bad parameter: {exc}"
             self.log(self._error + " (every step will be discarded; reset the instance)", Fmi2Status.error)
             self._no_outputs()
             return
         except Exception as exc:  # never let an exception become fmi2Fatal
+            if not self._initialized:
+                self._no_outputs()
+                return
             self._error = f"internal error while reading the parameters: {exc!r}"
             self.log(self._error, Fmi2Status.error)
             self._no_outputs()
@@ -341,15 +439,16 @@ class FlexArmHorizontalBase(Fmi2Slave):
         self._set_input_limits()
         problems = [m for m in (self._input_problem(vr) for vr in self._in) if m]
         if problems:
-            for m in problems:
-                self.log(m + " (the model is built at the first step with valid inputs)", Fmi2Status.error)
+            if self._initialized:
+                for m in problems:
+                    self.log(m + " (the model is built at the first step with valid inputs)", Fmi2Status.error)
             self._no_outputs()
             return
         self._start_engine()
 
     def _no_outputs(self) -> None:
-        """Outputs of an instance without a model: NaN, so that nobody mistakes them for values."""
-        self._v[self._out0:self._out1] = [math.nan] * (self._out1 - self._out0)
+        """Outputs of an instance without a model: 0.0 (never NaN; no step runs without a model)."""
+        self._v[self._out0:self._out1] = [0.0] * (self._out1 - self._out0)
 
     def _start_engine(self) -> bool:
         v = self._v
@@ -411,8 +510,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
         i = self._in
         t1, t2, t3, tau, F, w1, a1 = v[i[0]], v[i[1]], v[i[2]], v[i[3]], v[i[4]], v[i[5]], v[i[6]]
         lo2, hi2 = self._lim2
-        if (eng is None or self._pending or not (
-                -_THETA1_LIMIT <= t1 <= _THETA1_LIMIT and lo2 <= t2 <= hi2 and -math.pi <= t3 <= math.pi
+        if (eng is None or self._pending or self._tuned or not (
+                -_BIG <= t1 <= _BIG and lo2 <= t2 <= hi2 and -math.pi <= t3 <= math.pi
                 and -1e300 < tau < 1e300 and -1e300 < F < 1e300 and -1e300 < w1 < 1e300 and -1e300 < a1 < 1e300
                 and 0.0 < step_size < 1e300)):
             if not self._step_allowed(step_size):
@@ -461,6 +560,11 @@ class FlexArmHorizontalBase(Fmi2Slave):
             return False
         if self._engine is None:
             return self._start_engine()
+        if self._tuned:  # damping_ratio changed: same modes, new step coefficients, the modal state carried
+            self._tuned = False
+            self._zeta = float(self._param("damping_ratio"))
+            self._engine.zeta = self._zeta
+            self._engine._M = None
         return True
 
     # --- FMU state -------------------------------------------------------------------------
@@ -472,6 +576,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
             "error": self._error,
             "pending": list(self._pending),
             "time": self._time,
+            "tuned": self._tuned,
             "engine": None if eng is None else {"origin": list(eng.origin), "state": eng.get_state(),
                                                 "motion": self._motion.get_state(),
                                                 "envelope_warned": self._envelope_warned},
@@ -493,6 +598,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
         self._error = state["error"]
         self._pending = list(state["pending"])
         self._time = float(state["time"])
+        self._tuned = False  # the restored damping_ratio is applied below
+        self._preview_key = None
         es = state["engine"]
         if not self._initialized or self._error is not None:
             self._engine = None
@@ -505,9 +612,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
             return
         origin = (float(es["origin"][0]), float(es["origin"][1]))
         eng = self._engine
-        if (eng is None or eng.spec != self._spec or eng.origin != origin or eng.zeta != self._zeta
-                or eng.grid_step != self._grid_step):
+        if eng is None or eng.spec != self._spec or eng.origin != origin or eng.grid_step != self._grid_step:
             eng = self._engine = ModalEngine(self._spec, *origin, damping_ratio=self._zeta, grid_step=self._grid_step)
+        eng.zeta = self._zeta  # damping_ratio is tunable: the same modes, the step coefficients rebuilt below
         eng.set_state(es["state"])
         self._motion = Joint1Motion(0.0, 0.0, 0.0)
         self._motion.set_state(es["motion"])

@@ -103,13 +103,30 @@ class Slave:
             self.initialize(start_values)
 
     def initialize(self, start_values=None, start_time: float = 0.0) -> None:
-        """setupExperiment, set start values, enter/exit initialisation mode."""
+        """setupExperiment, set start values, enter/exit initialisation mode.
+
+        A refused start value or initialization does not raise: ``init_statuses`` lists
+        ``(call, status)`` of every start-value set and of ``exitInitializationMode`` (the native
+        FMU returns fmi2Error from them for a refused parameter; pythonfmu 0.7 cannot, see fmu/README.md).
+        """
+        from fmpy.fmi1 import FMICallException
+        from fmpy.fmi2 import fmi2OK
+
         self.fmu.setupExperiment(startTime=start_time)
         self.time = start_time
         self.fmu.enterInitializationMode()
-        if start_values:
-            self.set(**start_values)
-        self.fmu.exitInitializationMode()
+        self.init_statuses = []
+        for name, value in (start_values or {}).items():
+            try:
+                self.set(**{name: value})
+                self.init_statuses.append((f"set {name}", fmi2OK))
+            except FMICallException as exc:
+                self.init_statuses.append((f"set {name}", exc.status))
+        try:
+            self.fmu.exitInitializationMode()
+            self.init_statuses.append(("exitInitializationMode", fmi2OK))
+        except FMICallException as exc:
+            self.init_statuses.append(("exitInitializationMode", exc.status))
 
     def vr(self, name: str) -> int:
         """Value reference of a variable."""

@@ -83,7 +83,7 @@ class Variable:
     name : str
     type : {"Real", "Integer", "Boolean"}
     causality : {"input", "output", "parameter", "local"}
-    variability : {"continuous", "fixed"}
+    variability : {"continuous", "fixed", "tunable"}
     initial : {"exact", "calculated"} or None
     unit : str or None
         A key of :func:`unit_definitions` (Real only).
@@ -106,14 +106,14 @@ class Variable:
     description: str
 
 
-def _real(name, causality, unit, start, description, lo=None, hi=None):
+def _real(name, causality, unit, start, description, lo=None, hi=None, variability="fixed"):
     if causality == "output":
         return Variable(name, "Real", "output", "continuous", "calculated", unit, lo, hi, None, description)
     if causality == "local":
         return Variable(name, "Real", "local", "continuous", "calculated", unit, lo, hi, None, description)
     if causality == "input":  # FMI 2.0: no initial attribute on inputs (it is "exact" by definition)
         return Variable(name, "Real", "input", "continuous", None, unit, lo, hi, start, description)
-    return Variable(name, "Real", causality, "fixed", "exact", unit, lo, hi, start, description)
+    return Variable(name, "Real", causality, variability, "exact", unit, lo, hi, start, description)
 
 
 _ARM_FIELDS = {
@@ -174,8 +174,8 @@ def variable_table(params=None) -> tuple[Variable, ...]:
               "Joint-1 angle about the vertical axis z (positive counter-clockwise seen from above; 0: arm in "
               "the x-z plane, leaning towards +x): the prescribed angle (clamped joint) or the servo's reference "
               "angle (pinned-spring joint). Its motion loads the arm: with joint1_motion = 0 its rate and "
-              "acceleration are taken from the samples (piecewise linear between communication points)",
-              -_TWO_PI, _TWO_PI),
+              "acceleration are taken from the samples (piecewise linear between communication points); unbounded "
+              "(a turntable turns many times)"),
         _real("theta2", "input", "rad", math.pi / 2,
               "Shoulder angle of link 2 from the vertical axis (pi/2: link 2 horizontal); sets the modes. "
               "Pinned-spring joint: sin(theta2) >= 1e-3", 0.0, math.pi),
@@ -235,7 +235,9 @@ def variable_table(params=None) -> tuple[Variable, ...]:
     rows += [
         Variable("n_modes", "Integer", "parameter", "fixed", "exact", None, 3, 30, 4,
                  "Number of system modes in the model"),
-        _real("damping_ratio", "parameter", "1", 0.0, "Modal damping ratio of every mode", 0.0, 10.0),
+        _real("damping_ratio", "parameter", "1", 0.0,
+              "Modal damping ratio of every mode; tunable: a change during the run takes effect at the next step, "
+              "the modal state carried", 0.0, 10.0, variability="tunable"),
         _real("gauge_x2", "parameter", "m", 0.05, "Position of the link-2 bending gauge from link 2's root (<= L2)", 0.0),
         _real("gauge_r2", "parameter", "m", 0.0035, "Distance of the link-2 bending gauge from the neutral axis", 0.0),
         _real("gauge_x3", "parameter", "m", 0.05, "Position of the link-3 bending gauge from link 3's root (<= L3)", 0.0),

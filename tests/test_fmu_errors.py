@@ -27,7 +27,7 @@ def _assert_discarded(s, name, value_text):
 
 
 BAD_INPUTS = [
-    ("theta1", NAN, "nan"), ("theta1", INF, "inf"), ("theta1", 7.0, "7.0"), ("theta1", -7.0, "-7.0"),
+    ("theta1", NAN, "nan"), ("theta1", INF, "inf"), ("theta1", 1e301, "1e+301"), ("theta1", -1e301, "-1e+301"),
     ("theta2", NAN, "nan"), ("theta2", -0.1, "-0.1"), ("theta2", 3.2, "3.2"),
     ("theta2", 0.0, "0.0"), ("theta2", math.pi, repr(math.pi)), ("theta2", 5e-4, "0.0005"),  # sin(theta2) -> 0, pinned
     ("theta3", NAN, "nan"), ("theta3", 3.2, "3.2"), ("theta3", -3.2, "-3.2"), ("theta3", -INF, "-inf"),
@@ -153,10 +153,14 @@ def test_wrong_value_references_are_logged_not_fatal(fmu_file, unzipped):
 
 
 def test_simulate_fmu_stops_at_the_discarded_step_and_the_host_carries_on(fmu_file):
+    """pythonfmu 0.7 cannot return fmi2Error from fmi2SetReal or fmi2ExitInitializationMode (only fmi2OK, or
+    fmi2Fatal from an exception, which crashes the host at fmi2FreeInstance): the first step discards and sets
+    fmi2Terminated, which fmpy's simulate_fmu takes as the end of the run (the native FMU raises, see
+    tests/test_native_fmu.py). No output is NaN: 0.0 without a model."""
     logs = []
     r = simulate_fmu(str(fmu_file), stop_time=0.1, start_values={"EI2": -1.0}, debug_logging=True,
                      logger=lambda env, inst, status, cat, msg: logs.append((status, msg.decode())))
-    assert r["time"][-1] == 0.0 and np.isnan(r["f1"]).all()  # fmpy ends the run at a discard; no model, no values
+    assert r["time"][-1] == 0.0 and (r["f1"] == 0.0).all()  # fmpy ends the run at a discard; no model: 0.0
     assert any(st == 3 and "EI2" in m and "-1.0" in m and "> 0" in m for st, m in logs)
     assert any(st == fmi2Discard for st, _ in logs)
     r = simulate_fmu(str(fmu_file), stop_time=0.01)  # the host carries on

@@ -251,7 +251,10 @@ BAD = [
     ({}, [("set", "theta1", -7.0), ("set", "tau1", INF), ("step", 1e-3), ("set", "theta1", 0.0),
           ("set", "tau1", 1.0), ("step", 1e-3)]),
     ({}, [("set", "tip_force", -INF), ("step", 1e-3), ("set", "tip_force", 0.0), ("step", 1e-3)]),
-    ({}, [("set", "K1", 5.0), ("step", 1e-3), ("step", 1e-3)]),
+    ({}, [("set", "L2", 0.4), ("step", 1e-3), ("step", 1e-3)]),  # a fixed parameter after initialization
+    ({}, [("set", "damping_ratio", -0.5), ("step", 1e-3), ("set", "damping_ratio", 0.2), ("step", 1e-3)]),
+    ({"gauge_x2": 0.3, "L2": 0.2}, [("step", 1e-3)]),  # a gauge beyond a changed L2: known at exit only
+    ({"L2": -1.0, "n_modes": 31}, [("step", 1e-3)]),  # two refusals at set; the first is the instance's
     ({}, [("set", "f1", 3.0), ("set", "energy", 1.0), ("step", 1e-3), ("step", 1e-3)]),
     ({}, [("step", 0.0), ("step", -1e-3), ("step", NAN), ("step", 1e-3)]),
     ({}, [("getreal", "joint"), ("getreal", "n_modes"), ("step", 1e-3)]),
@@ -288,6 +291,7 @@ def _play(fmu, start, actions):
 
     out = []
     with Slave(fmu, start_values=start) as s:
+        out += s.init_statuses
         t = 0.0
         for act in actions:
             status = fmi2OK
@@ -295,7 +299,12 @@ def _play(fmu, start, actions):
                 if act[0] == "set":
                     s.set(**{act[1]: act[2]})
                 elif act[0] == "getreal":
-                    v = s.fmu.getReal([s.vr(act[1])])[0]
+                    try:
+                        v = s.fmu.getReal([s.vr(act[1])])[0]
+                    except FMICallException:  # the native FMU: fmi2Error (its value NaN)
+                        v = float("nan")
+                        out.append(("value", repr(v)))
+                        raise
                     out.append(("value", repr(v)))
                 else:
                     s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=act[1])
@@ -307,15 +316,27 @@ def _play(fmu, start, actions):
         return out, [(st, m) for st, _, m in s.messages], outputs
 
 
+def _pythonfmu_can_return(call, status):
+    """The status pythonfmu 0.7 returns where the native FMU returns ``status``: its set and
+    exit-initialization calls return only fmi2OK or fmi2Fatal (a Python exception, which also
+    destroys the instance), so a refusal there is reported by the next fmi2DoStep instead."""
+    from fmpy.fmi2 import fmi2Error, fmi2OK
+
+    if status == fmi2Error and (call.startswith("set") or call in ("exitInitializationMode", "getreal")):
+        return fmi2OK
+    return status
+
+
 @pytest.mark.parametrize("case", range(len(BAD)))
 def test_bad_input_is_handled_exactly_as_by_the_pythonfmu_fmu(nat, pyfmu, case):
     start, actions = BAD[case]
     res_p, log_p, y_p = _play(pyfmu, start, actions)
     res_n, log_n, y_n = _play(nat, start, actions)
-    assert res_n == res_p
+    assert [(c, _pythonfmu_can_return(c, st)) for c, st in res_n] == res_p
     assert log_n == log_p
-    # NaN without a model; 1e-8: case 27 kicks the arm with a 900 rad/s rate jump (round-off grows with it)
-    np.testing.assert_allclose(y_n, y_p, rtol=1e-8, atol=1e-15, equal_nan=True)
+    # 1e-8: case 27 kicks the arm with a 900 rad/s rate jump (round-off grows with it)
+    np.testing.assert_allclose(y_n, y_p, rtol=1e-8, atol=1e-15)
+    assert np.isfinite(y_n).all()  # never NaN, also without a model
     assert any(st >= 1 for st, _ in log_n)  # something was reported
 
 
@@ -344,10 +365,11 @@ def test_simulate_fmu_and_libcosim_survive_bad_input(nat):
     from fmpy import simulate_fmu
 
     logs = []
-    r = simulate_fmu(str(nat), stop_time=0.1, start_values={"EI2": -1.0}, debug_logging=True,
+    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):  # refused at set
+        simulate_fmu(str(nat), stop_time=0.1, start_values={"EI2": -1.0}, debug_logging=False,
                      logger=lambda env, inst, status, cat, msg: logs.append((status, msg.decode())))
-    assert r["time"][-1] == 0.0 and np.isnan(r["f1"]).all()  # fmpy stops at the discarded step
-    assert any(st == 3 and "EI2 = -1.0 N.m2 is not allowed: it must be > 0" in m for st, m in logs)
+    # the message reaches the logger although logging is off
+    assert any(st == 3 and "EI2 = -1.0 N.m2 is not allowed: it must be > 0" in m for st, m in logs), logs
     assert np.isfinite(simulate_fmu(str(nat), stop_time=0.01)["f1"]).all()  # the host carries on
     table = input_table([0.0, 0.005, 0.005, 1.0], tau1=[0.0, 0.0, NAN, NAN])
     with pytest.raises(RuntimeError, match="libcosim step"):

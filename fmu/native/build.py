@@ -29,6 +29,9 @@ __all__ = [
     "build_and_validate",
     "stage_native_fmu",
     "compile_binary",
+    "compile_win64",
+    "cross_compiler",
+    "fmu_platforms",
     "model_header",
     "model_description",
     "source_dir",
@@ -336,6 +339,48 @@ def compile_binary(unzipdir: str | os.PathLike, *, build_dir: str | os.PathLike 
     return lib
 
 
+#: Debian's mingw-w64 cross compiler (package gcc-mingw-w64-x86-64) for the win64 binary.
+MINGW_CC = "x86_64-w64-mingw32-gcc"
+
+
+def cross_compiler() -> str | None:
+    """Path of the mingw-w64 cross compiler, or None when it is not installed."""
+    return shutil.which(MINGW_CC)
+
+
+def compile_win64(unzipdir: str | os.PathLike, *, timeout: float = 300.0) -> Path:
+    """Cross-compile the staged sources into ``binaries/win64/<model>.dll`` with mingw-w64.
+
+    libgcc is linked statically and printf/strtod are mingw's C99 ones (``__USE_MINGW_ANSI_STDIO``,
+    also static), so the DLL imports only KERNEL32.dll and msvcrt.dll, present on every Windows.
+
+    Raises
+    ------
+    RuntimeError
+        If the cross compiler is missing or fails.
+    """
+    cc = cross_compiler()
+    if cc is None:
+        raise RuntimeError(f"{MINGW_CC} not found: install Debian's gcc-mingw-w64-x86-64 to build the win64 binary")
+    unzipdir = Path(unzipdir)
+    src = unzipdir / "sources"
+    out = unzipdir / "binaries" / "win64" / f"{MODEL_NAME}.dll"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [cc, "-O2", "-std=c99", "-shared", "-static-libgcc", "-D__USE_MINGW_ANSI_STDIO=1", "-I", str(src),
+           *[str(src / n) for n in C_SOURCES], "-o", str(out), "-Wl,--no-insert-timestamp"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    if proc.returncode != 0 or not out.is_file():
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+    return out
+
+
+def fmu_platforms(fmu: str | os.PathLike) -> list[str]:
+    """The platforms an FMU has binaries for (the folders under ``binaries/``)."""
+    with zipfile.ZipFile(fmu) as zf:
+        return sorted({n.split("/")[1] for n in zf.namelist() if n.startswith("binaries/") and n.count("/") >= 2
+                       and not n.endswith("/")})
+
+
 def _zip(unzipdir: Path, fmu: Path) -> None:
     tmp = fmu.with_name(fmu.name + ".part")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
@@ -345,7 +390,8 @@ def _zip(unzipdir: Path, fmu: Path) -> None:
     os.replace(tmp, fmu)
 
 
-def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: str | None = None) -> Path:
+def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: str | None = None,
+                     win64: bool | None = None) -> Path:
     """Build ``FlexArmHorizontalNative.fmu`` into ``out_dir``: compiled C, no Python at run time.
 
     Parameters
@@ -357,6 +403,9 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
         parameters stay settable in the FMU.
     guid : str, optional
         GUID of the build (default: a new one).
+    win64 : bool, optional
+        Add ``binaries/win64`` (cross-compiled with mingw-w64). Default: when the cross compiler
+        is installed. True without the compiler raises.
 
     Returns
     -------
@@ -375,6 +424,8 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
     with tempfile.TemporaryDirectory(prefix="flexarm_native_fmu_") as tmp:
         unzipdir = stage_native_fmu(Path(tmp) / "fmu", params=params, guid=guid)
         compile_binary(unzipdir)
+        if win64 or (win64 is None and cross_compiler() is not None):
+            compile_win64(unzipdir)
         fmu = out / FMU_FILENAME
         _zip(unzipdir, fmu)
     return fmu
@@ -388,7 +439,9 @@ def build_and_validate(out_dir: str | os.PathLike = "out") -> int:
 
     path = build_native_fmu(out_dir)
     problems = validate_fmu(str(path))
-    print(f"built {path}")
+    print(f"built {path} (binaries: {', '.join(fmu_platforms(path))}; sources/ for any other platform)")
+    if cross_compiler() is None:
+        print(f"  no win64 binary: {MINGW_CC} is not installed (Debian: gcc-mingw-w64-x86-64)", file=sys.stderr)
     for p in problems:
         print(f"  fmpy validation: {p}", file=sys.stderr)
     return 1 if problems else 0

@@ -17,7 +17,7 @@ import numpy as np
 from .build import MODEL_NAME, build_native_fmu
 
 __all__ = ["native_fmu", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion", "c_host",
-           "run_c_host", "host_script", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
+           "run_c_host", "host_script", "wine_available", "win64_host", "run_wine_host", "windows_path", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
            "N_INPUTS", "N_OUTPUTS"]
 
 #: Source of the plain C host program.
@@ -376,6 +376,81 @@ def c_host() -> Path:
             raise RuntimeError(f"compiling the C host failed:\n{proc.stderr}")
         _CACHE["host"] = exe
     return exe
+
+
+def wine_available() -> bool:
+    """Whether the win64 test can run here: the mingw-w64 cross compiler and wine are installed."""
+    from .build import cross_compiler
+
+    return cross_compiler() is not None and shutil.which("wine") is not None
+
+
+def win64_host() -> Path:
+    """The plain C host cross-compiled for Windows (``fmu_host.exe``: LoadLibrary/GetProcAddress), once."""
+    from .build import cross_compiler
+
+    exe = _CACHE.get("winhost")
+    if exe is None:
+        exe = _tmp() / "fmu_host.exe"
+        inc = native_unzipdir() / "sources"
+        cmd = [cross_compiler(), "-O2", "-std=c99", "-Wall", "-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc", "-I",
+               str(inc), str(HOST_SOURCE), "-o", str(exe)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        if proc.returncode != 0:
+            raise RuntimeError(f"cross-compiling the C host failed:\n{proc.stderr}")
+        _CACHE["winhost"] = exe
+    return exe
+
+
+def windows_path(path: str | Path) -> str:
+    """A POSIX path as wine's drive Z: sees it."""
+    return "Z:" + str(Path(path).resolve()).replace("/", "\\")
+
+
+def _wine_env() -> dict:
+    import os
+
+    prefix = _CACHE.get("wineprefix")
+    if prefix is None:
+        prefix = _tmp() / "wineprefix"  # a fresh prefix, removed with the test folder
+        _CACHE["wineprefix"] = prefix
+    return {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(_tmp()), "WINEPREFIX": str(prefix),
+            "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree,mshtml=", "DISPLAY": ""}
+
+
+def run_wine_host(commands: list[str], *, library: str | Path | None = None, timeout: float = 300.0) -> dict:
+    """:func:`run_c_host` with the Windows host and the FMU's win64 DLL, under wine (headless).
+
+    Returns the same dict (``libpython`` False means no python DLL in the Windows process).
+    """
+    tmp = Path(tempfile.mkdtemp(dir=_tmp()))
+    script, out = tmp / "script.txt", tmp / "out.txt"
+    script.write_text("\n".join(commands) + "\n", encoding="utf-8")
+    lib = native_unzipdir() / "binaries" / "win64" / f"{MODEL_NAME}.dll" if library is None else Path(library)
+    uri = (native_unzipdir() / "resources").as_uri()
+    proc = subprocess.run(["wine", str(win64_host()), windows_path(lib), _guid(native_unzipdir()), uri,
+                           windows_path(script), windows_path(out)], capture_output=True, text=True,
+                          timeout=timeout, env=_wine_env())
+    res = _parse_host_output(out)
+    shutil.rmtree(tmp, ignore_errors=True)
+    res.update(stderr=proc.stderr, returncode=proc.returncode)
+    return res
+
+
+def _parse_host_output(out: Path) -> dict:
+    rows, status, bench, libpython = [], [], [], None
+    if out.is_file():
+        for line in out.read_text(encoding="utf-8").splitlines():
+            parts = line.split()
+            if parts[0] == "status":
+                status.append(line)
+            elif parts[0] == "bench":
+                bench.append(float(parts[1]))
+            elif parts[0] == "libpython":
+                libpython = parts[1] == "yes"
+            else:
+                rows.append([float(p) for p in parts])
+    return {"rows": np.array(rows), "status": status, "bench": bench, "libpython": libpython}
 
 
 def _guid(unzipdir: Path) -> str:

@@ -1,6 +1,11 @@
-/* A plain C FMI 2.0 co-simulation host (no Python): loads an FMU binary, runs a scripted simulation, times steps. */
+/* A plain C FMI 2.0 co-simulation host (no Python): loads an FMU binary, runs a scripted simulation, times steps.
+   POSIX (dlopen) or Windows (LoadLibrary/GetProcAddress; cross-compiled with mingw-w64, run under wine). */
+#ifdef _WIN32
+#include <windows.h>
+#else
 #define _POSIX_C_SOURCE 200809L
 #include <dlfcn.h>
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -65,7 +70,11 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 static void *sym(void *lib, const char *name)
 {
+#ifdef _WIN32
+    void *p = (void *)GetProcAddress((HMODULE)lib, name);
+#else
     void *p = dlsym(lib, name);
+#endif
     if (!p) {
         fprintf(stderr, "missing symbol %s\n", name);
         exit(3);
@@ -75,13 +84,27 @@ static void *sym(void *lib, const char *name)
 
 static double now_ns(void)
 {
+#ifdef _WIN32
+    LARGE_INTEGER f, c;
+    QueryPerformanceFrequency(&f);
+    QueryPerformanceCounter(&c);
+    return (double)c.QuadPart * 1e9 / (double)f.QuadPart;
+#else
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec * 1e9 + ts.tv_nsec;
+#endif
 }
 
 static int has_libpython(void)
 {
+#ifdef _WIN32
+    static const char *names[] = {"python3.dll", "python311.dll", "python312.dll", "python313.dll", "python310.dll"};
+    size_t k;
+    for (k = 0; k < sizeof(names) / sizeof(names[0]); k++)
+        if (GetModuleHandleA(names[k])) return 1;
+    return 0;
+#else
     FILE *f = fopen("/proc/self/maps", "r");
     char line[4096];
     int found = 0;
@@ -90,6 +113,7 @@ static int has_libpython(void)
         if (strstr(line, "libpython")) found = 1;
     fclose(f);
     return found;
+#endif
 }
 
 #define MAXV 256
@@ -117,11 +141,19 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: %s LIBRARY GUID RESOURCE_URI SCRIPT OUTPUT\n", argv[0]);
         return 2;
     }
+#ifdef _WIN32
+    lib = (void *)LoadLibraryA(argv[1]);
+    if (!lib) {
+        fprintf(stderr, "LoadLibrary failed: error %lu\n", (unsigned long)GetLastError());
+        return 3;
+    }
+#else
     lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
         fprintf(stderr, "dlopen failed: %s\n", dlerror());
         return 3;
     }
+#endif
     a.instantiate = (fmi2InstantiateTYPE *)sym(lib, "fmi2Instantiate");
     a.freeInstance = (fmi2FreeInstanceTYPE *)sym(lib, "fmi2FreeInstance");
     a.setupExperiment = (fmi2SetupExperimentTYPE *)sym(lib, "fmi2SetupExperiment");
@@ -261,6 +293,10 @@ int main(int argc, char **argv)
     free(saved);
     fclose(out);
     fclose(in);
+#ifdef _WIN32
+    FreeLibrary((HMODULE)lib);
+#else
     dlclose(lib);
+#endif
     return 0;
 }

@@ -13,7 +13,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define THETA1_LIMIT (2.0 * M_PI)
+#define BIG 1e300 /* inputs beyond this magnitude are refused */
 #define MAX_PENDING 16
 #define STATE_MAGIC 0x46414e31u /* "FAN1" */
 #define N_IN 7
@@ -45,6 +45,7 @@ typedef struct {
     int envelope_warned;
     int has_d1, has_d2; /* theta1's input derivatives set for the next step */
     double d1, d2;
+    int tuned;
 } fa_snapshot;
 
 typedef struct {
@@ -68,6 +69,9 @@ typedef struct {
     int envelope_warned;
     int has_d1, has_d2; /* fmi2SetRealInputDerivatives on theta1 for the next step: order 1 (rate), 2 (acceleration) */
     double d1, d2;
+    int tuned;       /* a tunable parameter changed after initialization: applied at the next step */
+    int has_preview; /* the initialization-mode outputs were computed from preview_key */
+    double preview_key[FA_N_VARS];
     /* derived */
     fa_engine *engine;
     fa_spec spec;
@@ -133,6 +137,8 @@ static void set_defaults(Instance *c)
     c->envelope_warned = 0;
     c->has_d1 = c->has_d2 = 0;
     c->d1 = c->d2 = 0.0;
+    c->tuned = 0;
+    c->has_preview = 0;
     c->motion_mode = 0;
     c->envelope_limit = 0.0;
     fa_engine_free(c->engine);
@@ -286,8 +292,8 @@ static int input_problem(const Instance *c, int vr, char *out)
         snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", name, r, unit_suffix(vr, u));
         return 1;
     }
-    if (vr == FA_VR_theta1 && !(-THETA1_LIMIT <= x && x <= THETA1_LIMIT)) {
-        range_msg(vr, x, -THETA1_LIMIT, THETA1_LIMIT, "", out);
+    if (!(-BIG <= x && x <= BIG)) {
+        range_msg(vr, x, -BIG, BIG, "", out);
         return 1;
     }
     if (vr == FA_VR_theta3 && !(-M_PI <= x && x <= M_PI)) {
@@ -316,7 +322,6 @@ static int input_problem(const Instance *c, int vr, char *out)
 static int input_limits_ok(const Instance *c, int vr, double x)
 {
     switch (vr) {
-    case FA_VR_theta1: return -THETA1_LIMIT <= x && x <= THETA1_LIMIT;
     case FA_VR_theta2: return c->lim2[0] <= x && x <= c->lim2[1];
     case FA_VR_theta3: return -M_PI <= x && x <= M_PI;
     default: return -1e300 <= x && x <= 1e300;
@@ -383,11 +388,11 @@ static void drain(Instance *c)
     }
 }
 
-/* Outputs of an instance without a model: NaN, so that nobody mistakes them for values. */
+/* Outputs of an instance without a model: 0.0 (never NaN; no step runs without a model). */
 static void no_outputs(Instance *c)
 {
     int k;
-    for (k = FA_VR_tip_deflection; k <= FA_VR_f3; k++) c->v[k] = NAN;
+    for (k = FA_VR_tip_deflection; k <= FA_VR_f3; k++) c->v[k] = 0.0;
 }
 
 static int start_engine(Instance *c)
@@ -437,28 +442,132 @@ static int bad_vr(Instance *c, fmi2ValueReference vr, int expected)
     return 0;
 }
 
-static void set_value(Instance *c, int vr, double value, const char *shown)
+static int is_tunable(int vr) { return vr == FA_VR_damping_ratio; }
+
+/* A message if parameter vr = x is outside its static range (known without the other parameters): returns 1 then
+   (slave._static_problem; the same texts as build_spec's). */
+static int static_problem(const Instance *c, int vr, double x, char *out)
 {
-    char msg[FA_ERRLEN];
+    char r[40], u[40];
+    const char *name = FA_VARIABLES[vr].name;
+    int k;
+    fa_repr(x, r);
+    unit_suffix(vr, u);
+    if (vr == FA_VR_joint) {
+        if (x == 0.0 || x == 1.0) return 0;
+        snprintf(out, FA_ERRLEN, "joint = %d is out of range: it must be 0 (clamped) or 1 (pinned-spring)", (int)x);
+        return 1;
+    }
+    if (vr == FA_VR_joint1_motion) {
+        if (x == 0.0 || x == 1.0) return 0;
+        snprintf(out, FA_ERRLEN,
+                 "joint1_motion = %d is out of range: it must be 0 (theta1 samples) or 1 (inputs omega1 and alpha1)",
+                 (int)x);
+        return 1;
+    }
+    if (vr == FA_VR_n_modes) {
+        if (x >= FA_VARIABLES[vr].min && x <= FA_VARIABLES[vr].max) return 0;
+        snprintf(out, FA_ERRLEN, "n_modes = %d is out of range: it must be an integer in [%d, %d]", (int)x,
+                 (int)FA_VARIABLES[vr].min, (int)FA_VARIABLES[vr].max);
+        return 1;
+    }
+    if (FA_VARIABLES[vr].type != FA_T_REAL) return 0;
+    if (vr == FA_VR_K1) {
+        if (isfinite(x) && x >= 0.0) return 0;
+        snprintf(out, FA_ERRLEN,
+                 "K1 = %s N.m/rad is not allowed: it must be finite and >= 0 (a negative stiffness has no equilibrium)",
+                 r);
+        return 1;
+    }
+    {
+        static const int arm[FA_N_PARAMS] = {FA_VR_L2, FA_VR_L3, FA_VR_rho2, FA_VR_rho3, FA_VR_Mc,  FA_VR_Mtip,
+                                             FA_VR_Ic, FA_VR_Itip, FA_VR_J1, FA_VR_EI2, FA_VR_EI3, FA_VR_GJ2,
+                                             FA_VR_b2, FA_VR_Jc0, FA_VR_Jc_sin2};
+        static const int positive[FA_N_PARAMS] = {1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0};
+        for (k = 0; k < FA_N_PARAMS; k++)
+            if (arm[k] == vr) {
+                if (!isfinite(x)) {
+                    snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", name, r, u);
+                    return 1;
+                }
+                if (positive[k] && !(x > 0.0)) {
+                    snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be > 0", name, r, u);
+                    return 1;
+                }
+                if (FA_VARIABLES[vr].has_min && x < FA_VARIABLES[vr].min) {
+                    snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be >= %g", name, r, u,
+                             FA_VARIABLES[vr].min);
+                    return 1;
+                }
+                return 0;
+            }
+    }
+    if (vr == FA_VR_damping_ratio) {
+        if (0.0 <= x && x <= FA_MAX_DAMPING_RATIO) return 0;
+        range_msg(vr, x, 0.0, FA_MAX_DAMPING_RATIO, "", out);
+        return 1;
+    }
+    if (vr == FA_VR_gauge_x2 || vr == FA_VR_gauge_x3 || vr == FA_VR_gauge_x2_shear) { /* <= L: checked at exit */
+        int l3 = vr == FA_VR_gauge_x3;
+        if (isfinite(x) && x >= 0.0) return 0;
+        range_msg(vr, x, 0.0, c->v[l3 ? FA_VR_L3 : FA_VR_L2], l3 ? " (0..L3)" : " (0..L2)", out);
+        return 1;
+    }
+    if (vr == FA_VR_gauge_r2 || vr == FA_VR_gauge_r3 || vr == FA_VR_gauge_r2_shear) {
+        if (isfinite(x) && x >= 0.0) return 0;
+        snprintf(out, FA_ERRLEN, "%s = %s m is not allowed: it must be finite and >= 0", name, r);
+        return 1;
+    }
+    if (vr == FA_VR_config_grid_step) {
+        if (FA_VARIABLES[vr].min <= x && x <= FA_VARIABLES[vr].max) return 0;
+        range_msg(vr, x, FA_VARIABLES[vr].min, FA_VARIABLES[vr].max, "", out);
+        return 1;
+    }
+    return 0;
+}
+
+/* Store a value (or refuse it): 0 if accepted, 1 if refused (the caller returns fmi2Error). */
+static int set_value(Instance *c, int vr, double value, const char *shown)
+{
+    char msg[FA_ERRLEN], prob[FA_ERRLEN];
     int caus = FA_VARIABLES[vr].causality;
     if (caus == FA_C_INPUT) {
         c->v[vr] = value;
         check_input_now(c, vr);
+        return 0;
     } else if (caus == FA_C_PARAMETER) {
-        if (c->initialized) {
+        if (c->initialized && !is_tunable(vr)) {
             snprintf(msg, sizeof(msg),
                      "%s is a fixed parameter: it can only be set before fmi2ExitInitializationMode (value %s ignored; "
                      "reset the instance to change it)",
                      FA_VARIABLES[vr].name, shown);
             reject(c, msg);
-        } else {
-            c->v[vr] = value;
+            return 1;
         }
-    } else {
-        snprintf(msg, sizeof(msg), "%s is an %s: it cannot be set (value %s ignored)", FA_VARIABLES[vr].name,
-                 caus == FA_C_OUTPUT ? "output" : "local", shown);
-        reject(c, msg);
+        if (static_problem(c, vr, value, prob)) {
+            if (c->initialized) { /* a tunable parameter: the model keeps its value, the next step discards once */
+                char kept[40];
+                fa_repr(c->v[vr], kept);
+                snprintf(msg, sizeof(msg), "%.400s (value refused: the model keeps %s = %s)", prob,
+                         FA_VARIABLES[vr].name, kept);
+                reject(c, msg);
+            } else if (!c->has_error) {
+                c->has_error = 1;
+                snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", prob);
+                logmsg(c, fmi2Error, "%s (value refused: the instance cannot run until it is reset)", c->error);
+            } else {
+                logmsg(c, fmi2Error, "bad parameter: %s (value refused)", prob);
+            }
+            return 1;
+        }
+        c->v[vr] = value;
+        if (c->initialized) c->tuned = 1;
+        return 0;
     }
+    snprintf(msg, sizeof(msg), "%s is an %s: it cannot be set (value %s ignored)", FA_VARIABLES[vr].name,
+             caus == FA_C_OUTPUT ? "output" : "local", shown);
+    reject(c, msg);
+    return 1;
 }
 
 /* ------------------------------------------------------------------ FMI: inquiry, instantiation */
@@ -540,29 +649,73 @@ fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component comp) { return comp ? fmi2OK : fmi2Error; }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
+/* Validate the parameters and inputs, build the model and write the initial outputs (slave._prepare); 1 if the
+   parameters are refused. In Initialization Mode (not initialized) nothing is logged: fmi2ExitInitializationMode
+   reports it. */
+static int prepare(Instance *c)
 {
-    Instance *c = (Instance *)comp;
     char err[FA_ERRLEN], msg[FA_ERRLEN];
     int k, problems = 0;
-    if (!c) return fmi2Error;
-    c->initialized = 1;
+    fa_engine_free(c->engine);
+    c->engine = NULL;
+    if (c->has_error) {
+        if (c->initialized) logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
+        no_outputs(c);
+        return 1;
+    }
     if (build_spec(c, &c->spec, &c->zeta, &c->grid_step, &c->motion_mode, err)) {
+        no_outputs(c);
+        if (!c->initialized) return 1;
         c->has_error = 1;
         snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", err);
         logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
-        no_outputs(c);
-        return fmi2OK;
+        return 1;
     }
     fa_theta2_limits(c->spec.pinned, &c->lim2[0], &c->lim2[1]);
     for (k = 0; k < N_IN; k++)
         if (input_problem(c, IN_VR[k], msg)) {
-            logmsg(c, fmi2Error, "%s (the model is built at the first step with valid inputs)", msg);
+            if (c->initialized) logmsg(c, fmi2Error, "%s (the model is built at the first step with valid inputs)", msg);
             problems = 1;
         }
     if (problems) no_outputs(c);
     else start_engine(c);
-    return fmi2OK;
+    return 0;
+}
+
+static void values_key(const Instance *c, double *key)
+{
+    int k;
+    for (k = 0; k < FA_N_VARS; k++) key[k] = (k >= FA_VR_tip_deflection && k <= FA_VR_f3) ? 0.0 : c->v[k];
+}
+
+static int same_key(const Instance *c)
+{
+    double key[FA_N_VARS];
+    values_key(c, key);
+    return c->has_preview && memcmp(key, c->preview_key, sizeof(key)) == 0;
+}
+
+/* Initialization Mode: the initial outputs from the current values (once per change; slave._preview). */
+static void preview(Instance *c)
+{
+    if (same_key(c)) return;
+    values_key(c, c->preview_key);
+    c->has_preview = 1;
+    prepare(c);
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
+{
+    Instance *c = (Instance *)comp;
+    if (!c) return fmi2Error;
+    if (!c->has_error && c->engine && same_key(c)) { /* the model of the initialization-mode outputs */
+        c->initialized = 1;
+        c->has_preview = 0;
+        return fmi2OK;
+    }
+    c->initialized = 1;
+    c->has_preview = 0;
+    return prepare(c) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2Terminate(fmi2Component comp) { return comp ? fmi2OK : fmi2Error; }
@@ -580,18 +733,21 @@ fmi2Status fmi2Reset(fmi2Component comp)
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     Instance *c = (Instance *)comp;
+    fmi2Status status = fmi2OK;
     size_t k;
     if (!c) return fmi2Error;
     for (k = 0; k < nvr; k++) {
         if (vr[k] < FA_N_VARS && FA_VARIABLES[vr[k]].type == FA_T_REAL) {
+            if (!c->initialized && (int)vr[k] >= FA_VR_tip_deflection && (int)vr[k] <= FA_VR_f3) preview(c);
             if ((int)vr[k] == FA_VR_energy) value[k] = c->engine ? fa_engine_energy(c->engine) : 0.0;
             else value[k] = c->v[vr[k]];
         } else {
             bad_vr(c, vr[k], FA_T_REAL);
             value[k] = NAN;
+            status = fmi2Error;
         }
     }
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
@@ -627,6 +783,7 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
     Instance *c = (Instance *)comp;
+    fmi2Status status = fmi2OK;
     size_t k;
     if (!c) return fmi2Error;
     for (k = 0; k < nvr; k++) {
@@ -637,34 +794,41 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
         } else if (!bad_vr(c, r, FA_T_REAL)) {
             char shown[40];
             fa_repr(value[k], shown);
-            set_value(c, (int)r, value[k], shown);
+            if (set_value(c, (int)r, value[k], shown)) status = fmi2Error;
+        } else {
+            status = fmi2Error;
         }
     }
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
     Instance *c = (Instance *)comp;
+    fmi2Status status = fmi2OK;
     size_t k;
     if (!c) return fmi2Error;
     for (k = 0; k < nvr; k++)
         if (!bad_vr(c, vr[k], FA_T_INTEGER)) {
             char shown[40];
             sprintf(shown, "%d", (int)value[k]);
-            set_value(c, (int)vr[k], (double)value[k], shown);
+            if (set_value(c, (int)vr[k], (double)value[k], shown)) status = fmi2Error;
+        } else {
+            status = fmi2Error;
         }
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
     Instance *c = (Instance *)comp;
+    fmi2Status status = fmi2OK;
     size_t k;
     if (!c) return fmi2Error;
     for (k = 0; k < nvr; k++)
-        if (!bad_vr(c, vr[k], FA_T_BOOLEAN)) set_value(c, (int)vr[k], value[k] ? 1.0 : 0.0, value[k] ? "True" : "False");
-    return fmi2OK;
+        if (bad_vr(c, vr[k], FA_T_BOOLEAN) || set_value(c, (int)vr[k], value[k] ? 1.0 : 0.0, value[k] ? "True" : "False"))
+            status = fmi2Error;
+    return status;
 }
 
 fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
@@ -712,6 +876,12 @@ static int step_allowed(Instance *c, double step)
     }
     if (problems) return 0;
     if (!c->engine) return start_engine(c);
+    if (c->tuned) { /* damping_ratio changed: same modes, new step coefficients, the modal state carried */
+        c->tuned = 0;
+        c->zeta = c->v[FA_VR_damping_ratio];
+        c->engine->zeta = c->zeta;
+        c->engine->have_M = 0;
+    }
     return 1;
 }
 
@@ -732,8 +902,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     F = c->v[FA_VR_tip_force];
     w1 = c->v[FA_VR_omega1];
     a1 = c->v[FA_VR_alpha1];
-    if (!e || c->npending
-        || !(-THETA1_LIMIT <= t1 && t1 <= THETA1_LIMIT && c->lim2[0] <= t2 && t2 <= c->lim2[1] && -M_PI <= t3
+    if (!e || c->npending || c->tuned
+        || !(-BIG <= t1 && t1 <= BIG && c->lim2[0] <= t2 && t2 <= c->lim2[1] && -M_PI <= t3
              && t3 <= M_PI && -1e300 < tau && tau < 1e300 && -1e300 < F && F < 1e300 && -1e300 < w1 && w1 < 1e300
              && -1e300 < a1 && a1 < 1e300 && 0.0 < h && h < 1e300)) {
         if (!step_allowed(c, h)) {
@@ -944,6 +1114,7 @@ static void snapshot_take(const Instance *c, fa_snapshot *s)
     s->has_d2 = c->has_d2;
     s->d1 = c->d1;
     s->d2 = c->d2;
+    s->tuned = c->tuned;
 }
 
 /* slave._restore: values and flags, then the model (re-validated) and the engine state. */
@@ -964,6 +1135,8 @@ static void snapshot_restore(Instance *c, const fa_snapshot *s)
     c->has_d2 = s->has_d2;
     c->d1 = s->d1;
     c->d2 = s->d2;
+    c->tuned = 0; /* the restored damping_ratio is applied below */
+    c->has_preview = 0;
     if (!c->initialized || c->has_error) {
         fa_engine_free(c->engine);
         c->engine = NULL;
@@ -989,7 +1162,7 @@ static void snapshot_restore(Instance *c, const fa_snapshot *s)
             goto fail;
         }
         if (!c->engine || !fa_spec_equal(&c->engine->grid->spec, &spec) || c->engine->origin[0] != s->origin[0]
-            || c->engine->origin[1] != s->origin[1] || c->engine->zeta != zeta || c->engine->grid_step != step) {
+            || c->engine->origin[1] != s->origin[1] || c->engine->grid_step != step) {
             fa_engine *e = fa_engine_new(&spec, s->origin[0], s->origin[1], zeta, step, err);
             if (!e) goto fail;
             fa_engine_free(c->engine);
@@ -998,6 +1171,7 @@ static void snapshot_restore(Instance *c, const fa_snapshot *s)
         c->spec = spec;
         c->zeta = zeta;
         c->grid_step = step;
+        c->engine->zeta = zeta; /* damping_ratio is tunable: the same modes, the step coefficients rebuilt */
         if (fa_engine_set_state(c->engine, s->x, s->y, s->t2, s->t3, s->ci, s->cj, s->has_dt, s->dt, err)) goto fail;
         config_changed(c);
         c->t1valid = 0;
