@@ -451,11 +451,9 @@ def forced_fields(eq: FrequencyEquation, omega: float, loads) -> LoadedFieldSet:
                          "the forced response is unbounded there")
     v = np.linalg.solve(Hs, rs)
     n = len(loads)
-    width = lambda k: max(c.size for c in (pp[k] for pp in polys)) if polys else 1
 
-    def stack(k):
-        wdt = width(k)
-        out = np.zeros((n, wdt))
+    def stack(k):  # the k-th particular polynomial of every load, zero-padded to one width
+        out = np.zeros((n, max((pp[k].size for pp in polys), default=1)))
         for i, pp in enumerate(polys):
             out[i, :pp[k].size] = pp[k]
         return out
