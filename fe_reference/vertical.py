@@ -25,14 +25,15 @@ import numpy as np
 import scipy.linalg
 
 from modal import ArmParameters, Clamped, SpringHinge, solve_vertical_modes
-from modal.vertical import VerticalModeSet
+from modal.vertical import VERTICAL_OUTPUT_NAMES, VerticalModeSet
 
 from ._exudyn import eu
 from .compare import observed_order, richardson
 from .model import ArmFEModel, FEOptions, build_arm_model
 
 __all__ = ["build_vertical_model", "solve_fe_vertical_modes", "FEVerticalModes", "VerticalCaseResult",
-           "compare_vertical_case", "vertical_cases", "IN_PLANE", "INPLANE_SHEAR_PENALTY"]
+           "compare_vertical_case", "vertical_cases", "simulate_fe_vertical_pulse", "simulate_modal_vertical_pulse",
+           "IN_PLANE", "INPLANE_SHEAR_PENALTY"]
 
 #: In-plane coordinates of a NodeRigidBodyRxyz: uX, uY, rotation about Z.
 IN_PLANE = (0, 1, 5)
@@ -325,3 +326,147 @@ def vertical_cases() -> list[tuple[str, dict]]:
         ("s/s th3=30", dict(theta3=math.radians(30), shoulder=S(K=100.0), elbow=S(K=100.0))),
         ("s/s th3=150 K2=2000 K3=5", dict(theta3=math.radians(150), shoulder=S(K=2000.0), elbow=S(K=5.0))),
     ]
+
+
+_PULSE_LOADS = ("tau2", "tau3", "tip_force_normal")
+
+
+def simulate_fe_vertical_pulse(params: ArmParameters, *, theta3: float, shoulder, elbow, load: str,
+                               amplitude: float = 1.0, duration: float = 0.02, t_end: float = 0.6,
+                               step: float = 5e-4, elements_per_link: int = 32,
+                               spectral_radius: float = 0.9) -> tuple[np.ndarray, np.ndarray]:
+    """The exudyn model's in-plane tip displacement along n3 under a half-sine pulse (no damping).
+
+    Parameters
+    ----------
+    params, theta3, shoulder, elbow
+        The configuration (:func:`build_vertical_model`, theta2 = 90 deg: no gravity).
+    load : {"tau2", "tau3", "tip_force_normal"}
+        Joint-2 torque about e_z on link 2's root (spring shoulder), joint-3 torque (+ on link 3's
+        first node, - on link 2's end node; spring elbow), or a tip force along n3.
+    amplitude, duration : float, optional
+        Peak [N m or N] and length [s] of the half-sine.
+    t_end, step : float, optional
+        End time and constant step [s] of exudyn's generalized-alpha integration.
+    elements_per_link : int, optional
+    spectral_radius : float, optional
+        Generalized-alpha rho_infinity (damps only the unresolved dynamics).
+
+    Returns
+    -------
+    t, tip_normal : numpy.ndarray
+        Times [s] and the tip's displacement along n3 [m].
+
+    Raises
+    ------
+    ValueError
+        For a load the joints cannot take, or a bad step.
+    RuntimeError
+        If exudyn's solver fails.
+
+    Examples
+    --------
+    >>> t, y = simulate_fe_vertical_pulse(ArmParameters.preset(), theta3=0.0, shoulder=Clamped(), elbow=Clamped(),
+    ...                                   load="tip_force_normal", amplitude=0.05, t_end=0.05, step=1e-3,
+    ...                                   elements_per_link=4)
+    >>> t.shape, bool(y.max() > 0)
+    ((51,), True)
+    """
+    from ._exudyn import exu
+
+    if load not in _PULSE_LOADS:
+        raise ValueError(f"load = {load!r} is not allowed: it must be one of {_PULSE_LOADS}")
+    if load == "tau2" and not isinstance(shoulder, SpringHinge) or load == "tau3" and not isinstance(elbow, SpringHinge):
+        raise ValueError(f"load = {load!r} needs a SpringHinge at its joint: a clamp absorbs the torque")
+    n_steps = int(round(t_end / step))
+    if n_steps < 10 or abs(n_steps * step - t_end) > 1e-9 * t_end:
+        raise ValueError(f"step = {step!r} s is not allowed: t_end = {t_end!r} s must be a whole number (>= 10) of steps")
+    model = build_vertical_model(params, theta2=math.pi / 2, theta3=theta3, shoulder=shoulder, elbow=elbow,
+                                 elements_per_link=elements_per_link)
+    mbs = model.mbs
+    A, T = float(amplitude), float(duration)
+
+    def value(t: float) -> float:
+        return A * math.sin(math.pi * t / T) if 0.0 <= t <= T else 0.0
+
+    def torque(node, sign):
+        mk = mbs.AddMarker(eu.MarkerNodeRigid(nodeNumber=node))
+        mbs.AddLoad(eu.LoadTorqueVector(markerNumber=mk, loadVector=[0.0, 0.0, sign],
+                                        loadVectorUserFunction=lambda mbs_, t, v: [0.0, 0.0, sign * value(t)]))
+
+    if load == "tau2":
+        torque(model.nodes2[0], 1.0)
+    elif load == "tau3":
+        torque(model.nodes3[0], 1.0)
+        torque(model.nodes2[-1], -1.0)
+    else:
+        n3 = [float(v) for v in model.n3]
+        mbs.AddLoad(eu.LoadForceVector(markerNumber=model.tip_marker, loadVector=n3,
+                                       loadVectorUserFunction=lambda mbs_, t, v: [value(t) * c for c in n3]))
+    sensor = mbs.AddSensor(eu.SensorNode(nodeNumber=model.nodes3[-1], storeInternal=True, writeToFile=False,
+                                         outputVariableType=exu.OutputVariableType.Displacement))
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.numberOfSteps = n_steps
+    ti.endTime = t_end
+    ti.verboseMode = 0
+    ti.newton.residualMode = 1          # as fe_reference.transient: test the Newton increment
+    ti.newton.relativeTolerance = 1e-10
+    ti.newton.absoluteTolerance = 1e-10
+    ti.generalizedAlpha.spectralRadius = float(spectral_radius)
+    ti.generalizedAlpha.computeInitialAccelerations = False   # massless rotations; loads zero at t = 0
+    ss.solution.file.write = False
+    ss.solution.sensors.writePeriod = step
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    if mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha) is False:
+        raise RuntimeError(f"exudyn's dynamic solver failed on the {load} pulse")
+    data = np.asarray(mbs.GetSensorStoredData(sensor))
+    t, y = data[:, 0], data[:, 1:4] @ model.n3
+    grid = np.arange(n_steps + 1) * step
+    if t.size != grid.size or np.abs(t - grid).max() > 1e-9:
+        y = np.interp(grid, t, y)
+    return grid, y
+
+
+def simulate_modal_vertical_pulse(params: ArmParameters, times: np.ndarray, *, theta3: float, shoulder, elbow,
+                                  load: str, amplitude: float = 1.0, duration: float = 0.02, n_modes: int = 20,
+                                  substeps: int = 10) -> np.ndarray:
+    """The analytic in-plane tip displacement along n3 under the same half-sine (VerticalModalModel).
+
+    The inputs are held over substeps of the time grid at their mid-step values (second order in the
+    substep), with the static correction on.
+
+    Parameters
+    ----------
+    params, theta3, shoulder, elbow, load, amplitude, duration
+        As in :func:`simulate_fe_vertical_pulse`.
+    times : numpy.ndarray
+        Uniform output times [s], from 0.
+    n_modes, substeps : int, optional
+
+    Returns
+    -------
+    numpy.ndarray
+        Tip displacement along n3 [m] at ``times``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 0.05, 51)
+    >>> y = simulate_modal_vertical_pulse(ArmParameters.preset(), t, theta3=0.0, shoulder=Clamped(), elbow=Clamped(),
+    ...                                   load="tip_force_normal", amplitude=0.05, n_modes=4)
+    >>> bool(y.max() > 0)
+    True
+    """
+    from modal.vertical import VERTICAL_INPUT_NAMES, VerticalModalModel
+
+    m = solve_vertical_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_modes)
+    model = VerticalModalModel(m)
+    dt = (times[1] - times[0]) / substeps
+    t = np.arange(times.size * substeps - substeps + 1) * dt
+    tm = t + 0.5 * dt
+    u = np.zeros((t.size, len(VERTICAL_INPUT_NAMES)))
+    u[:, VERTICAL_INPUT_NAMES.index(load)] = np.where(tm <= duration, amplitude * np.sin(np.pi * np.clip(tm, 0, duration)
+                                                                                          / duration), 0.0)
+    y, _ = model.simulate(t, u)
+    return y[::substeps, VERTICAL_OUTPUT_NAMES.index("tip_normal")]

@@ -42,3 +42,25 @@ def test_fe_in_plane_modes_do_not_depend_on_theta2():
     b = solve_fe_vertical_modes(P, theta2=math.radians(170), **kw).frequencies_hz
     # to the linearization's round-off (the shear penalty GA / h; docs/model.md quotes 1e-6)
     np.testing.assert_allclose(a, b, rtol=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("load, shoulder, elbow, theta3_deg", [
+    ("tau2", SpringHinge(K=100.0), Clamped(), 60.0),
+    ("tau3", Clamped(), SpringHinge(K=100.0), 30.0),
+    ("tip_force_normal", Clamped(), Clamped(), 90.0),
+])
+def test_fe_pulse_response_matches_the_modal_model(load, shoulder, elbow, theta3_deg):
+    """A 20 ms half-sine (1 N m or 1 N) on the undamped arm, 0.6 s: FE against VerticalModalModel (20 modes,
+    static correction). The FE's own error is the phase drift of the modes its mesh and time step
+    get slightly wrong (the elbow torque excites the 51 Hz mode strongly; at 32 elements and 0.5 ms
+    it drifts by 1.2% of the peak in 0.6 s), hence 48 elements and 0.2 ms here."""
+    from fe_reference.vertical import simulate_fe_vertical_pulse, simulate_modal_vertical_pulse
+
+    th = math.radians(theta3_deg)
+    t, fe = simulate_fe_vertical_pulse(P, theta3=th, shoulder=shoulder, elbow=elbow, load=load, t_end=0.6,
+                                       step=2e-4, elements_per_link=48)
+    modal = simulate_modal_vertical_pulse(P, t, theta3=th, shoulder=shoulder, elbow=elbow, load=load)
+    peak = np.abs(modal).max()
+    assert peak > 1e-4
+    assert np.abs(fe - modal).max() < 0.01 * peak          # issue 9: within 1% of the peak
