@@ -395,6 +395,28 @@ class ModalModel:
         q = (self.B @ u) / self.omega**2
         return self.outputs(q, u)
 
+    def state_space(self):
+        """The model as a continuous-time state-space model (:func:`modal.linear.state_space`).
+
+        Returns
+        -------
+        modal.linear.StateSpace
+            A, B, C, D with named states, inputs and outputs (the static correction as feed-through,
+            tip velocity and acceleration added), and exports to python-control, scipy.signal,
+            ``.mat`` and ``.npz``.
+
+        Examples
+        --------
+        >>> import math
+        >>> from modal import ArmParameters, Clamped, solve_modes
+        >>> m = solve_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=2)
+        >>> ModalModel(m).state_space().output_names[-2:]
+        ('tip_velocity', 'tip_acceleration')
+        """
+        from .linear import state_space
+
+        return state_space(self)
+
     def energy(self, q: np.ndarray, qdot: np.ndarray) -> float:
         """Mechanical energy ``sum (qdot^2 + w^2 q^2) / 2`` [J] (mass-normalized modes)."""
         return 0.5 * float(np.sum(qdot**2 + self.omega**2 * q**2))
