@@ -26,6 +26,11 @@ DEFAULT_CONFIG = {"joint": "pinned", "K1": 100.0, "theta2": 90.0, "theta3": 30.0
 PLUGINS = {
     "fe-check": ("fe_reference.cli", "the exudyn finite-element model against the analytic modes (needs exudyn)"),
     "build-fmu": ("fmu.cli", "build the FMI 2.0 co-simulation FMU (pythonfmu) or its native C twin, validated with fmpy"),
+    "linearize": ("flexarm.design_cli", "the state-space model at one configuration (named A, B, C, D; static correction as "
+                                        "feed-through; tip velocity and acceleration) written as .npz and .mat"),
+    "bode": ("flexarm.design_cli", "damped frequency responses with the exact static correction, drawn as a Bode PNG"),
+    "map": ("flexarm.design_cli", "a theta2 x theta3 workspace map with MAC-tracked modes: heat-map and Campbell PNGs, "
+                                  "the veering locus, CSV and NPZ"),
 }
 
 
