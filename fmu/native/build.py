@@ -43,6 +43,16 @@ MODEL_NAME = f"{_vars.MODEL_NAME}Native"
 FMU_FILENAME = f"{MODEL_NAME}.fmu"
 #: The C translation units, in compilation order.
 C_SOURCES = ("fmi2_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c")
+#: A C++ unit with no code, listed in ``SourceFiles`` after the C sources (not in ``C_SOURCES``): importers that
+#: build the FMU from its model description (``fmpy compile``: fmpy's CMakeLists takes no link options and
+#: links no libm) then link with the C++ driver, which links libm, so the library depends on libm itself.
+LINK_SOURCE = "flexarm_link_libm.cpp"
+_LINK_SOURCE_TEXT = """\
+/* No code. Listed last in the model description's SourceFiles so that a build from that list (fmpy compile:
+   its CMakeLists links no libm and takes no link options from the FMU) links with the C++ driver, which links
+   libm: the library then depends on libm itself and loads in a host that does not have libm (otherwise:
+   "undefined symbol: sincos"). Valid C and C++; sources/CMakeLists.txt does not need it. */
+"""
 #: Headers of this package shipped with the sources.
 C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h")
 #: The FMI 2.0 headers, copied from fmpy's c-code folder (2-clause BSD, Modelica Association).
@@ -88,9 +98,11 @@ or with gcc directly:
 
     gcc -O2 -std=c99 -shared -fPIC -fvisibility=hidden -Isources sources/*.c -lm -o FlexArmHorizontalNative.so
 
-fmpy can do the same: fmpy.build.build_platform_binary(<extracted FMU folder>,
-cmake_options={"CMAKE_C_STANDARD_LIBRARIES": "-lm"}) (it reads the file list from the model
-description). flexarm_model.h is generated from the model's variable table and holds the GUID
+fmpy can do the same: `fmpy compile FlexArmHorizontalNative.fmu` (or
+fmpy.build.build_platform_binary(<extracted FMU folder>)) reads the file list from the model
+description's SourceFiles: the four C files and flexarm_link_libm.cpp, a C++ unit without code
+that makes CMake link with the C++ driver, which links libm (fmpy's CMakeLists links no libm
+and takes no link options from the FMU). It needs a C++ compiler, as fmpy's CMakeLists does anyway. flexarm_model.h is generated from the model's variable table and holds the GUID
 of this build: a binary only loads with the modelDescription.xml of the same build.
 """
 
@@ -225,7 +237,7 @@ def model_description(table, guid: str) -> bytes:
         "providesDirectionalDerivative": "false",
     })
     files = SubElement(cs, "SourceFiles")
-    for name in C_SOURCES:
+    for name in C_SOURCES + (LINK_SOURCE,):
         SubElement(files, "File", name=name)
     cats = SubElement(root, "LogCategories")
     for name, desc in (("logStatusWarning", "Log messages with fmi2Warning status."),
@@ -294,6 +306,7 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
     for name in FMI_HEADERS:
         shutil.copy2(_fmpy_c_code() / name, src / name)
     (src / "flexarm_model.h").write_text(model_header(table, guid), encoding="utf-8")
+    (src / LINK_SOURCE).write_text(_LINK_SOURCE_TEXT, encoding="utf-8")
     (src / "CMakeLists.txt").write_text(_CMAKELISTS.format(sources=" ".join(C_SOURCES)), encoding="utf-8")
     (src / "README.txt").write_text(_README, encoding="utf-8")
     (root / "modelDescription.xml").write_bytes(model_description(table, guid))
