@@ -15,6 +15,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--out", default="out", help="folder for the FMU (default: out)")
     parser.add_argument("--native", action="store_true",
                         help="build FlexArmHorizontalNative.fmu instead: compiled C, no Python at run time")
+    parser.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                        help="with --native: FMI version, 2 (FlexArmHorizontalNative.fmu, default) or 3 "
+                             "(FlexArmHorizontalNative3.fmu, FMI 3.0 co-simulation)")
 
 
 def run(args) -> int:
@@ -22,7 +25,10 @@ def run(args) -> int:
     if getattr(args, "native", False):
         from .native.build import build_and_validate
 
-        return int(build_and_validate(args.out))
+        return int(build_and_validate(args.out, getattr(args, "fmi", 2)))
+    if getattr(args, "fmi", 2) != 2:
+        print("--fmi 3 needs --native: the pythonfmu FMU is FMI 2.0 only", file=sys.stderr)
+        return 2
     from fmpy.validation import validate_fmu
 
     from .build import build_fmu

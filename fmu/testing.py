@@ -49,6 +49,20 @@ def read_variables(fmu) -> dict:
     return {v.name: v for v in read_model_description(str(fmu)).modelVariables}
 
 
+_KEEP_ALIVE: list = []
+
+
+def _restore_fmpy_logger() -> None:
+    """Point fmpy's logger proxy back at fmpy's own printer (what its default FMI 2 callbacks expect)."""
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
+    from fmpy.logging import addLoggerProxy
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(printLogMessage)
+    addLoggerProxy(byref(cb))
+    _KEEP_ALIVE.append(cb)
+
+
 class Slave:
     """Drive one FMU instance through fmpy's ``FMU2Slave`` (instantiate, initialise, step, get/set).
 
@@ -94,6 +108,10 @@ class Slave:
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(cb))
         self._callbacks = cb  # keep the ctypes callbacks alive
+        # fmpy's logger proxy keeps ONE global target: the last addLoggerProxy's logger, also for FMUs that use
+        # fmpy's default callbacks (simulate_fmu). Keep ours alive for the process and hand the proxy back to
+        # fmpy's printer at close; otherwise a later FMU's log message calls a freed callback (a segfault).
+        _KEEP_ALIVE.append(cb)
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipdir,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         self.fmu.instantiate(loggingOn=True, callbacks=cb)
@@ -176,6 +194,7 @@ class Slave:
         except Exception:
             pass
         self.fmu.freeInstance()
+        _restore_fmpy_logger()
         if self._own_dir:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
 

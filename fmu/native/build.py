@@ -24,6 +24,11 @@ from .. import variables as _vars
 __all__ = [
     "MODEL_NAME",
     "FMU_FILENAME",
+    "MODEL_NAME3",
+    "FMU_FILENAME3",
+    "C_SOURCES3",
+    "model_description3",
+    "build_description3",
     "C_SOURCES",
     "build_native_fmu",
     "build_and_validate",
@@ -41,8 +46,14 @@ __all__ = [
 MODEL_NAME = f"{_vars.MODEL_NAME}Native"
 #: File name of the built FMU.
 FMU_FILENAME = f"{MODEL_NAME}.fmu"
+#: Model name and model identifier of the FMI 3.0 variant (its own archive: one model description per FMU).
+MODEL_NAME3 = f"{MODEL_NAME}3"
+#: File name of the FMI 3.0 FMU.
+FMU_FILENAME3 = f"{MODEL_NAME3}.fmu"
 #: The C translation units, in compilation order.
 C_SOURCES = ("fmi2_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c")
+#: The FMI 3.0 variant's translation units: fmi3_flexarm.c includes fmi2_flexarm.c (entry points renamed).
+C_SOURCES3 = ("fmi3_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c")
 #: A C++ unit with no code, listed in ``SourceFiles`` after the C sources (not in ``C_SOURCES``): importers that
 #: build the FMU from its model description (``fmpy compile``: fmpy's CMakeLists takes no link options and
 #: links no libm) then link with the C++ driver, which links libm, so the library depends on libm itself.
@@ -57,6 +68,8 @@ _LINK_SOURCE_TEXT = """\
 C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h")
 #: The FMI 2.0 headers, copied from fmpy's c-code folder (2-clause BSD, Modelica Association).
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: The FMI 3.0 headers (the FMI 3.0 variant needs both sets).
+FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
 #: Variable names that fmi2_flexarm.c implements; the table must have exactly these.
 IMPLEMENTED = frozenset(
     _vars.INPUTS + _vars.OUTPUTS + _vars.ARM_PARAMETER_FIELDS
@@ -147,7 +160,7 @@ def _c_string(s: str | None) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def model_header(table, guid: str) -> str:
+def model_header(table, guid: str, model_name: str = MODEL_NAME) -> str:
     """Text of ``flexarm_model.h``: the GUID, the variable table and one ``FA_VR_<name>`` per variable."""
     _check_table(table)
     lines = [
@@ -155,7 +168,7 @@ def model_header(table, guid: str) -> str:
         "#ifndef FLEXARM_MODEL_H",
         "#define FLEXARM_MODEL_H",
         "",
-        f'#define FA_MODEL_IDENTIFIER "{MODEL_NAME}"',
+        f'#define FA_MODEL_IDENTIFIER "{model_name}"',
         f'#define FA_GUID "{guid}"',
         f"#define FA_N_VARS {len(table)}",
         "#define FA_T_REAL 0",
@@ -266,6 +279,100 @@ def model_description(table, guid: str) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
 
 
+_TYPES3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+_LOG_CATEGORIES = (("logStatusWarning", "Log messages with status Warning."),
+                   ("logStatusDiscard", "Log messages with status Discard."),
+                   ("logStatusError", "Log messages with status Error."),
+                   ("logStatusFatal", "Log messages with status Fatal."),
+                   ("logAll", "Log all messages."))
+
+
+def model_description3(table, token: str) -> bytes:
+    """``modelDescription.xml`` of the FMI 3.0 variant: the same table as :func:`model_description` (value
+    references 0..n-1 in table order, Real -> Float64, Integer -> Int32), the independent variable ``time``
+    (value reference n), units, bounds, ModelStructure Outputs and InitialUnknowns."""
+    _check_table(table)
+    now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+    root = Element("fmiModelDescription", {
+        "fmiVersion": "3.0",
+        "modelName": MODEL_NAME3,
+        "instantiationToken": token,
+        "description": ("Horizontal (out-of-plane) bending-torsion vibration of a two-link flexible arm: exact "
+                        "system modes, exact modal steps, static correction, modes following theta2/theta3 "
+                        "(native C, FMI 3.0, no Python at run time)"),
+        "author": "flexarm",
+        "version": "0.1.0",
+        "license": "MIT",
+        "generationTool": "flexarm fmu.native.build",
+        "generationDateAndTime": now,
+        "variableNamingConvention": "structured",
+    })
+    SubElement(root, "CoSimulation", {
+        "modelIdentifier": MODEL_NAME3,
+        "needsExecutionTool": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canGetAndSetFMUState": "true",
+        "canSerializeFMUState": "true",
+        "providesDirectionalDerivatives": "false",
+        "providesAdjointDerivatives": "false",
+        "providesPerElementDependencies": "false",
+        "canHandleVariableCommunicationStepSize": "true",
+        "maxOutputDerivativeOrder": "0",
+        "providesIntermediateUpdate": "false",
+        "mightReturnEarlyFromDoStep": "false",
+        "canReturnEarlyAfterIntermediateUpdate": "false",
+        "hasEventMode": "false",
+        "providesEvaluateDiscreteStates": "false",
+    })
+    units = SubElement(root, "UnitDefinitions")
+    for name in sorted({v.unit for v in table if v.unit is not None} | {"s"}):
+        u = SubElement(units, "Unit", name=name)
+        SubElement(u, "BaseUnit", {k: str(e) for k, e in _vars._UNITS.get(name, {"s": 1}).items()})
+        for dname, factor in _vars._DISPLAY_UNITS.get(name, ()):
+            SubElement(u, "DisplayUnit", name=dname, factor=_vars._fmt(factor))
+    cats = SubElement(root, "LogCategories")
+    for name, desc in _LOG_CATEGORIES:
+        SubElement(cats, "Category", name=name, description=desc)
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="2.0", stepSize="0.001")
+    mv = SubElement(root, "ModelVariables")
+    SubElement(mv, "Float64", name="time", valueReference=str(len(table)), causality="independent",
+               variability="continuous", description="Simulation time", unit="s")
+    for k, v in enumerate(table):
+        attrs = {"name": v.name, "valueReference": str(k), "description": v.description, "causality": v.causality,
+                 "variability": v.variability}
+        if v.initial:
+            attrs["initial"] = v.initial
+        if v.unit is not None:
+            attrs["unit"] = v.unit
+        if v.min is not None:
+            attrs["min"] = _vars._fmt(v.min) if v.type == "Real" else str(int(v.min))
+        if v.max is not None:
+            attrs["max"] = _vars._fmt(v.max) if v.type == "Real" else str(int(v.max))
+        if v.start is not None and v.initial != "calculated":
+            attrs["start"] = _vars._fmt(v.start) if v.type == "Real" else _fmt_start(v)
+        SubElement(mv, _TYPES3[v.type], attrs)
+    ms = SubElement(root, "ModelStructure")
+    for k, v in enumerate(table):
+        if v.causality == "output":
+            SubElement(ms, "Output", valueReference=str(k))
+    for k, v in enumerate(table):
+        if v.causality == "output":
+            SubElement(ms, "InitialUnknown", valueReference=str(k))
+    _indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
+
+
+def build_description3() -> bytes:
+    """``sources/buildDescription.xml`` of the FMI 3.0 variant (where FMI 3.0 lists the source files)."""
+    root = Element("fmiBuildDescription", fmiVersion="3.0")
+    cfg = SubElement(root, "BuildConfiguration", modelIdentifier=MODEL_NAME3)
+    files = SubElement(cfg, "SourceFileSet")
+    for name in C_SOURCES3 + (LINK_SOURCE,):
+        SubElement(files, "SourceFile", name=name)
+    _indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
+
+
 def _indent(elem, level: int = 0) -> None:
     pad = "\n" + "  " * level
     if len(elem):
@@ -279,7 +386,8 @@ def _indent(elem, level: int = 0) -> None:
         elem.tail = pad
 
 
-def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | None = None) -> Path:
+def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | None = None,
+                     fmi_version: int = 2) -> Path:
     """Write the FMU's folder tree (model description and ``sources/``) into ``unzipdir``, without binaries.
 
     Parameters
@@ -289,7 +397,9 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
     params : ArmParameters or dict, optional
         Start values of the arm parameters (default: ``modal``'s "paper" preset).
     guid : str, optional
-        The build's GUID (default: a new one).
+        The build's GUID (FMI 3.0: instantiation token; default: a new one).
+    fmi_version : {2, 3}
+        FMI 2.0 (``FlexArmHorizontalNative``) or the FMI 3.0 variant (``FlexArmHorizontalNative3``).
 
     Returns
     -------
@@ -298,18 +408,37 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
     """
     root = Path(unzipdir)
     guid = guid or "{" + str(uuid.uuid4()) + "}"
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r} is not supported: it must be 2 or 3")
     table = _vars.variable_table(params)
     src = root / "sources"
     src.mkdir(parents=True, exist_ok=True)
-    for name in C_SOURCES + C_HEADERS:
+    three = fmi_version == 3
+    name_, sources = (MODEL_NAME3, C_SOURCES3) if three else (MODEL_NAME, C_SOURCES)
+    for name in sorted(set(C_SOURCES + sources + C_HEADERS)):
         shutil.copy2(source_dir() / name, src / name)
-    for name in FMI_HEADERS:
+    for name in FMI_HEADERS + (FMI3_HEADERS if three else ()):
         shutil.copy2(_fmpy_c_code() / name, src / name)
-    (src / "flexarm_model.h").write_text(model_header(table, guid), encoding="utf-8")
+    (src / "flexarm_model.h").write_text(model_header(table, guid, name_), encoding="utf-8")
     (src / LINK_SOURCE).write_text(_LINK_SOURCE_TEXT, encoding="utf-8")
-    (src / "CMakeLists.txt").write_text(_CMAKELISTS.format(sources=" ".join(C_SOURCES)), encoding="utf-8")
-    (src / "README.txt").write_text(_README, encoding="utf-8")
-    (root / "modelDescription.xml").write_bytes(model_description(table, guid))
+    cmake = _CMAKELISTS.format(sources=" ".join(sources)).replace(MODEL_NAME, name_)
+    (src / "CMakeLists.txt").write_text(cmake, encoding="utf-8")
+    readme = _README
+    if three:
+        readme = (readme.replace(MODEL_NAME, name_).replace("FMI 2.0", "FMI 3.0")
+                  .replace("binaries/linux64/", "binaries/x86_64-linux/")
+                  .replace("binaries/win64/", "binaries/x86_64-windows/")
+                  .replace("binaries/darwin64/", "binaries/x86_64-darwin/ or aarch64-darwin/")
+                  .replace("the model\ndescription's SourceFiles", "sources/buildDescription.xml")
+                  .replace("fmi2_flexarm.c", "fmi3_flexarm.c (it includes fmi2_flexarm.c)")
+                  .replace("sources/*.c", " ".join(f"sources/{n}" for n in sources))
+                  .replace("modelDescription.xml of the same build", "modelDescription.xml of the same build "
+                           "(instantiationToken)"))
+        (src / "buildDescription.xml").write_bytes(build_description3())
+        (root / "modelDescription.xml").write_bytes(model_description3(table, guid))
+    else:
+        (root / "modelDescription.xml").write_bytes(model_description(table, guid))
+    (src / "README.txt").write_text(readme, encoding="utf-8")
     return root
 
 
@@ -346,7 +475,9 @@ def compile_binary(unzipdir: str | os.PathLike, *, build_dir: str | os.PathLike 
             if proc.returncode != 0:
                 raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
     suffix = {"linux": ".so", "darwin": ".dylib", "windows": ".dll"}[fmpy.system]
-    lib = unzipdir / "binaries" / fmpy.platform / f"{MODEL_NAME}{suffix}"
+    three = (unzipdir / "sources" / "buildDescription.xml").is_file()
+    lib = (unzipdir / "binaries" / (fmpy.platform_tuple if three else fmpy.platform)
+           / f"{MODEL_NAME3 if three else MODEL_NAME}{suffix}")
     if not lib.is_file():
         raise RuntimeError(f"the build reported success but {lib} is missing")
     return lib
@@ -377,10 +508,12 @@ def compile_win64(unzipdir: str | os.PathLike, *, timeout: float = 300.0) -> Pat
         raise RuntimeError(f"{MINGW_CC} not found: install Debian's gcc-mingw-w64-x86-64 to build the win64 binary")
     unzipdir = Path(unzipdir)
     src = unzipdir / "sources"
-    out = unzipdir / "binaries" / "win64" / f"{MODEL_NAME}.dll"
+    three = (src / "buildDescription.xml").is_file()
+    out = (unzipdir / "binaries" / ("x86_64-windows" if three else "win64")
+           / f"{MODEL_NAME3 if three else MODEL_NAME}.dll")
     out.parent.mkdir(parents=True, exist_ok=True)
     cmd = [cc, "-O2", "-std=c99", "-shared", "-static-libgcc", "-D__USE_MINGW_ANSI_STDIO=1", "-I", str(src),
-           *[str(src / n) for n in C_SOURCES], "-o", str(out), "-Wl,--no-insert-timestamp"]
+           *[str(src / n) for n in (C_SOURCES3 if three else C_SOURCES)], "-o", str(out), "-Wl,--no-insert-timestamp"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0 or not out.is_file():
         raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
@@ -404,7 +537,7 @@ def _zip(unzipdir: Path, fmu: Path) -> None:
 
 
 def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: str | None = None,
-                     win64: bool | None = None) -> Path:
+                     win64: bool | None = None, fmi_version: int = 2) -> Path:
     """Build ``FlexArmHorizontalNative.fmu`` into ``out_dir``: compiled C, no Python at run time.
 
     Parameters
@@ -419,6 +552,9 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
     win64 : bool, optional
         Add ``binaries/win64`` (cross-compiled with mingw-w64). Default: when the cross compiler
         is installed. True without the compiler raises.
+    fmi_version : {2, 3}
+        2: ``FlexArmHorizontalNative.fmu`` (FMI 2.0); 3: ``FlexArmHorizontalNative3.fmu`` (FMI 3.0, binaries in
+        ``x86_64-linux`` / ``x86_64-windows``).
 
     Returns
     -------
@@ -435,22 +571,22 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="flexarm_native_fmu_") as tmp:
-        unzipdir = stage_native_fmu(Path(tmp) / "fmu", params=params, guid=guid)
+        unzipdir = stage_native_fmu(Path(tmp) / "fmu", params=params, guid=guid, fmi_version=fmi_version)
         compile_binary(unzipdir)
         if win64 or (win64 is None and cross_compiler() is not None):
             compile_win64(unzipdir)
-        fmu = out / FMU_FILENAME
+        fmu = out / (FMU_FILENAME3 if fmi_version == 3 else FMU_FILENAME)
         _zip(unzipdir, fmu)
     return fmu
 
 
-def build_and_validate(out_dir: str | os.PathLike = "out") -> int:
-    """What ``flexarm build-fmu --native`` does: build, validate with fmpy, print; 0 on success."""
+def build_and_validate(out_dir: str | os.PathLike = "out", fmi_version: int = 2) -> int:
+    """What ``flexarm build-fmu --native [--fmi 3]`` does: build, validate with fmpy, print; 0 on success."""
     import sys
 
     from fmpy.validation import validate_fmu
 
-    path = build_native_fmu(out_dir)
+    path = build_native_fmu(out_dir, fmi_version=fmi_version)
     problems = validate_fmu(str(path))
     print(f"built {path} (binaries: {', '.join(fmu_platforms(path))}; sources/ for any other platform)")
     if cross_compiler() is None:
@@ -466,4 +602,7 @@ def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=f"build {FMU_FILENAME} (compiled C, no Python at run time)")
     ap.add_argument("-o", "--out", default="out", help=f"folder for {FMU_FILENAME} (default: out)")
-    return build_and_validate(ap.parse_args(argv).out)
+    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                    help=f"FMI version: 2 ({FMU_FILENAME}) or 3 ({FMU_FILENAME3}); default 2")
+    a = ap.parse_args(argv)
+    return build_and_validate(a.out, a.fmi)

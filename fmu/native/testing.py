@@ -16,7 +16,7 @@ import numpy as np
 
 from .build import MODEL_NAME, build_native_fmu
 
-__all__ = ["native_fmu", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion", "c_host",
+__all__ = ["native_fmu", "native_fmu3", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion", "c_host",
            "run_c_host", "host_script", "wine_available", "win64_host", "run_wine_host", "windows_path", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
            "N_INPUTS", "N_OUTPUTS"]
 
@@ -41,6 +41,123 @@ def native_fmu() -> Path:
     if path is None:
         path = _CACHE["fmu"] = build_native_fmu(_tmp() / "fmu")
     return path
+
+
+def native_fmu3() -> Path:
+    """Path of a ``FlexArmHorizontalNative3.fmu`` (FMI 3.0) built once per process (removed at exit)."""
+    path = _CACHE.get("fmu3")
+    if path is None:
+        path = _CACHE["fmu3"] = build_native_fmu(_tmp() / "fmu3", fmi_version=3)
+    return path
+
+
+class Slave3:
+    """Drive one instance of an FMI 3.0 co-simulation FMU through fmpy's ``FMU3Slave``, with the interface of
+    :class:`fmu.testing.Slave` (``set``/``get`` by name, ``step``, ``messages``, ``init_statuses``).
+
+    ``step`` records fmi3DoStep's flags in ``last_flags`` = (eventHandlingNeeded, terminateSimulation,
+    earlyReturn, lastSuccessfulTime) and raises fmpy's FMICallException on a status other than OK.
+    """
+
+    def __init__(self, fmu, start_values=None, *, instance_name: str = "arm", unzipdir=None,
+                 initialize: bool = True):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi3 import FMU3Slave
+
+        self.model_description = md = read_model_description(str(fmu))
+        self.variables = {v.name: v for v in md.modelVariables}
+        self._own_dir = unzipdir is None
+        self.unzipdir = extract(str(fmu)) if unzipdir is None else str(unzipdir)
+        self.messages: list[tuple[int, str, str]] = []
+
+        def _log(env, status, category, message):
+            self.messages.append((int(status), category.decode(errors="replace"), message.decode(errors="replace")))
+
+        self._log = _log
+        self.fmu = FMU3Slave(guid=md.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self.fmu.instantiate(loggingOn=True, logMessage=_log)
+        self.time = 0.0
+        self.last_flags = None
+        self._closed = False
+        if initialize:
+            self.initialize(start_values)
+
+    def initialize(self, start_values=None, start_time: float = 0.0) -> None:
+        """fmi3EnterInitializationMode, start values, fmi3ExitInitializationMode (statuses in ``init_statuses``)."""
+        from fmpy.fmi1 import FMICallException
+
+        self.fmu.enterInitializationMode(startTime=start_time)
+        self.time = start_time
+        self.init_statuses = []
+        for name, value in (start_values or {}).items():
+            try:
+                self.set(**{name: value})
+                self.init_statuses.append((f"set {name}", 0))
+            except FMICallException as exc:
+                self.init_statuses.append((f"set {name}", exc.status))
+        try:
+            self.fmu.exitInitializationMode()
+            self.init_statuses.append(("exitInitializationMode", 0))
+        except FMICallException as exc:
+            self.init_statuses.append(("exitInitializationMode", exc.status))
+
+    def vr(self, name: str) -> int:
+        return self.variables[name].valueReference
+
+    def set(self, **values) -> None:
+        for name, value in values.items():
+            var = self.variables[name]
+            if var.type == "Float64":
+                self.fmu.setFloat64([var.valueReference], [float(value)])
+            elif var.type == "Int32":
+                self.fmu.setInt32([var.valueReference], [int(value)])
+            else:
+                self.fmu.setBoolean([var.valueReference], [bool(value)])
+
+    def get(self, *names):
+        out = []
+        for name in names:
+            var = self.variables[name]
+            if var.type == "Float64":
+                out.append(self.fmu.getFloat64([var.valueReference])[0])
+            elif var.type == "Int32":
+                out.append(self.fmu.getInt32([var.valueReference])[0])
+            else:
+                out.append(self.fmu.getBoolean([var.valueReference])[0])
+        return out[0] if len(out) == 1 else out
+
+    def step(self, dt: float) -> None:
+        """One ``fmi3DoStep`` of ``dt`` from the current time (the time advances to lastSuccessfulTime)."""
+        from fmpy.fmi3 import fmi3Boolean, fmi3Float64
+
+        flags = [fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()]
+        try:
+            self.fmu.fmi3DoStep(self.fmu.component, self.time, dt, fmi3Boolean(True), *map(ctypes.byref, flags))
+        finally:
+            self.last_flags = tuple(f.value for f in flags)
+        self.time = self.last_flags[3]
+
+    def errors(self) -> list[str]:
+        return [m for s, _, m in self.messages if s >= 2]
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        self.fmu.freeInstance()
+        if self._own_dir:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+    def __enter__(self) -> "Slave3":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def native_unzipdir() -> Path:
