@@ -30,6 +30,8 @@
  *                         1: set inputs + fmi2DoStep + get outputs; writes "bench NS_PER_STEP" to OUTPUT
  *   BENCHRAMP N DT K A B  N timed steps of set inputs + fmi2DoStep + get outputs, input K ramping from A to B
  *                         (reached at the last step); writes "bench NS_PER_STEP"
+ *   BENCHTABLE N DT K     N timed steps like BENCHRAMP, input K taking the N values of the next N lines (read
+ *                         before the timing; e.g. a theta1 slew given as samples); writes "bench NS_PER_STEP"
  *   RESET                 fmi2Reset
  * OUTPUT receives one line "t y1 .. yM" after INIT and after each step, "status K" for a step that did not
  * return fmi2OK, and, last, "libpython yes|no" (whether the process has a libpython mapped).
@@ -281,6 +283,28 @@ int main(int argc, char **argv)
                 t += dt;
             }
             t1 = now_ns();
+            fprintf(out, "bench %.6g\n", (t1 - t0) / n);
+        } else if (strcmp(cmd, "BENCHTABLE") == 0) {
+            int n, kk, s;
+            double dt, t0, t1, *tab;
+            if (fscanf(in, "%d %lf %d", &n, &dt, &kk) != 3 || kk < 0 || kk >= ni || n <= 0) return 5;
+            tab = (double *)malloc((size_t)n * sizeof(double));
+            if (!tab) return 6;
+            for (s = 0; s < n; s++)
+                if (fscanf(in, "%lf", &tab[s]) != 1) {
+                    free(tab);
+                    return 5;
+                }
+            t0 = now_ns();
+            for (s = 0; s < n; s++) {
+                u[kk] = tab[s];
+                a.setReal(c, ivr, ni, u);
+                a.doStep(c, t, dt, fmi2True);
+                a.getReal(c, ovr, no, y);
+                t += dt;
+            }
+            t1 = now_ns();
+            free(tab);
             fprintf(out, "bench %.6g\n", (t1 - t0) / n);
         } else {
             fprintf(stderr, "unknown command %s\n", cmd);
