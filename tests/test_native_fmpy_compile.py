@@ -5,6 +5,7 @@ libm itself and runs in the plain C host (no libpython) exactly like the shipped
 """
 
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -19,8 +20,10 @@ from fmu.native.build import C_SOURCES, LINK_SOURCE, MODEL_NAME
 from fmu.native.testing import host_script, native_fmu, run_c_host
 from fmu.testing import read_variables
 
-if not sys.platform.startswith("linux") or shutil.which("cmake") is None or shutil.which("readelf") is None:
-    pytest.skip("needs Linux, cmake and readelf", allow_module_level=True)
+if not sys.platform.startswith("linux") or any(shutil.which(t) is None for t in ("cmake", "readelf", "nm", "g++")):
+    if os.environ.get("FLEXARM_CI") and sys.platform.startswith("linux"):
+        raise RuntimeError("FLEXARM_CI is set but cmake, g++ or binutils is missing: .ci/run installs them")
+    pytest.skip("needs Linux, cmake, g++ and binutils (readelf, nm)", allow_module_level=True)
 
 R = math.radians
 INPUTS = list(_vars.INPUTS)
