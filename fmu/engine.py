@@ -767,6 +767,35 @@ class ModalEngine:
         return 0.5 * float(v @ v + (self.omega * self.omega * q) @ q)
 
     # --- state -----------------------------------------------------------------------------
+    # --- a change of the modes themselves (K1 tuned during a run) -----------------------------
+    def retuned(self, spec: ModelSpec) -> "ModalEngine":
+        """A new engine for ``spec`` (same n_modes; e.g. another K1: other modes), anchored at the current
+        configuration, with the modal state carried by the Eq. (37) projection onto the new modes.
+
+        ``q_new = P S q`` and the same for q', where ``P[j, i] = <new_j, old_i>`` at the current (theta2, theta3),
+        ``old`` the exact modes of this engine's spec there, ``S`` their signs relative to this engine's basis
+        (the overlap with the nearest corner of the current cell, in the cell's sign convention). The mass
+        inner product does not depend on K1, so for a K1 change the displacement and velocity fields in the
+        span of the modes are kept exactly. ``fmu/native`` does the same (``fa_engine_retune``).
+        """
+        if spec.n_modes != self.n:
+            raise ValueError(f"n_modes = {spec.n_modes} differs from the engine's {self.n}")
+        old_spec = self.spec
+        t2, t3 = self.t2, self.t3
+        cell = self.grid.cell(*self.cell_index)
+        k = (2 if self._s[0] > 0.5 else 0) + (1 if self._s[1] > 0.5 else 0)
+        corner = self.grid.node(*cell._keys[k]).modes
+        old = solve_modes(old_spec.params, theta2=t2, theta3=t3, joint=old_spec.joint, n_modes=self.n,
+                          torsion=old_spec.torsion)
+        d = np.diag(old.inner_product(corner)) * cell.sigma(k)
+        signs = np.where(d < 0.0, -1.0, 1.0)
+        new = ModalEngine(spec, t2, t3, damping_ratio=self.zeta, grid_step=self.grid_step)
+        P = new.grid.node(0, 0).modes.inner_product(old) * signs[None, :]
+        Y = self.x.reshape(2, self.n)
+        new.x = (Y @ P.T).ravel()
+        new.y = self.y.copy()
+        return new
+
     def get_state(self) -> dict:
         """The whole mutable state, as plain Python values (JSON-able; floats round-trip exactly)."""
         return {"x": self.x.tolist(), "y": self.y.tolist(), "t2": self.t2, "t3": self.t3,

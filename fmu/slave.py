@@ -174,6 +174,11 @@ class FlexArmHorizontalBase(Fmi2Slave):
                 else:
                     self.log(f"bad parameter: {msg} (value refused)", Fmi2Status.error)
                 return
+            if self._initialized and name == "K1" and (float(value) > 0.0) != (float(self._v[vr]) > 0.0):
+                self._reject(f"K1 = {value!r} N.m/rad is not allowed during a run here: K1 = 0 is the free joint, "
+                             f"another model (its rigid mode, no static correction); K1 can change between "
+                             f"positive values (the model keeps K1 = {self._v[vr]!r}; reset the instance to change it)")
+                return
             self._v[vr] = value
             if self._initialized:
                 self._tuned = True
@@ -565,6 +570,14 @@ class FlexArmHorizontalBase(Fmi2Slave):
             self._zeta = float(self._param("damping_ratio"))
             self._engine.zeta = self._zeta
             self._engine._M = None
+            joint = self._spec.joint
+            K1 = float(self._param("K1"))
+            if isinstance(joint, PinnedSpring) and K1 != joint.K1:  # other modes: a new grid here, the state projected
+                spec = ModelSpec(self._spec.params, PinnedSpring(K1=K1, root_twist=joint.root_twist), self._spec.n_modes,
+                                 self._spec.torsion, self._spec.gauges, self._spec.static_correction)
+                self._engine = self._engine.retuned(spec)
+                self._spec = spec
+                self._config_changed()
         return True
 
     # --- FMU state -------------------------------------------------------------------------

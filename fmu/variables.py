@@ -222,7 +222,9 @@ def variable_table(params=None) -> tuple[Variable, ...]:
         Variable("joint", "Integer", "parameter", "fixed", "exact", None, 0, 1, 1,
                  "Joint-1 model: 0 = clamped, 1 = pinned with a servo spring K1"),
         _real("K1", "parameter", "N.m/rad", 100.0,
-              "Servo proportional gain (joint-1 spring stiffness), pinned-spring joint; 0 = free joint", 0.0),
+              "Servo proportional gain (joint-1 spring stiffness), pinned-spring joint; 0 = free joint; tunable "
+              "between positive values: a change during the run takes effect at the next step (new modes at the "
+              "current configuration, the modal state projected onto them)", 0.0, variability="tunable"),
         Variable("joint1_motion", "Integer", "parameter", "fixed", "exact", None, 0, 1, 0,
                  "How the joint-1 motion reaches the model: 0 = from the theta1 samples (linear between "
                  "communication points; each change of slope is applied exactly as a rate jump once the next "

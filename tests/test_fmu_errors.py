@@ -119,10 +119,10 @@ def test_a_pinned_joint_started_with_sin_theta2_zero_runs_once_theta2_is_valid(f
 
 def test_setting_a_fixed_parameter_after_initialisation_is_rejected_once(fmu_file, unzipped):
     with Slave(fmu_file, unzipdir=unzipped) as s:
-        s.set(K1=5.0)
-        assert s.get("K1") == 100.0
-        assert any("K1" in m and "fixed" in m for m in s.errors())
-        _assert_discarded(s, "K1", "5.0")
+        s.set(L3=0.4)
+        assert s.get("L3") == 0.52
+        assert any("L3" in m and "fixed" in m for m in s.errors())
+        _assert_discarded(s, "L3", "0.4")
         s.time -= 1e-3
         s.step(1e-3)  # the rejection is reported once
 

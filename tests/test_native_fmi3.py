@@ -333,3 +333,18 @@ def test_fmpy_compile_rebuilds_the_fmi3_fmu_from_its_build_description(fmu3, tmp
     dts = np.full(300, 1e-3)
     with Slave3(fmu3, {"damping_ratio": 0.01}) as a, Slave3(fmu, {"damping_ratio": 0.01}) as b:
         np.testing.assert_array_equal(_run(b, u, dts), _run(a, u, dts))
+
+
+def test_a_k1_change_mid_run_matches_the_fmi2_fmu(fmu2, fmu3):
+    u = _scenario("moving", n=400)
+    dts = np.full(400, 1e-3)
+    ys = []
+    for S, f in ((Slave, fmu2), (Slave3, fmu3)):
+        with S(f, {"damping_ratio": 0.01}) as s:
+            y = _run(s, u[:150], dts[:150])
+            s.set(K1=250.0)
+            y2 = _run(s, u[150:], dts[150:])
+            assert s.errors() == [] and s.get("K1") == 250.0
+        ys.append(np.vstack([y, y2]))
+    np.testing.assert_array_equal(ys[1], ys[0])
+    assert ys[0][-1, OUTPUTS.index("f1")] != ys[0][1, OUTPUTS.index("f1")]

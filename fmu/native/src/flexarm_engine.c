@@ -605,6 +605,70 @@ fail:
     return NULL;
 }
 
+fa_engine *fa_engine_retune(fa_engine *e, const fa_spec *spec, char *err)
+{
+    int n = e->n, corner, ki, kj, i, j;
+    const fa_spec *os = &e->grid->spec;
+    fa_cell *c;
+    fa_node *nd, *nn;
+    const double *sig;
+    fa_config cfg;
+    fa_fields *old = NULL;
+    fa_engine *ne = NULL;
+    double *P = NULL, *S = NULL;
+    if (spec->n_modes != n) {
+        fa_format_error(err, "n_modes = %d differs from the engine's %d", spec->n_modes, n);
+        return NULL;
+    }
+    c = grid_cell(e->grid, e->ci, e->cj);
+    if (!c) goto grid_fail;
+    corner = (e->s[0] > 0.5 ? 2 : 0) + (e->s[1] > 0.5 ? 1 : 0);
+    cell_key(c, corner, &ki, &kj);
+    nd = grid_node(e->grid, ki, kj);
+    if (!nd) goto grid_fail;
+    sig = cell_sigma(e->grid, c, corner);
+    if (!sig) goto grid_fail;
+    if (fa_config_init(&cfg, &os->p, e->t2, e->t3, os->pinned, os->K1, os->root_twist, os->torsion, err)) return NULL;
+    if (fa_solve_modes(&cfg, n, &old, err)) return NULL;
+    P = (double *)malloc(sizeof(double) * (size_t)n * (size_t)(n + 1));
+    if (!P) goto oom;
+    S = P + (size_t)n * n;
+    if (fa_inner_product(old, nd->modes, P)) goto oom; /* <old_k, corner_j> */
+    for (i = 0; i < n; i++) S[i] = P[i * n + i] * sig[i] < 0.0 ? -1.0 : 1.0;
+    ne = fa_engine_new(spec, e->t2, e->t3, e->zeta, e->grid_step, err);
+    if (!ne) goto done;
+    nn = grid_node(ne->grid, 0, 0);
+    if (!nn) {
+        fa_format_error(err, "%s", ne->grid->err);
+        fa_engine_free(ne);
+        ne = NULL;
+        goto done;
+    }
+    if (fa_inner_product(nn->modes, old, P)) goto oom; /* <new_j, old_i> */
+    for (j = 0; j < n; j++) {
+        double q = 0.0, v = 0.0;
+        for (i = 0; i < n; i++) {
+            q += P[j * n + i] * S[i] * e->x[i];
+            v += P[j * n + i] * S[i] * e->x[n + i];
+        }
+        ne->x[j] = q;
+        ne->x[n + j] = v;
+    }
+    memcpy(ne->y, e->y, sizeof(e->y));
+    goto done;
+grid_fail:
+    fa_format_error(err, "%s", e->grid->err);
+    return NULL;
+oom:
+    fa_format_error(err, "out of memory while projecting the modal state onto the new modes");
+    fa_engine_free(ne);
+    ne = NULL;
+done:
+    free(P);
+    fa_fields_free(old);
+    return ne;
+}
+
 void fa_engine_free(fa_engine *e)
 {
     if (!e) return;

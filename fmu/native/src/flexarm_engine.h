@@ -73,6 +73,9 @@ void fa_theta2_limits(int pinned, double *lo, double *hi);
 /* A new engine at (theta2, theta3), the grid's origin; NULL with err set on failure. */
 fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, double zeta, double grid_step, char *err);
 void fa_engine_free(fa_engine *e);
+/* A new engine for spec (same n_modes; e.g. another K1: other modes) anchored at e's configuration, e's modal state
+   carried by the Eq. (37) projection onto the new modes (fmu.engine.ModalEngine.retuned); NULL with err set. */
+fa_engine *fa_engine_retune(fa_engine *e, const fa_spec *spec, char *err);
 int fa_engine_set_configuration(fa_engine *e, double theta2, double theta3, char *err);
 /* Advance exactly over dt with the inputs u [FA_N_INPUTS] held (fmu.engine.ModalEngine.advance); with has_ft the
    outputs' feedthrough uses the joint-1 acceleration alpha1_ft instead of u[FA_ALPHA1]. */

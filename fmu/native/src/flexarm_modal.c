@@ -37,11 +37,19 @@ void fa_repr(double x, char *out)
         strcpy(out, x > 0 ? "inf" : "-inf");
         return;
     }
+    /* Python's repr: the shortest digits that round-trip, fixed notation for decimal exponents -4 .. 15 */
     for (p = 1; p <= 17; p++) {
-        snprintf(out, 32, "%.*g", p, x);
+        snprintf(out, 32, "%.*e", p - 1, x);
         if (strtod(out, NULL) == x) break;
     }
-    if (!strpbrk(out, ".en")) strcat(out, ".0");
+    if (p > 17) p = 17;
+    {
+        int e = atoi(strchr(out, 'e') + 1);
+        if (e >= -4 && e < 16) {
+            int dec = p - 1 - e;
+            snprintf(out, 32, "%.*f", dec < 1 ? 1 : dec, x);
+        } /* else: the shortest %e form is Python's (mantissa digits, exponent sign, two digits or more) */
+    }
 }
 
 /* ------------------------------------------------------------------ validation */

@@ -442,7 +442,7 @@ static int bad_vr(Instance *c, fmi2ValueReference vr, int expected)
     return 0;
 }
 
-static int is_tunable(int vr) { return vr == FA_VR_damping_ratio; }
+static int is_tunable(int vr) { return vr == FA_VR_damping_ratio || vr == FA_VR_K1; }
 
 /* A message if parameter vr = x is outside its static range (known without the other parameters): returns 1 then
    (slave._static_problem; the same texts as build_spec's). */
@@ -558,6 +558,17 @@ static int set_value(Instance *c, int vr, double value, const char *shown)
             } else {
                 logmsg(c, fmi2Error, "bad parameter: %s (value refused)", prob);
             }
+            return 1;
+        }
+        if (c->initialized && vr == FA_VR_K1 && (value > 0.0) != (c->v[vr] > 0.0)) {
+            char kept[40];
+            fa_repr(c->v[vr], kept);
+            snprintf(msg, sizeof(msg),
+                     "K1 = %s N.m/rad is not allowed during a run here: K1 = 0 is the free joint, another model (its "
+                     "rigid mode, no static correction); K1 can change between positive values (the model keeps K1 = "
+                     "%s; reset the instance to change it)",
+                     shown, kept);
+            reject(c, msg);
             return 1;
         }
         c->v[vr] = value;
@@ -881,6 +892,21 @@ static int step_allowed(Instance *c, double step)
         c->zeta = c->v[FA_VR_damping_ratio];
         c->engine->zeta = c->zeta;
         c->engine->have_M = 0;
+        if (c->spec.pinned && c->v[FA_VR_K1] != c->spec.K1) { /* other modes: a new grid here, the state projected */
+            char err[FA_ERRLEN];
+            fa_spec spec = c->spec;
+            fa_engine *ne;
+            spec.K1 = c->v[FA_VR_K1];
+            ne = fa_engine_retune(c->engine, &spec, err);
+            if (!ne) {
+                logmsg(c, fmi2Discard, "step discarded: the modes for K1 = %.17g could not be built: %s", spec.K1, err);
+                return 0;
+            }
+            fa_engine_free(c->engine);
+            c->engine = ne;
+            c->spec = spec;
+            config_changed(c);
+        }
     }
     return 1;
 }
