@@ -16,11 +16,19 @@ from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
 from .compare import BOUNDS, Case, CaseResult, analytic_joint, compare_case, standard_cases
 from .modes import solve_fe_modes
 from .transient import DEFAULT_STEP, PulseResponse, compare_pulse, simulate_fe_pulse, standard_pulses
+from .vertical import VERTICAL_BOUNDS, VerticalCaseResult, compare_vertical_case, vertical_cases
 
-__all__ = ["add_arguments", "run", "format_table", "TIME_BOUND"]
+__all__ = ["add_arguments", "run", "format_table", "format_vertical_table", "TIME_BOUND", "PLANES",
+           "VERTICAL_MESHES", "VERTICAL_N_MODES"]
 
 #: Issue 3's bound on the time responses: max |FE - analytic| over 2 s / peak tip deflection.
 TIME_BOUND = 0.01
+#: The subsystems ``--plane`` selects.
+PLANES = ("horizontal", "vertical", "both")
+#: Elements per link of the vertical comparison (that of :func:`fe_reference.vertical.compare_vertical_case`).
+VERTICAL_MESHES = (16, 32, 64)
+#: Modes compared per vertical case (issue 9: Richardson on the first five).
+VERTICAL_N_MODES = 5
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,8 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     >>> p = argparse.ArgumentParser()
     >>> add_arguments(p)
     >>> a = p.parse_args(["--quick", "--out", "x"])
-    >>> a.quick, a.out, a.theta2, a.step
-    (True, 'x', 90.0, 0.0005)
+    >>> a.quick, a.out, a.theta2, a.step, a.plane
+    (True, 'x', 90.0, 0.0005, 'both')
     """
     parser.add_argument("--quick", action="store_true",
                         help="a representative subset of the configurations, no step-size study (~30 s)")
@@ -48,6 +56,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--elements", type=int, default=32,
                         help="elements per link of the figures and time responses (default 32)")
     parser.add_argument("--no-time", action="store_true", help="skip the time-domain comparison")
+    parser.add_argument("--plane", choices=PLANES, default="both",
+                        help="subsystems compared: horizontal (out-of-plane modes, figures, time responses), "
+                             "vertical (the in-plane modes of fe_reference.vertical.vertical_cases: frequencies on "
+                             "16/32/64 elements, Richardson, observed order, MAC, orthogonality), or both "
+                             "(default both)")
 
 
 def _fmt(x: float) -> str:
@@ -172,22 +185,24 @@ def _plot_time(responses: list[PulseResponse], path: pathlib.Path) -> None:
 
 
 def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None = None) -> int:
-    """Run the comparison, print the tables, write ``OUT/fe_check/`` (text, JSON, two PNGs).
+    """Run the comparison, print the tables, write ``OUT/fe_check/`` (text, JSON, PNGs).
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed by a parser given :func:`add_arguments` (angles in degrees, step in s).
+        Parsed by a parser given :func:`add_arguments` (angles in degrees, step in s). Its
+        ``plane`` (``horizontal``, ``vertical`` or ``both``; ``both`` when absent) selects the
+        subsystems compared.
     progress : callable, optional
         Called as ``progress(done, total)`` after each case, figure sweep and pulse response.
 
     Returns
     -------
     int
-        0 if every case meets every bound of issue 3 (:data:`compare.BOUNDS`, :data:`TIME_BOUND`)
-        or misses only the 32-element frequency bound in modes that converge at second order onto
-        the analytic value (Richardson bound met; reported as such), 1 otherwise (the failed
-        criteria are listed).
+        0 if every case meets every bound (horizontal: issue 3's :data:`compare.BOUNDS` and
+        :data:`TIME_BOUND`, where a miss of only the 32-element frequency bound in modes that
+        converge at second order onto the analytic value is reported as explained; vertical:
+        :data:`fe_reference.vertical.VERTICAL_BOUNDS`), 1 otherwise (the failed criteria are listed).
 
     Raises
     ------
@@ -203,6 +218,9 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
     ...     rc = run(p.parse_args(["--quick", "--no-time", "--out", d]))
     """
     t_start = time.perf_counter()
+    plane = getattr(args, "plane", "both")
+    if plane not in PLANES:
+        raise ValueError(f"--plane = {plane!r} is not allowed: it must be one of {', '.join(PLANES)}")
     for name, v, lo, hi in (("--theta2", args.theta2, 0.0, 180.0),):
         if not (math.isfinite(v) and lo <= v <= hi):
             raise ValueError(f"{name} = {v!r} deg is out of range: it must lie in [{lo:g}, {hi:g}] deg")
@@ -216,11 +234,18 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
     presets = tuple(args.presets) if args.presets else None
     if args.quick and presets is None:
         presets = ArmParameters.preset_names()[:1]
+    do_h, do_v = plane in ("horizontal", "both"), plane in ("vertical", "both")
 
-    cases = standard_cases(quick=args.quick, presets=presets) if not args.quick else \
-        tuple(c for name in presets for c in standard_cases(quick=True, presets=(name,)))
-    n_pulses = 0 if args.no_time else len(standard_pulses())
-    total, done = len(cases) + 2 + n_pulses, 0
+    if not do_h:
+        cases = ()
+    elif args.quick:
+        cases = tuple(c for name in presets for c in standard_cases(quick=True, presets=(name,)))
+    else:
+        cases = standard_cases(quick=False, presets=presets)
+    v_cases = [(name, label, kw) for name in (presets or ArmParameters.preset_names())
+               for label, kw in vertical_cases()] if do_v else []
+    n_pulses = 0 if (args.no_time or not do_h) else len(standard_pulses())
+    total, done = len(cases) + (2 if do_h else 0) + n_pulses + len(v_cases), 0
 
     def tick():
         nonlocal done
@@ -232,26 +257,29 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
     for c in cases:
         results.append(compare_case(c))
         tick()
-    table = format_table(results)
-    print("FE (exudyn) vs analytic horizontal modes; meshes 16/32/64 elements per link; MAC and orthogonality at 32")
-    print(table)
+    table = format_table(results) if do_h else ""
+    files = []
+    if do_h:
+        print("FE (exudyn) vs analytic horizontal modes; meshes 16/32/64 elements per link; MAC and orthogonality at 32")
+        print(table)
 
-    # frequency-vs-theta3 figure
-    theta2 = math.radians(args.theta2)
-    grid = np.radians(np.arange(0.0, 90.0 + 1e-9, theta3_step))
-    fine = np.radians(np.linspace(0.0, 90.0, 91))
-    preset0 = (presets or ArmParameters.preset_names())[0]
-    sweeps = {}
-    for title, joint in (("clamped", Clamped()), ("pinned-spring K1 = 100 N m/rad", PinnedSpring(100.0))):
-        sweeps[title] = _sweep(theta2, grid, fine, joint, args.elements, preset0)
-        tick()
-    fig_f = out / "fe_vs_analytic_frequencies.png"
-    _plot_frequencies(sweeps, args.theta2, args.elements, fig_f)
+        # frequency-vs-theta3 figure
+        theta2 = math.radians(args.theta2)
+        grid = np.radians(np.arange(0.0, 90.0 + 1e-9, theta3_step))
+        fine = np.radians(np.linspace(0.0, 90.0, 91))
+        preset0 = (presets or ArmParameters.preset_names())[0]
+        sweeps = {}
+        for title, joint in (("clamped", Clamped()), ("pinned-spring K1 = 100 N m/rad", PinnedSpring(100.0))):
+            sweeps[title] = _sweep(theta2, grid, fine, joint, args.elements, preset0)
+            tick()
+        fig_f = out / "fe_vs_analytic_frequencies.png"
+        _plot_frequencies(sweeps, args.theta2, args.elements, fig_f)
+        files.append(fig_f)
 
     # time domain
     responses: list[PulseResponse] = []
     step_study = []
-    if not args.no_time:
+    if do_h and not args.no_time:
         for pulse in standard_pulses():
             r = compare_pulse(pulse, step=args.step, elements_per_link=args.elements)
             responses.append(r)
@@ -261,6 +289,7 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
             tick()
         fig_t = out / "fe_time_responses.png"
         _plot_time(responses, fig_t)
+        files.append(fig_t)
         print()
         print(f"Time responses over 2 s, {args.elements} elements per link, generalized-alpha h = {args.step:g} s, "
               "zero damping; analytic: modal.response.ModalModel, 20 modes, static correction")
@@ -268,6 +297,21 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
             extra = (f"; FE at h vs h/2: {100 * step_study[k]:.3f} % of peak" if step_study else "")
             print(f"  {r.pulse.label:60s} peak {1e3 * r.peak:7.4f} mm  max|FE-analytic| {100 * r.error:6.3f} % of peak"
                   f"  ({r.seconds:.1f} s){extra}")
+
+    # the vertical (in-plane) subsystem
+    v_results: list[VerticalCaseResult] = []
+    for name, label, kw in v_cases:
+        v_results.append(compare_vertical_case(ArmParameters.preset(name), n_modes=VERTICAL_N_MODES, meshes=VERTICAL_MESHES,
+                                               label=f"{name} {label}", **kw))
+        tick()
+    v_table = format_vertical_table(v_results) if do_v else ""
+    if do_v:
+        if do_h:
+            print()
+        print(f"FE (exudyn) vs analytic vertical (in-plane) modes; meshes {'/'.join(map(str, VERTICAL_MESHES))} "
+              f"elements per link; Richardson ({VERTICAL_MESHES[1]}, {VERTICAL_MESHES[2]}); MAC and orthogonality at "
+              f"{VERTICAL_MESHES[2]}")
+        print(v_table)
 
     # verdict: a miss of the 32-element bound is a discretization shortfall, not a disagreement, when
     # the same case converges at second order onto the analytic value (Richardson bound met)
@@ -284,24 +328,32 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
     for r in responses:
         if not r.error <= TIME_BOUND:
             failures.append((r.pulse.label, "time"))
+    for r in v_results:
+        failures.extend(("vertical " + r.label, k) for k, ok in r.checks().items() if not ok)
     summary = {}
     for _, k in failures:
         summary[k] = summary.get(k, 0) + 1
     print()
-    print("Bounds: " + ", ".join(f"{k} {v:g}" for k, v in BOUNDS.items()) + f", time {TIME_BOUND:g}")
+    if do_h:
+        print("Bounds: " + ", ".join(f"{k} {v:g}" for k, v in BOUNDS.items()) + f", time {TIME_BOUND:g}")
+    if do_v:
+        print("Vertical bounds: " + ", ".join(f"{k} {v:g}" for k, v in VERTICAL_BOUNDS.items())
+              + " (Richardson on the first five modes)")
     if explained:
         n_pairs = sum(int(np.sum(np.abs(r.error_at(32)) > BOUNDS["freq32"])) for r in results if 32 in r.meshes)
         print(f"freq32 missed in {n_pairs} (case, mode) pairs of {len(explained)} cases, all explained: those modes "
               "converge at order 2 onto the analytic frequency (Richardson bound met) and need a finer mesh than 32 "
               "elements per link (see fe_reference/README.md)")
     if failures:
-        print("FAILED: " + ", ".join(f"{k} in {v} of {len(results) if k != 'time' else len(responses)}"
-                                     for k, v in summary.items()))
+        print("FAILED: " + ", ".join(f"{k} in {v}" for k, v in summary.items())
+              + f" (of {len(results)} horizontal cases, {len(responses)} time responses, {len(v_results)} vertical cases)")
     else:
         print("No unexplained failure: the FE model confirms the analytic model.")
 
-    (out / "fe_check.txt").write_text(table + "\n", encoding="utf-8")
+    text = "\n\n".join(t for t in (table, v_table) if t)
+    (out / "fe_check.txt").write_text(text + "\n", encoding="utf-8")
     record = {
+        "plane": plane,
         "bounds": dict(BOUNDS, time=TIME_BOUND),
         "cases": [{
             "label": r.case.label, "preset": r.case.preset, "theta2_deg": math.degrees(r.case.theta2),
@@ -315,15 +367,62 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
                             "fe_seconds": r.seconds,
                             "step_halving_difference": step_study[k] if step_study else None}
                            for k, r in enumerate(responses)],
+        "vertical_bounds": VERTICAL_BOUNDS,
+        "vertical_cases": [{
+            "label": r.label, "preset": name, "theta3_deg": math.degrees(kw["theta3"]),
+            "shoulder": repr(kw["shoulder"]), "elbow": repr(kw["elbow"]), "meshes": list(VERTICAL_MESHES),
+            "f_analytic_hz": r.analytic_hz.tolist(), "f_fe_hz": [r.fe_hz[m].tolist() for m in VERTICAL_MESHES],
+            "errors": [r.errors[m].tolist() for m in VERTICAL_MESHES],
+            "richardson_errors": r.richardson_error.tolist(), "order": r.order.tolist(), "mac": r.mac.tolist(),
+            "orthogonality": r.orthogonality.tolist(), "checks": r.checks(),
+        } for r, (name, _label, kw) in zip(v_results, v_cases)],
         "failures": [list(f) for f in failures],
         "freq32_explained_by_discretization": explained,
         "seconds": time.perf_counter() - t_start,
     }
     (out / "fe_check.json").write_text(json.dumps(record, indent=1), encoding="utf-8")
-    print(f"wrote {out / 'fe_check.txt'}, {out / 'fe_check.json'}, {fig_f}"
-          + (f", {out / 'fe_time_responses.png'}" if responses else "")
+    print(f"wrote {out / 'fe_check.txt'}, {out / 'fe_check.json'}" + "".join(f", {f}" for f in files)
           + f"  ({time.perf_counter() - t_start:.0f} s)")
     return 1 if failures else 0
+
+
+def format_vertical_table(results: list[VerticalCaseResult]) -> str:
+    """The vertical (in-plane) comparison as a fixed-width text table.
+
+    Columns: analytic f1..fn [Hz]; f_FE/f - 1 at the middle mesh for each mode; the largest
+    |error| after Richardson extrapolation of the two finest meshes; the smallest observed order;
+    the smallest MAC diagonal and largest off-diagonal; the largest normalized orthogonality
+    off-diagonal; and the failed criteria of :data:`fe_reference.vertical.VERTICAL_BOUNDS`.
+
+    Parameters
+    ----------
+    results : list of VerticalCaseResult
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped
+    >>> r = compare_vertical_case(ArmParameters.preset(), theta3=0.0, shoulder=Clamped(), elbow=Clamped(),
+    ...                           n_modes=2, meshes=(8, 16, 32), label="c/c")
+    >>> print(format_vertical_table([r]).splitlines()[2][:10].rstrip())
+    c/c
+    """
+    n = results[0].analytic_hz.size if results else 0
+    mid = sorted(results[0].errors)[1] if results else 32
+    head = (f"{'case':34s} {'f_analytic [Hz]':>{9 * n}s}  {f'f_FE/f-1 at {mid} el, per mode':>{10 * n}s}  "
+            f"{'Richardson':>10s} {'order':>5s} {'MACdiag':>9s} {'MACoff':>8s} {'orth_off':>8s}  failed")
+    lines = [head, "-" * len(head)]
+    for r in results:
+        failed = ",".join(k for k, ok in r.checks().items() if not ok) or "-"
+        lines.append(
+            f"{r.label:34s} {''.join(f'{f:9.4f}' for f in r.analytic_hz)}  "
+            f"{''.join(f'{e:10.2e}' for e in r.errors[mid])}  {np.abs(r.richardson_error).max():10.2e} "
+            f"{np.nanmin(r.order):5.2f} {np.diag(r.mac).min():9.6f} {r.mac_off_diagonal:8.1e} "
+            f"{r.orthogonality_off_diagonal:8.1e}  {failed}")
+    return "\n".join(lines)
 
 
 def _second_order(r: CaseResult) -> bool:

@@ -28,18 +28,22 @@ from modal import ArmParameters, Clamped, SpringHinge, solve_vertical_modes
 from modal.vertical import VERTICAL_OUTPUT_NAMES, VerticalModeSet
 
 from ._exudyn import eu
-from .compare import observed_order, richardson
+from .compare import BOUNDS, observed_order, richardson
 from .model import ArmFEModel, FEOptions, build_arm_model
 
 __all__ = ["build_vertical_model", "solve_fe_vertical_modes", "FEVerticalModes", "VerticalCaseResult",
            "compare_vertical_case", "vertical_cases", "simulate_fe_vertical_pulse", "simulate_modal_vertical_pulse",
-           "IN_PLANE", "INPLANE_SHEAR_PENALTY"]
+           "IN_PLANE", "INPLANE_SHEAR_PENALTY", "VERTICAL_BOUNDS"]
 
 #: In-plane coordinates of a NodeRigidBodyRxyz: uX, uY, rotation about Z.
 IN_PLANE = (0, 1, 5)
 #: Shear stiffness [N] of the links in the in-plane witness (see :func:`build_vertical_model`).
 INPLANE_SHEAR_PENALTY = 3.0e8
 _DECOUPLING_TOL = 1e-10
+#: The in-plane witness's acceptance bounds: issue 9's Richardson (32, 64) bound on the first five
+#: modes, and issue 3's MAC and orthogonality bounds (:data:`fe_reference.compare.BOUNDS`).
+VERTICAL_BOUNDS = {"richardson": 2e-5, "mac_diag": BOUNDS["mac_diag"], "mac_off": BOUNDS["mac_off"],
+                   "orth_off": BOUNDS["orth_off"]}
 _CONSTRAINT_RANK_TOL = 1e-10
 
 
@@ -250,7 +254,21 @@ def _analytic_coordinates(analytic: VerticalModeSet, fe: FEVerticalModes) -> np.
 
 @dataclasses.dataclass
 class VerticalCaseResult:
-    """One configuration's comparison (see :func:`compare_vertical_case`)."""
+    """One configuration's comparison (see :func:`compare_vertical_case`).
+
+    Attributes
+    ----------
+    label : str
+    analytic_hz : numpy.ndarray, shape (n_modes,)
+    fe_hz, errors : dict
+        Per mesh (elements per link): FE frequencies [Hz] and their relative errors.
+    richardson_error : numpy.ndarray, shape (n_modes,)
+        Richardson extrapolation (order 2) of the two finest meshes, relative to the analytic value.
+    order : numpy.ndarray, shape (n_modes,)
+        Observed order from the three meshes.
+    mac, orthogonality : numpy.ndarray, shape (n_modes, n_modes)
+        In the finest mesh's mass metric.
+    """
 
     label: str
     analytic_hz: np.ndarray
@@ -260,6 +278,24 @@ class VerticalCaseResult:
     order: np.ndarray
     mac: np.ndarray
     orthogonality: np.ndarray
+
+    @property
+    def mac_off_diagonal(self) -> float:
+        """Largest off-diagonal MAC."""
+        return float(np.max(np.abs(self.mac - np.diag(np.diag(self.mac)))))
+
+    @property
+    def orthogonality_off_diagonal(self) -> float:
+        """Largest off-diagonal normalized orthogonality."""
+        O = self.orthogonality
+        return float(np.max(np.abs(O - np.diag(np.diag(O)))))
+
+    def checks(self) -> dict[str, bool]:
+        """Pass/fail of every :data:`VERTICAL_BOUNDS` criterion (Richardson on the first five modes)."""
+        return {"richardson": bool(np.all(np.abs(self.richardson_error[:5]) <= VERTICAL_BOUNDS["richardson"])),
+                "mac_diag": bool(np.all(np.diag(self.mac) >= VERTICAL_BOUNDS["mac_diag"])),
+                "mac_off": self.mac_off_diagonal <= VERTICAL_BOUNDS["mac_off"],
+                "orth_off": self.orthogonality_off_diagonal <= VERTICAL_BOUNDS["orth_off"]}
 
 
 def compare_vertical_case(params: ArmParameters, *, theta3: float, shoulder, elbow, n_modes: int = 5,

@@ -440,11 +440,73 @@ def _sweep_angles(args) -> tuple[np.ndarray, list[float]]:
     return angles, skipped
 
 
+def _sweep_vertical(args, joints) -> int:
+    """``sweep --plane vertical``: the in-plane frequencies against theta3 (theta2 does not enter)."""
+    from modal import ArmParameters, solve_vertical_modes
+
+    from .figures import describe_vertical, plot_frequency_sweep
+
+    if args.angle != "theta3":
+        raise ValueError(f"--angle = {args.angle}: the vertical (in-plane) modes do not depend on theta2 "
+                         "(no gravity); sweep --angle theta3")
+    for opt, v in (("--start", args.start), ("--stop", args.stop)):
+        _check_angle(opt, v, -180.0, 180.0)
+    _check_angle("--theta2", args.theta2, 0.0, 180.0)
+    params = ArmParameters.preset(args.preset)
+    angles = np.linspace(args.start, args.stop, args.steps)
+    prog = _Progress("sweep")
+    hz = np.full((angles.size, args.n), np.nan)
+    failures: list[tuple[float, str]] = []
+    guess, last = None, None
+    for i, deg in enumerate(angles):
+        try:
+            m = solve_vertical_modes(params, theta3=math.radians(deg), shoulder=joints[0], elbow=joints[1],
+                                     n_modes=args.n, guess=guess)
+        except (ValueError, ArithmeticError) as exc:  # keep every point computed so far and go on
+            failures.append((float(deg), f"{type(exc).__name__}: {exc}"))
+            guess = None
+        else:
+            hz[i] = m.frequencies_hz
+            guess, last = m.omega, m
+        prog(i + 1, angles.size)
+    prog.finish()
+
+    def jrec(j):
+        return {"model": j.name, "K": j.K if j.name == "spring" else None}
+
+    if args.json:
+        print(json.dumps({"plane": "vertical", "preset": args.preset, "shoulder": jrec(joints[0]),
+                          "elbow": jrec(joints[1]), "theta3_deg": angles.tolist(),
+                          "frequencies_hz": [[None if math.isnan(v) else v for v in row] for row in hz.tolist()],
+                          "failed": [{"theta3_deg": a, "error": e} for a, e in failures],
+                          "units": {"theta3_deg": "deg", "frequencies_hz": "Hz", "K": "N m/rad"}}))
+    else:
+        print(f"{'theta3 [deg]':>13} " + " ".join(f"{'f%d [Hz]' % (k + 1):>11}" for k in range(args.n)))
+        for a, row in zip(angles, hz):
+            cells = " ".join(f"{v:>11.5f}" for v in row) if np.all(np.isfinite(row)) else f"{'(failed)':>11}"
+            print(f"{a:>13.3f} {cells}")
+    for a, e in failures:
+        print(f"flexarm: error at theta3 = {a:g} deg: {e}", file=sys.stderr)
+    if last is not None:
+        title = "Vertical (in-plane): " + describe_vertical(last).split(", theta3")[0] + f" ({args.preset} preset)"
+        tag = "_".join(j.name + (f"{j.K:g}" if j.name == "spring" else "") for j in joints)
+        path = plot_frequency_sweep(angles, hz, Path(args.out) / f"sweep_vertical_theta3_{tag}.png",
+                                    xlabel="theta3 [deg]", title=title)
+        print(f"wrote {path}", file=sys.stderr)
+    if failures:
+        print(f"flexarm: {len(failures)} of {angles.size} points failed; the others are above", file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_sweep(args) -> int:
     from modal import solve_modes
 
     from .figures import _describe, plot_frequency_sweep
 
+    joints = _vertical_joints(args)
+    if joints is not None:
+        return _sweep_vertical(args, joints)
     params, joint = _config(args)
     angles, skipped = _sweep_angles(args)
     if skipped:
@@ -590,6 +652,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stop", type=_finite_float, default=180.0, help="last angle [deg]")
     p.add_argument("--steps", type=_int_at_least(1), default=181, help="number of angles from --start to --stop")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON instead of a table")
+    _add_vertical(p)
     p.add_argument("--out", default="out", help="folder for the PNG")
     p.set_defaults(func=cmd_sweep)
 

@@ -1,6 +1,7 @@
 """The exudyn FE witness of the vertical subsystem: its in-plane modes against modal.vertical."""
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -64,3 +65,73 @@ def test_fe_pulse_response_matches_the_modal_model(load, shoulder, elbow, theta3
     peak = np.abs(modal).max()
     assert peak > 1e-4
     assert np.abs(fe - modal).max() < 0.01 * peak          # issue 9: within 1% of the peak
+
+
+def _fe_check_args(*argv):
+    import argparse
+
+    from fe_reference import cli
+
+    p = argparse.ArgumentParser()
+    cli.add_arguments(p)
+    return p.parse_args(list(argv))
+
+
+def test_fe_check_plane_vertical_table_json_and_verdict(tmp_path, capsys):
+    from fe_reference import cli
+
+    rc = cli.run(_fe_check_args("--plane", "vertical", "--presets", "paper", "--out", str(tmp_path)))
+    out = capsys.readouterr().out
+    record = json.loads((tmp_path / "fe_check" / "fe_check.json").read_text())
+    labels = ["paper " + label for label, _ in vertical_cases()]
+    assert [c["label"] for c in record["vertical_cases"]] == labels
+    assert record["plane"] == "vertical" and record["cases"] == [] and record["time_responses"] == []
+    for label in labels:
+        assert label in out
+    assert "horizontal modes" not in out
+    c90 = next(c for c in record["vertical_cases"] if c["label"] == "paper c/c th3=90")
+    # the analytic column is docs/model.md's reference table (theta3 = 90 deg, clamped/clamped)
+    np.testing.assert_allclose(c90["f_analytic_hz"][:4], [1.99866, 3.86732, 34.05611, 60.16915], atol=0.5e-5)
+    for c in record["vertical_cases"]:
+        assert c["meshes"] == [16, 32, 64] and len(c["f_fe_hz"]) == 3
+        # issue 9: Richardson (32, 64) within 2e-5 of the exact frequencies, first five modes
+        assert np.abs(c["richardson_errors"]).max() < 2e-5
+        assert all(c["checks"].values())
+        # FE frequencies converge from above (a stiffer discretization) onto the exact ones
+        assert np.all(np.array(c["f_fe_hz"][0]) > np.array(c["f_fe_hz"][2]))
+        assert np.all(np.array(c["f_fe_hz"][2]) > np.array(c["f_analytic_hz"]))
+    assert rc == 0 and record["failures"] == [] and "FAILED" not in out
+    assert "paper s/s th3=150 K2=2000 K3=5" in (tmp_path / "fe_check" / "fe_check.txt").read_text()
+
+
+def test_fe_check_vertical_reports_a_missed_bound(tmp_path, capsys, monkeypatch):
+    """The verdict can fail: with a Richardson bound no mesh can meet, every case is named."""
+    from fe_reference import cli, vertical
+
+    monkeypatch.setitem(vertical.VERTICAL_BOUNDS, "richardson", 1e-12)
+    rc = cli.run(_fe_check_args("--plane", "vertical", "--presets", "paper", "--out", str(tmp_path)))
+    out = capsys.readouterr().out
+    record = json.loads((tmp_path / "fe_check" / "fe_check.json").read_text())
+    assert rc == 1
+    assert record["failures"] == [["vertical paper " + label, "richardson"] for label, _ in vertical_cases()]
+    assert "FAILED: richardson in 6" in out
+
+
+def test_fe_check_plane_horizontal_has_no_vertical_cases(tmp_path, capsys):
+    from fe_reference import cli
+
+    cli.run(_fe_check_args("--plane", "horizontal", "--quick", "--no-time", "--elements", "8", "--out",
+                           str(tmp_path)))
+    record = json.loads((tmp_path / "fe_check" / "fe_check.json").read_text())
+    assert record["vertical_cases"] == [] and record["cases"]
+    assert "vertical (in-plane)" not in capsys.readouterr().out
+
+
+def test_fe_check_bad_plane_names_the_option(tmp_path):
+    from fe_reference import cli
+
+    args = _fe_check_args("--out", str(tmp_path))
+    args.plane = "sideways"
+    with pytest.raises(ValueError, match="--plane = 'sideways' is not allowed: it must be one of horizontal, "
+                                         "vertical, both"):
+        cli.run(args)
