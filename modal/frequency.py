@@ -338,6 +338,18 @@ class RootFinder:
         x = np.where(done, x, 0.5 * (a + b))
         return x
 
+    def _ww_count(self, omega: np.ndarray, j0: np.ndarray) -> np.ndarray:
+        """The Wittrick-Williams count ``J = J0 + s{K(omega)}`` from the members' clamped counts ``j0``.
+
+        ``s{K}`` is the number of negative eigenvalues of ``self.dynamic_stiffness(omega)``; at an
+        omega exactly on a member pole (K not finite) the count is taken 64 ulp above it.
+        """
+        K = self.dynamic_stiffness(omega)
+        bad = ~np.all(np.isfinite(K), axis=(1, 2))
+        if bad.any():  # exactly on a member pole: step off it
+            K[bad] = self.dynamic_stiffness(omega[bad] * (1.0 + 64 * _EPS))
+        return j0 + negative_eigenvalue_count(K)
+
 
 class FrequencyEquation(RootFinder):
     """The frequency equation of one configuration, evaluated for arrays of omega.
@@ -580,11 +592,7 @@ class FrequencyEquation(RootFinder):
         j0 = _bending_count(lam * p.L2) + _bending_count(mu * p.L3)
         if self.torsion:
             j0 = j0 + np.floor(kap * p.L2 / np.pi).astype(int)
-        K = self.dynamic_stiffness(omega)
-        bad = ~np.all(np.isfinite(K), axis=(1, 2))
-        if bad.any():  # exactly on a member pole: step off it
-            K[bad] = self.dynamic_stiffness(omega[bad] * (1.0 + 64 * _EPS))
-        return j0 + negative_eigenvalue_count(K)
+        return self._ww_count(omega, j0)
 
     # ------------------------------------------------------------------ roots
     def frequency_scale(self) -> float:

@@ -38,7 +38,7 @@ import numpy as np
 
 from ._validation import check_finite, check_in_range, check_int_in_range, check_positive
 from .basis import bending_basis, bending_end_values, torsion_basis, torsion_end_values, use_series
-from .frequency import RootFinder, _bending_count, bending_member, negative_eigenvalue_count, rod_member
+from .frequency import RootFinder, _bending_count, bending_member, rod_member
 from .joints import Clamped, PlanarJoint, SpringHinge
 from .modes import MAX_MODES, FieldSet, _build_modeset, _gauss, _roots
 from .parameters import ArmParameters
@@ -65,7 +65,6 @@ VERTICAL_INPUT_NAMES = ("tau2", "tau3", "tip_force_axial", "tip_force_normal")
 #: Outputs of :class:`VerticalModalModel`, in row order (see :meth:`VerticalFieldSet.outputs`).
 VERTICAL_OUTPUT_NAMES = ("tip_axial", "tip_normal", "theta2_elastic", "theta3_elastic", "strain_link2",
                          "strain_link3", "shoulder_torque", "elbow_torque")
-_EPS = np.finfo(float).eps
 _MAX_DAMPING_RATIO = 10.0
 
 
@@ -405,11 +404,7 @@ class VerticalFrequencyEquation(RootFinder):
         p = self.params
         j0 = (_bending_count(lam * p.L2) + _bending_count(mu * p.L3)
               + np.floor(k2 * p.L2 / np.pi).astype(int) + np.floor(k3 * p.L3 / np.pi).astype(int))
-        K = self.dynamic_stiffness(omega)
-        bad = ~np.all(np.isfinite(K), axis=(1, 2))
-        if bad.any():  # exactly on a member pole: step off it
-            K[bad] = self.dynamic_stiffness(omega[bad] * (1.0 + 64 * _EPS))
-        return j0 + negative_eigenvalue_count(K)
+        return self._ww_count(omega, j0)
 
     def frequency_scale(self) -> float:
         """A typical circular frequency of the arm [rad/s] (link 2 as an in-plane cantilever)."""
