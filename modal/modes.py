@@ -23,7 +23,123 @@ def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.polynomial.legendre.leggauss(n)
 
 
-class FieldSet:
+class _LinkFieldSet:
+    """What the field sets of both subsystems share: storage, configuration, point checks, quadrature.
+
+    A subclass (:class:`FieldSet`, horizontal; :class:`modal.vertical.VerticalFieldSet`, in-plane)
+    names the wavenumber arrays its equation's ``wavenumbers(omega)`` returns
+    (``_WAVENUMBERS``), the (wavenumber, link length) pairs that set the Gauss-Legendre order of
+    its inner products (``_QUAD_WAVES``), and provides ``_samples(n_quad)``: a dict of fields at
+    the nodes (arrays (n, n_quad)) and ``"points"`` (rows, n) at discrete points.
+
+    Parameters
+    ----------
+    equation : FrequencyEquation or modal.vertical.VerticalFrequencyEquation
+        The configuration and the unknowns' layout.
+    omega : array_like, shape (n,)
+        Circular frequency of each field [rad/s].
+    coefficients : array_like, shape (n, equation.size)
+        Coefficients of each field in the bases of :mod:`modal.basis`.
+    series2, series3 : array_like of bool, shape (n,)
+        Bending basis used for links 2 and 3 in each field.
+    basis_omega : array_like, shape (n,), optional
+        Frequency at which each field solves the link equations, if not ``omega`` (the modes of
+        a cluster of nearly coincident roots are Ritz vectors at the cluster's mean frequency).
+    """
+
+    _WAVENUMBERS: tuple[str, ...] = ()
+    _QUAD_WAVES: tuple[tuple[str, str], ...] = ()
+
+    def __init__(self, equation, omega, coefficients, series2, series3, *, basis_omega=None):
+        self._eq = equation
+        self._omega = np.asarray(omega, dtype=float)
+        self._basis_omega = self._omega if basis_omega is None else np.asarray(basis_omega, dtype=float)
+        self._coef = np.asarray(coefficients, dtype=float)
+        self._series2 = np.asarray(series2, dtype=bool)
+        self._series3 = np.asarray(series3, dtype=bool)
+        for name, k in zip(self._WAVENUMBERS, equation.wavenumbers(self._basis_omega), strict=True):
+            setattr(self, name, k)
+
+    # --- configuration -------------------------------------------------------------
+    @property
+    def params(self) -> ArmParameters:
+        """The arm's parameters."""
+        return self._eq.params
+
+    @property
+    def theta3(self) -> float:
+        """Relative elbow angle [rad]."""
+        return self._eq.theta3
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """Basis coefficients of each field, shape (n, size) (a copy)."""
+        return self._coef.copy()
+
+    def __len__(self) -> int:
+        return self._coef.shape[0]
+
+    @staticmethod
+    def _points(name, x, L):
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if x.ndim != 1:
+            raise ValueError(f"{name} must be a number or a 1-D array of points, got shape {x.shape}")
+        bad = ~np.isfinite(x) | (x < -1e-12 * L) | (x > L * (1 + 1e-12))
+        if bad.any():
+            shown = ", ".join(f"{float(v)!r}" for v in x[bad][:3]) + (", ..." if bad.sum() > 3 else "")
+            raise ValueError(f"{name} = {shown} m is out of range: points must be finite and lie in [0, {L:g}] m")
+        return np.clip(x, 0.0, L)
+
+    # --- quadrature ----------------------------------------------------------------
+    def _n_quad(self) -> int:
+        """Gauss-Legendre order of these fields' products: 32 plus about 1.5 per radian of the largest k L."""
+        p = self.params
+        kl = max(float(np.max(getattr(self, k), initial=0.0)) * getattr(p, L) for k, L in self._QUAD_WAVES)
+        return 32 + 4 * (int(1.5 * kl) // 4)
+
+    def _quadrature(self, other: "_LinkFieldSet") -> tuple[np.ndarray, dict, dict]:
+        """The Gauss-Legendre weights and both sets' samples, at the order that suits both."""
+        nq = max(self._n_quad(), other._n_quad())
+        return _gauss(nq)[1], self._samples(nq), other._samples(nq)
+
+    def _scaled_copy_of_samples(self, other: "_LinkFieldSet", factors: np.ndarray) -> None:
+        """Give ``other`` (same fields times ``factors``) this set's samples, scaled."""
+        cache = other.__dict__.setdefault("_sample_cache", {})
+        for nq, s in self.__dict__.get("_sample_cache", {}).items():
+            cache[nq] = {k: (v * factors[None, :] if k == "points" else v * factors[:, None]) for k, v in s.items()}
+
+
+class _NaturalModes:
+    """The results a mode set of either subsystem adds to its fields (mixed into :class:`ModeSet`
+    and :class:`modal.vertical.VerticalModeSet` before their field-set class)."""
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Natural circular frequencies [rad/s], ascending, shape (n_modes,) (a copy)."""
+        return self._omega.copy()
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies [Hz], ascending, shape (n_modes,)."""
+        return self._omega / (2.0 * math.pi)
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes."""
+        return len(self)
+
+    @functools.cached_property
+    def mass_matrix(self) -> np.ndarray:
+        """Modal mass matrix in the subsystem's inner product (Eq. (37) for the horizontal one); identity to round-off."""
+        return self.inner_product()
+
+    @functools.cached_property
+    def stiffness_matrix(self) -> np.ndarray:
+        """Modal stiffness matrix (``diag(omega**2)`` to round-off)."""
+        return self.stiffness_product()
+
+
+class FieldSet(_LinkFieldSet):
     """A set of deflection fields y2 = phi, y3 = psi, T2 = eta (and theta1) of one configuration.
 
     It holds, per field, the coefficients of the exact link solutions at one circular
@@ -45,30 +161,14 @@ class FieldSet:
         a cluster of nearly coincident roots are Ritz vectors at the cluster's mean frequency).
     """
 
-    def __init__(self, equation: FrequencyEquation, omega, coefficients, series2, series3, *, basis_omega=None):
-        self._eq = equation
-        self._omega = np.asarray(omega, dtype=float)
-        self._basis_omega = self._omega if basis_omega is None else np.asarray(basis_omega, dtype=float)
-        self._coef = np.asarray(coefficients, dtype=float)
-        self._series2 = np.asarray(series2, dtype=bool)
-        self._series3 = np.asarray(series3, dtype=bool)
-        self._lam, self._mu, self._kap = equation.wavenumbers(self._basis_omega)
+    _WAVENUMBERS = ("_lam", "_mu", "_kap")
+    _QUAD_WAVES = (("_lam", "L2"), ("_mu", "L3"))
 
     # --- configuration -------------------------------------------------------------
-    @property
-    def params(self) -> ArmParameters:
-        """The arm's parameters."""
-        return self._eq.params
-
     @property
     def theta2(self) -> float:
         """Shoulder angle from the vertical axis [rad]."""
         return self._eq.theta2
-
-    @property
-    def theta3(self) -> float:
-        """Relative elbow angle [rad]."""
-        return self._eq.theta3
 
     @property
     def joint(self) -> Joint:
@@ -84,14 +184,6 @@ class FieldSet:
     def equation(self) -> FrequencyEquation:
         """The configuration's frequency equation."""
         return self._eq
-
-    @property
-    def coefficients(self) -> np.ndarray:
-        """Basis coefficients of each field, shape (n, size) (a copy)."""
-        return self._coef.copy()
-
-    def __len__(self) -> int:
-        return self._coef.shape[0]
 
     # --- fields --------------------------------------------------------------------
     def phi(self, x2, *, derivative: int = 0) -> np.ndarray:
@@ -151,23 +243,7 @@ class FieldSet:
             return np.zeros(len(self))
         return self._coef[:, self._eq.it].copy()
 
-    @staticmethod
-    def _points(name, x, L):
-        x = np.atleast_1d(np.asarray(x, dtype=float))
-        if x.ndim != 1:
-            raise ValueError(f"{name} must be a number or a 1-D array of points, got shape {x.shape}")
-        bad = ~np.isfinite(x) | (x < -1e-12 * L) | (x > L * (1 + 1e-12))
-        if bad.any():
-            shown = ", ".join(f"{float(v)!r}" for v in x[bad][:3]) + (", ..." if bad.sum() > 3 else "")
-            raise ValueError(f"{name} = {shown} m is out of range: points must be finite and lie in [0, {L:g}] m")
-        return np.clip(x, 0.0, L)
-
     # --- inner products ------------------------------------------------------------
-    def _n_quad(self) -> int:
-        p = self.params
-        lam_L = max(float(np.max(self._lam, initial=0.0)) * p.L2, float(np.max(self._mu, initial=0.0)) * p.L3)
-        return 32 + 4 * (int(1.5 * lam_L) // 4)
-
     def _samples(self, n_quad: int) -> dict:
         """Fields sampled once for the inner products: Gauss-Legendre nodes and end points.
 
@@ -199,12 +275,6 @@ class FieldSet:
         cache[n_quad] = s
         return s
 
-    def _scaled_copy_of_samples(self, other: "FieldSet", factors: np.ndarray) -> None:
-        """Give ``other`` (same fields times ``factors``) this set's samples, scaled."""
-        cache = other.__dict__.setdefault("_sample_cache", {})
-        for nq, s in self.__dict__.get("_sample_cache", {}).items():
-            cache[nq] = {k: (v * factors[None, :] if k == "points" else v * factors[:, None]) for k, v in s.items()}
-
     def inner_product(self, other: "FieldSet | None" = None) -> np.ndarray:
         """Eq. (37)'s mass inner product ``<self_i, other_j>``, with this configuration's weights.
 
@@ -222,9 +292,7 @@ class FieldSet:
         """
         other = self if other is None else other
         p = self.params
-        nq = max(self._n_quad(), other._n_quad())
-        wq = _gauss(nq)[1]
-        a, b = self._samples(nq), other._samples(nq)
+        wq, a, b = self._quadrature(other)
         M = (0.5 * p.L2 * p.rho2) * (a["y2"] * wq) @ b["y2"].T + (0.5 * p.L3 * p.rho3) * (a["y3"] * wq) @ b["y3"].T
         if self.torsion and other.torsion:
             M += (0.5 * p.L2 * p.b2) * (a["t2"] * wq) @ b["t2"].T
@@ -242,9 +310,7 @@ class FieldSet:
         """
         other = self if other is None else other
         p = self.params
-        nq = max(self._n_quad(), other._n_quad())
-        wq = _gauss(nq)[1]
-        a, b = self._samples(nq), other._samples(nq)
+        wq, a, b = self._quadrature(other)
         K = (0.5 * p.L2 * p.EI2) * (a["y2xx"] * wq) @ b["y2xx"].T + (0.5 * p.L3 * p.EI3) * (a["y3xx"] * wq) @ b["y3xx"].T
         if self.torsion and other.torsion:
             K += (0.5 * p.L2 * p.GJ2) * (a["t2x"] * wq) @ b["t2x"].T
@@ -293,7 +359,7 @@ class FieldSet:
                 + math.cos(self.theta2) * p.GJ2 * self.eta([0.0], derivative=1)[:, 0])
 
 
-class ModeSet(FieldSet):
+class ModeSet(_NaturalModes, FieldSet):
     """The n lowest system modes of one configuration, mass-normalized by Eq. (37).
 
     Returned by :func:`solve_modes`; see :class:`FieldSet` for shapes and output maps.
@@ -316,31 +382,6 @@ class ModeSet(FieldSet):
         hz = ", ".join(f"{float(f):.6g}" for f in self.frequencies_hz)
         return (f"ModeSet(joint={self.joint!r}, theta2={float(self.theta2):.6g}, theta3={float(self.theta3):.6g}, "
                 f"torsion={self.torsion}, n_modes={self.n_modes}, frequencies_hz=[{hz}])")
-
-    @property
-    def omega(self) -> np.ndarray:
-        """Natural circular frequencies [rad/s], ascending, shape (n_modes,) (a copy)."""
-        return self._omega.copy()
-
-    @property
-    def frequencies_hz(self) -> np.ndarray:
-        """Natural frequencies [Hz], ascending, shape (n_modes,)."""
-        return self._omega / (2.0 * math.pi)
-
-    @property
-    def n_modes(self) -> int:
-        """Number of modes."""
-        return len(self)
-
-    @functools.cached_property
-    def mass_matrix(self) -> np.ndarray:
-        """Modal mass matrix, Eq. (37) (identity to round-off)."""
-        return self.inner_product()
-
-    @functools.cached_property
-    def stiffness_matrix(self) -> np.ndarray:
-        """Modal stiffness matrix (``diag(omega**2)`` to round-off)."""
-        return self.stiffness_product()
 
     @property
     def tau1_participation(self) -> np.ndarray:

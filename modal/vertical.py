@@ -31,7 +31,6 @@ its sign changes, and the null vectors are returned unscaled.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -40,7 +39,7 @@ from ._validation import check_finite, check_in_range, check_int_in_range, check
 from .basis import bending_basis, bending_end_values, torsion_basis, torsion_end_values, use_series
 from .frequency import RootFinder, _bending_count, bending_member, rod_member
 from .joints import Clamped, PlanarJoint, SpringHinge
-from .modes import MAX_MODES, FieldSet, _build_modeset, _gauss, _roots
+from .modes import MAX_MODES, _build_modeset, _gauss, _LinkFieldSet, _NaturalModes, _roots
 from .parameters import ArmParameters
 from .response import Gauges, step_matrices
 
@@ -412,7 +411,7 @@ class VerticalFrequencyEquation(RootFinder):
         return (1.8751 / p.L2) ** 2 * math.sqrt(self.EI2 / p.rho2)
 
 
-class VerticalFieldSet:
+class VerticalFieldSet(_LinkFieldSet):
     """In-plane fields w2, w3 (bending) and u2, u3 (axial) of one configuration.
 
     Per field, the coefficients of the exact link solutions at one circular frequency;
@@ -431,27 +430,10 @@ class VerticalFieldSet:
         Frequency at which each field solves the link equations, if not ``omega`` (clusters).
     """
 
-    def __init__(self, equation: VerticalFrequencyEquation, omega, coefficients, series2, series3, *,
-                 basis_omega=None):
-        self._eq = equation
-        self._omega = np.asarray(omega, dtype=float)
-        self._basis_omega = self._omega if basis_omega is None else np.asarray(basis_omega, dtype=float)
-        self._coef = np.asarray(coefficients, dtype=float)
-        self._series2 = np.asarray(series2, dtype=bool)
-        self._series3 = np.asarray(series3, dtype=bool)
-        self._lam, self._mu, self._k2, self._k3 = equation.wavenumbers(self._basis_omega)
+    _WAVENUMBERS = ("_lam", "_mu", "_k2", "_k3")
+    _QUAD_WAVES = (("_lam", "L2"), ("_mu", "L3"), ("_k2", "L2"), ("_k3", "L3"))
 
     # --- configuration -------------------------------------------------------------
-    @property
-    def params(self) -> ArmParameters:
-        """The arm's parameters."""
-        return self._eq.params
-
-    @property
-    def theta3(self) -> float:
-        """Relative elbow angle [rad]."""
-        return self._eq.theta3
-
     @property
     def shoulder(self) -> PlanarJoint:
         """Joint 2's model."""
@@ -467,21 +449,13 @@ class VerticalFieldSet:
         """The configuration's frequency equation."""
         return self._eq
 
-    @property
-    def coefficients(self) -> np.ndarray:
-        """Basis coefficients of each field, shape (n, 12) (a copy)."""
-        return self._coef.copy()
-
-    def __len__(self) -> int:
-        return self._coef.shape[0]
-
     # --- fields --------------------------------------------------------------------
     def _bending(self, link: int, x, derivative: int) -> np.ndarray:
         p = self.params
         L, lam, ser, cols = ((p.L2, self._lam, self._series2, self._eq.ia) if link == 2
                              else (p.L3, self._mu, self._series3, self._eq.ib))
         check_int_in_range("derivative", derivative, 0, 4)
-        xs = FieldSet._points(f"x{link}", x, L)
+        xs = self._points(f"x{link}", x, L)
         B = bending_basis(lam, xs, L, ser, n_deriv=derivative + 1)[:, :, derivative]
         return np.einsum("mpk,mk->mp", B, self._coef[:, cols])
 
@@ -489,7 +463,7 @@ class VerticalFieldSet:
         p = self.params
         L, k, cols = (p.L2, self._k2, self._eq.iu2) if link == 2 else (p.L3, self._k3, self._eq.iu3)
         check_int_in_range("derivative", derivative, 0, 4)
-        xs = FieldSet._points(f"x{link}", x, L)
+        xs = self._points(f"x{link}", x, L)
         T = torsion_basis(k, xs, n_deriv=derivative + 1)[:, :, derivative]
         return np.einsum("mpk,mk->mp", T, self._coef[:, cols])
 
@@ -595,12 +569,6 @@ class VerticalFieldSet:
                          self.shoulder_torque, self.elbow_torque])
 
     # --- inner products ------------------------------------------------------------
-    def _n_quad(self) -> int:
-        p = self.params
-        kl = max(float(np.max(self._lam, initial=0.0)) * p.L2, float(np.max(self._mu, initial=0.0)) * p.L3,
-                 float(np.max(self._k2, initial=0.0)) * p.L2, float(np.max(self._k3, initial=0.0)) * p.L3)
-        return 32 + 4 * (int(1.5 * kl) // 4)
-
     #: rows of the samples' "points": w3(L3), u3(L3), w2(L2), u2(L2), w2'(L2), w3'(L3), w2'(0), w3'(0)
     _POINT_ROWS = ("w3L", "u3L", "w2L", "u2L", "w2xL", "w3xL", "w2x0", "w3x0")
 
@@ -628,12 +596,6 @@ class VerticalFieldSet:
         cache[n_quad] = s
         return s
 
-    def _scaled_copy_of_samples(self, other: "VerticalFieldSet", factors: np.ndarray) -> None:
-        """Give ``other`` (same fields times ``factors``) this set's samples, scaled."""
-        cache = other.__dict__.setdefault("_sample_cache", {})
-        for nq, s in self.__dict__.get("_sample_cache", {}).items():
-            cache[nq] = {k: (v * factors[None, :] if k == "points" else v * factors[:, None]) for k, v in s.items()}
-
     def _point_weights(self) -> np.ndarray:
         p, eq = self.params, self._eq
         # J3 always turns with link 3's root: with joint 3 clamped w3'(0) = w2'(L2), so the J3
@@ -653,9 +615,7 @@ class VerticalFieldSet:
         """
         other = self if other is None else other
         p = self.params
-        nq = max(self._n_quad(), other._n_quad())
-        wq = _gauss(nq)[1]
-        a, b = self._samples(nq), other._samples(nq)
+        wq, a, b = self._quadrature(other)
         M = (0.5 * p.L2 * p.rho2) * ((a["w2"] * wq) @ b["w2"].T + (a["u2"] * wq) @ b["u2"].T)
         M += (0.5 * p.L3 * p.rho3) * ((a["w3"] * wq) @ b["w3"].T + (a["u3"] * wq) @ b["u3"].T)
         M += (a["points"] * self._point_weights()[:, None]).T @ b["points"]
@@ -672,9 +632,7 @@ class VerticalFieldSet:
         """
         other = self if other is None else other
         p, eq = self.params, self._eq
-        nq = max(self._n_quad(), other._n_quad())
-        wq = _gauss(nq)[1]
-        a, b = self._samples(nq), other._samples(nq)
+        wq, a, b = self._quadrature(other)
         K = (0.5 * p.L2) * (eq.EI2 * (a["w2xx"] * wq) @ b["w2xx"].T + p.EA2 * (a["u2x"] * wq) @ b["u2x"].T)
         K += (0.5 * p.L3) * (eq.EI3 * (a["w3xx"] * wq) @ b["w3xx"].T + p.EA3 * (a["u3x"] * wq) @ b["u3x"].T)
         pa, pb = a["points"], b["points"]
@@ -685,7 +643,7 @@ class VerticalFieldSet:
         return K
 
 
-class VerticalModeSet(VerticalFieldSet):
+class VerticalModeSet(_NaturalModes, VerticalFieldSet):
     """The n lowest in-plane system modes of one configuration, mass-normalized.
 
     Returned by :func:`solve_vertical_modes`; shapes and output maps are those of
@@ -705,31 +663,6 @@ class VerticalModeSet(VerticalFieldSet):
         hz = ", ".join(f"{float(f):.6g}" for f in self.frequencies_hz)
         return (f"VerticalModeSet(shoulder={self.shoulder!r}, elbow={self.elbow!r}, theta3={self.theta3:.6g}, "
                 f"n_modes={self.n_modes}, frequencies_hz=[{hz}])")
-
-    @property
-    def omega(self) -> np.ndarray:
-        """Natural circular frequencies [rad/s], ascending (a copy)."""
-        return self._omega.copy()
-
-    @property
-    def frequencies_hz(self) -> np.ndarray:
-        """Natural frequencies [Hz], ascending."""
-        return self._omega / (2.0 * math.pi)
-
-    @property
-    def n_modes(self) -> int:
-        """Number of modes."""
-        return len(self)
-
-    @functools.cached_property
-    def mass_matrix(self) -> np.ndarray:
-        """Modal mass matrix (identity to round-off)."""
-        return self.inner_product()
-
-    @functools.cached_property
-    def stiffness_matrix(self) -> np.ndarray:
-        """Modal stiffness matrix (``diag(omega**2)`` to round-off)."""
-        return self.stiffness_product()
 
     @property
     def tau2_participation(self) -> np.ndarray:
