@@ -761,6 +761,21 @@ class ModalEngine:
             return 0.0
         return float(self.C[1] @ self.x[self.n:])
 
+    def tip_rates(self, u) -> tuple[float, float]:
+        """Tip velocity ``c q'`` and acceleration ``c q''`` [m/s, m/s^2] of the modal state, ``c = C[tip_deflection]``.
+
+        ``q'' = B u - 2 zeta w q' - w^2 q`` is the modal equation's at the current state with the inputs
+        ``u`` (up to 5, ``modal.response.INPUT_NAMES`` order; those held over the step just taken). As
+        ``modal.linear.state_space``'s tip_velocity and tip_acceleration: the static correction ``D u`` is
+        constant while the inputs are held, so it contributes to neither.
+        """
+        n = self.n
+        q, v = self.x[:n], self.x[n:]
+        c = self.C[0]
+        w = self.omega
+        acc = self.B @ self._u_of(u) - (2.0 * self.zeta) * w * v - w * w * q
+        return float(c @ v), float(c @ acc)
+
     def energy(self) -> float:
         """Mechanical energy of the modal state ``sum(q'^2 + w^2 q^2)/2`` [J]."""
         q, v = self.x[:self.n], self.x[self.n:]

@@ -127,7 +127,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
         self._spec = None
         self._time = 0.0
         self._geom = None
-        self._fcache = (0.0, 0.0, 0.0)
+        self._fcache = [0.0] * _vars.MAX_MODES
         self._t1cache = (None, 1.0, 0.0)
         self._lim2 = (0.0, math.pi)
         self._set_input_limits()
@@ -471,7 +471,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
         alpha = v[i[6]] if self._motion_mode == 1 else 0.0
         if self._motion_mode == 1:
             self._motion.rate_end = self._motion.rate = v[i[5]]
-        self._write_outputs(self._engine.outputs([v[i[3]], v[i[4]], alpha, 0.0, 0.0]))
+        u = [v[i[3]], v[i[4]], alpha, 0.0, 0.0]
+        self._write_outputs(self._engine.outputs(u), u)
         self._drain()
         return True
 
@@ -481,10 +482,10 @@ class FlexArmHorizontalBase(Fmi2Slave):
         self._envelope_limit = ENVELOPE_RATIO * (p.L2 + p.L3)
         a3 = eng.t2 - eng.t3
         self._geom = (p.L2 * math.sin(eng.t2) + p.L3 * math.sin(a3), p.L2 * math.cos(eng.t2) + p.L3 * math.cos(a3))
-        f = eng.frequencies_hz
-        self._fcache = (float(f[0]), float(f[1]), float(f[2]))
+        f = eng.frequencies_hz.tolist()
+        self._fcache = f + [0.0] * (_vars.MAX_MODES - len(f))  # f1..f30: 0 beyond n_modes
 
-    def _write_outputs(self, y) -> None:
+    def _write_outputs(self, y, u) -> None:
         m = self._motion
         t1 = m.theta_end  # the reference angle at the outputs' time
         tc = self._t1cache
@@ -493,8 +494,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
         r, z = self._geom
         ys = y.tolist()
         d = ys[0]
+        vel, acc = self._engine.tip_rates(u)
         self._v[self._out0:self._out1] = ys + [t1 + ys[1], m.rate_end + self._engine.joint_rate(),
-                                               r * tc[1] - d * tc[2], r * tc[2] + d * tc[1], z] + list(self._fcache)
+                                               r * tc[1] - d * tc[2], r * tc[2] + d * tc[1], z, vel, acc] + self._fcache
         if not self._envelope_warned and abs(ys[6]) > self._envelope_limit:
             self._envelope_warned = True
             p = self._spec.params
@@ -535,8 +537,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
                 self._config_changed()
                 if eng.grid.messages:
                     self._drain()
-            self._write_outputs(eng.advance(step_size, (tau, F, ld.alpha1, ld.coriolis2, ld.coriolis3),
-                                            ld.alpha1_feedthrough))
+            u = (tau, F, ld.alpha1, ld.coriolis2, ld.coriolis3)
+            self._write_outputs(eng.advance(step_size, u, ld.alpha1_feedthrough), u)
         except Exception as exc:  # never let an exception become fmi2Fatal
             self.log(f"internal error in the step from t = {current_time!r} s: {exc!r}", Fmi2Status.error)
             return False

@@ -22,6 +22,7 @@ __all__ = [
     "Variable",
     "INPUTS",
     "OUTPUTS",
+    "MAX_MODES",
     "ARM_PARAMETER_FIELDS",
     "POSITIVE_FIELDS",
     "JOINT1_MOTION",
@@ -42,7 +43,9 @@ INPUTS = ("theta1", "theta2", "theta3", "tau1", "tip_force", "omega1", "alpha1")
 #: Output names, in value-reference order (the first seven are ``modal.response.OUTPUT_NAMES``).
 OUTPUTS = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
            "joint1_reaction_torque", "tip_deflection_elastic", "theta1_joint", "omega1_joint",
-           "tip_x", "tip_y", "tip_z", "f1", "f2", "f3")
+           "tip_x", "tip_y", "tip_z", "tip_velocity", "tip_acceleration") + tuple(f"f{k}" for k in range(1, 31))
+#: Largest n_modes: one frequency output f1..f30 per possible mode (those beyond n_modes report 0).
+MAX_MODES = 30
 #: Values of the ``joint1_motion`` parameter.
 JOINT1_MOTION = {0: "samples", 1: "rates"}
 #: Smallest positive double: the declared ``min`` of quantities that must be > 0 (FMI bounds are inclusive).
@@ -63,6 +66,8 @@ _UNITS = {
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "rad/s": {"rad": 1, "s": -1},
     "rad/s2": {"rad": 1, "s": -2},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
     "N.m2": {"kg": 1, "m": 3, "s": -2},
     "Hz": {"s": -1},
     "J": {"kg": 1, "m": 2, "s": -2},
@@ -216,9 +221,26 @@ def variable_table(params=None) -> tuple[Variable, ...]:
               "Tip position x in the base frame (z up along joint 1's axis): rigid kinematics plus tip_deflection along n"),
         _real("tip_y", "output", "m", None, "Tip position y in the base frame (see tip_x)"),
         _real("tip_z", "output", "m", None, "Tip position z in the base frame, height above joint 1 (see tip_x)"),
-        _real("f1", "output", "Hz", None, "First natural frequency at the current configuration", 0.0),
-        _real("f2", "output", "Hz", None, "Second natural frequency at the current configuration", 0.0),
-        _real("f3", "output", "Hz", None, "Third natural frequency at the current configuration", 0.0),
+        _real("tip_velocity", "output", "m/s", None,
+              f"Horizontal tip velocity along {n_dir}, relative to the rigidly moving arm at theta1 like "
+              "tip_deflection: c_tip q' (c_tip the kept modes' tip deflections, q' the modal velocities at the end "
+              "of the step), the rate of tip_deflection while the inputs are held and theta2, theta3 stand still; "
+              "the static correction adds nothing (its part D u is constant over a step with the inputs held: its "
+              "jumps at communication points are not in it)"),
+        _real("tip_acceleration", "output", "m/s2", None,
+              f"Horizontal tip acceleration along {n_dir}, relative to the rigidly moving arm at theta1 (the elastic "
+              "part of what a tip accelerometer along n measures): c_tip q'' with q'' = "
+              "B u - 2 zeta w q' - w^2 q from the modal equation at the end of the step, u the inputs held over "
+              "the step (the joint-1 acceleration that loads the modes over it); like tip_velocity without the "
+              "static correction, as modal.linear's state-space output tip_acceleration"),
+    ]
+    ordinal = ("First", "Second", "Third")
+    for k in range(1, MAX_MODES + 1):
+        desc = (f"{ordinal[k - 1]} natural frequency at the current configuration" if k <= 3 else
+                f"Natural frequency of mode {k} (ascending order) at the current configuration; 0 when n_modes < {k} "
+                "(the mode is not kept)")
+        rows.append(_real(f"f{k}", "output", "Hz", None, desc, 0.0))
+    rows += [
         Variable("joint", "Integer", "parameter", "fixed", "exact", None, 0, 1, 1,
                  "Joint-1 model: 0 = clamped, 1 = pinned with a servo spring K1"),
         _real("K1", "parameter", "N.m/rad", 100.0,
@@ -235,7 +257,7 @@ def variable_table(params=None) -> tuple[Variable, ...]:
         unit, lo, positive, desc = _ARM_FIELDS[name]
         rows.append(_real(name, "parameter", unit, float(values[name]), desc, TINY if positive else lo))
     rows += [
-        Variable("n_modes", "Integer", "parameter", "fixed", "exact", None, 3, 30, 4,
+        Variable("n_modes", "Integer", "parameter", "fixed", "exact", None, 3, MAX_MODES, 4,
                  "Number of system modes in the model"),
         _real("damping_ratio", "parameter", "1", 0.0,
               "Modal damping ratio of every mode; tunable: a change during the run takes effect at the next step, "

@@ -20,12 +20,12 @@ R = math.radians
 INPUTS = ["theta1", "theta2", "theta3", "tau1", "tip_force", "omega1", "alpha1"]
 OUTPUTS = ["tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
            "joint1_reaction_torque", "tip_deflection_elastic", "theta1_joint", "omega1_joint", "tip_x", "tip_y",
-           "tip_z", "f1", "f2", "f3"]
+           "tip_z", "tip_velocity", "tip_acceleration"] + [f"f{k}" for k in range(1, 31)]
 PARAMS = (["joint", "K1", "joint1_motion"] + list(ArmParameters.field_names())
           + ["n_modes", "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear",
              "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step"])
-SI_UNITS = {"1", "rad", "rad/s", "rad/s2", "m", "N", "N.m", "N.m/rad", "N.m2", "Hz", "J", "kg", "kg/m", "kg.m",
-            "kg.m2"}
+SI_UNITS = {"1", "rad", "rad/s", "rad/s2", "m", "m/s", "m/s2", "N", "N.m", "N.m/rad", "N.m2", "Hz", "J", "kg",
+            "kg/m", "kg.m", "kg.m2"}
 
 
 def test_fmpy_validation_finds_no_problem(fmu_file):

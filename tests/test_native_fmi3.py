@@ -269,7 +269,8 @@ def test_initialization_mode_outputs_equal_the_values_after_initialization(fmu3)
         during = s3.get(*OUTPUTS[:-1])
         s3.fmu.exitInitializationMode()
         after = s3.get(*OUTPUTS[:-1])
-    assert during == after and abs(during[0]) > 0 and during[-3] > 0  # a static tip deflection, f1 > 0
+    f1 = OUTPUTS.index("f1")
+    assert during == after and abs(during[0]) > 0 and during[f1] > 0  # a static tip deflection, f1 > 0
 
 
 def test_fmu_state_round_trips_exactly_also_serialized_into_another_instance(fmu3):

@@ -120,6 +120,12 @@ def test_outputs_agree_with_the_pythonfmu_fmu(nat, pyfmu, seed):
     assert np.all(err <= 1e-9 * scale), (err.max(axis=0) / np.where(scale > 0, scale, 1.0))
     assert np.all(np.isfinite(Yn))
     assert np.ptp(Yp[:, OUTPUTS.index("theta1_joint")]) > 0.01  # the slew moved the arm
+    for name in ("tip_velocity", "tip_acceleration"):  # the rates are exercised (compared above, like the rest)
+        assert np.ptp(Yp[:, OUTPUTS.index(name)]) > 0, name
+    nm = sv["n_modes"]  # f1..f_n_modes positive, the rest exactly 0, in both
+    beyond = [OUTPUTS.index(f"f{k}") for k in range(nm + 1, 31)]
+    for Y in (Yp, Yn):
+        assert (Y[:, OUTPUTS.index(f"f{nm}")] > 0).all() and (Y[:, beyond] == 0).all()
 
 
 def test_the_c_host_runs_it_without_libpython_bit_identical_to_fmpy(nat):

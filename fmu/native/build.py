@@ -143,8 +143,12 @@ def _check_table(table) -> None:
     if [idx[n] for n in MODAL_OUTPUTS] != list(range(idx[MODAL_OUTPUTS[0]], idx[MODAL_OUTPUTS[0]] + len(MODAL_OUTPUTS))):
         raise ValueError(f"the outputs {MODAL_OUTPUTS} must have consecutive value references")
     outs = [idx[n] for n in _vars.OUTPUTS]
-    if outs != list(range(idx["tip_deflection"], idx["f3"] + 1)):
-        raise ValueError("the outputs must have consecutive value references from tip_deflection to f3")
+    last = _vars.OUTPUTS[-1]
+    if outs != list(range(idx["tip_deflection"], idx[last] + 1)):
+        raise ValueError(f"the outputs must have consecutive value references from tip_deflection to {last}")
+    freqs = [idx[f"f{k}"] for k in range(1, _vars.MAX_MODES + 1)]
+    if freqs != list(range(freqs[0], freqs[0] + _vars.MAX_MODES)):
+        raise ValueError(f"the outputs f1..f{_vars.MAX_MODES} must have consecutive value references")
 
 
 def _c_double(x) -> str:
@@ -193,6 +197,8 @@ def model_header(table, guid: str, model_name: str = MODEL_NAME) -> str:
     ]
     for k, v in enumerate(table):
         lines.append(f"#define FA_VR_{v.name} {k}")
+    lines.append(f"#define FA_VR_LAST_OUTPUT FA_VR_{_vars.OUTPUTS[-1]}")
+    lines.append(f"#define FA_N_FREQS {_vars.MAX_MODES} /* outputs f1..f{_vars.MAX_MODES}, consecutive */")
     lines += ["", "static const fa_variable FA_VARIABLES[FA_N_VARS] = {"]
     for v in table:
         if v.start is None:

@@ -913,6 +913,20 @@ double fa_engine_joint_rate(const fa_engine *e)
     return s;
 }
 
+void fa_engine_tip_rates(const fa_engine *e, const double *u, double *velocity, double *acceleration)
+{
+    int n = e->n, k, i;
+    double vel = 0.0, acc = 0.0;
+    for (k = 0; k < n; k++) {
+        double q = e->x[k], v = e->x[n + k], w = e->omega[k], f = 0.0;
+        for (i = 0; i < FA_N_INPUTS; i++) f += e->B[FA_N_INPUTS * k + i] * u[i];
+        vel += e->C[k] * v;
+        acc += e->C[k] * (f - (2.0 * e->zeta) * w * v - w * w * q);
+    }
+    *velocity = vel;
+    *acceleration = acc;
+}
+
 double fa_engine_energy(const fa_engine *e)
 {
     int n = e->n, k;

@@ -85,6 +85,9 @@ void fa_engine_impulse(fa_engine *e, double delta_omega1, double elapsed);
 void fa_engine_outputs(const fa_engine *e, const double *u, double *y);
 /* Rate of the elastic joint rotation, C[theta1_elastic] q' (ModalEngine.joint_rate). */
 double fa_engine_joint_rate(const fa_engine *e);
+/* Tip velocity c q' and acceleration c q'' (c = C[tip_deflection], q'' = B u - 2 zeta w q' - w^2 q with the inputs u
+   [FA_N_INPUTS] of the step) (ModalEngine.tip_rates). */
+void fa_engine_tip_rates(const fa_engine *e, const double *u, double *velocity, double *acceleration);
 double fa_engine_energy(const fa_engine *e);
 /* Restore x, y, t2, t3, cell and dt (has_dt = 0: none). */
 int fa_engine_set_state(fa_engine *e, const double *x, const double *y, double t2, double t3, int ci, int cj,

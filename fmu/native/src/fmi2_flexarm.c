@@ -79,7 +79,7 @@ typedef struct {
     int motion_mode; /* joint1_motion: 0 samples (or input derivatives), 1 inputs omega1 and alpha1 */
     double envelope_limit;
     double lim2[2];
-    double geom[2], fcache[3];
+    double geom[2], fcache[FA_N_FREQS];
     int t1valid;
     double t1cache[3];
 } Instance;
@@ -147,7 +147,7 @@ static void set_defaults(Instance *c)
     c->lim2[1] = M_PI;
     c->t1valid = 0;
     c->geom[0] = c->geom[1] = 0.0;
-    c->fcache[0] = c->fcache[1] = c->fcache[2] = 0.0;
+    for (k = 0; k < FA_N_FREQS; k++) c->fcache[k] = 0.0;
 }
 
 static void reject(Instance *c, const char *msg)
@@ -338,15 +338,14 @@ static void config_changed(Instance *c)
     fa_engine *e = c->engine;
     const fa_params *p = &c->spec.p;
     double a3 = e->t2 - e->t3;
+    int k;
     c->envelope_limit = ENVELOPE_RATIO * (p->L2 + p->L3);
     c->geom[0] = p->L2 * sin(e->t2) + p->L3 * sin(a3);
     c->geom[1] = p->L2 * cos(e->t2) + p->L3 * cos(a3);
-    c->fcache[0] = e->omega[0] / (2.0 * M_PI);
-    c->fcache[1] = e->omega[1] / (2.0 * M_PI);
-    c->fcache[2] = e->omega[2] / (2.0 * M_PI);
+    for (k = 0; k < FA_N_FREQS; k++) c->fcache[k] = k < e->n ? e->omega[k] / (2.0 * M_PI) : 0.0; /* 0 beyond n_modes */
 }
 
-static void write_outputs(Instance *c, const double *y)
+static void write_outputs(Instance *c, const double *y, const double *u)
 {
     double t1 = c->motion.theta_end, r = c->geom[0], d = y[0]; /* the reference angle at the outputs' time */
     double *o = c->v + FA_VR_tip_deflection;
@@ -363,9 +362,8 @@ static void write_outputs(Instance *c, const double *y)
     c->v[FA_VR_tip_x] = r * c->t1cache[1] - d * c->t1cache[2];
     c->v[FA_VR_tip_y] = r * c->t1cache[2] + d * c->t1cache[1];
     c->v[FA_VR_tip_z] = c->geom[1];
-    c->v[FA_VR_f1] = c->fcache[0];
-    c->v[FA_VR_f2] = c->fcache[1];
-    c->v[FA_VR_f3] = c->fcache[2];
+    fa_engine_tip_rates(c->engine, u, &c->v[FA_VR_tip_velocity], &c->v[FA_VR_tip_acceleration]);
+    for (k = 0; k < FA_N_FREQS; k++) c->v[FA_VR_f1 + k] = c->fcache[k];
     if (!c->envelope_warned && fabs(y[6]) > c->envelope_limit) {
         const fa_params *p = &c->spec.p;
         double ratio = fabs(y[6]) / (p->L2 + p->L3);
@@ -392,7 +390,7 @@ static void drain(Instance *c)
 static void no_outputs(Instance *c)
 {
     int k;
-    for (k = FA_VR_tip_deflection; k <= FA_VR_f3; k++) c->v[k] = 0.0;
+    for (k = FA_VR_tip_deflection; k <= FA_VR_LAST_OUTPUT; k++) c->v[k] = 0.0;
 }
 
 static int start_engine(Instance *c)
@@ -415,7 +413,7 @@ static int start_engine(Instance *c)
     u[3] = u[4] = 0.0;
     if (c->motion_mode == 1) c->motion.rate_end = c->motion.rate = c->v[FA_VR_omega1];
     fa_engine_outputs(c->engine, u, y);
-    write_outputs(c, y);
+    write_outputs(c, y, u);
     drain(c);
     return 1;
 }
@@ -696,7 +694,7 @@ static int prepare(Instance *c)
 static void values_key(const Instance *c, double *key)
 {
     int k;
-    for (k = 0; k < FA_N_VARS; k++) key[k] = (k >= FA_VR_tip_deflection && k <= FA_VR_f3) ? 0.0 : c->v[k];
+    for (k = 0; k < FA_N_VARS; k++) key[k] = (k >= FA_VR_tip_deflection && k <= FA_VR_LAST_OUTPUT) ? 0.0 : c->v[k];
 }
 
 static int same_key(const Instance *c)
@@ -749,7 +747,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     if (!c) return fmi2Error;
     for (k = 0; k < nvr; k++) {
         if (vr[k] < FA_N_VARS && FA_VARIABLES[vr[k]].type == FA_T_REAL) {
-            if (!c->initialized && (int)vr[k] >= FA_VR_tip_deflection && (int)vr[k] <= FA_VR_f3) preview(c);
+            if (!c->initialized && (int)vr[k] >= FA_VR_tip_deflection && (int)vr[k] <= FA_VR_LAST_OUTPUT) preview(c);
             if ((int)vr[k] == FA_VR_energy) value[k] = c->engine ? fa_engine_energy(c->engine) : 0.0;
             else value[k] = c->v[vr[k]];
         } else {
@@ -964,7 +962,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     u[2] = ld.alpha1;
     u[3] = ld.coriolis2;
     u[4] = ld.coriolis3;
-    write_outputs(c, fa_engine_advance(e, h, u, 1, ld.alpha1_feedthrough));
+    write_outputs(c, fa_engine_advance(e, h, u, 1, ld.alpha1_feedthrough), u);
     c->time = currentCommunicationPoint + h;
     c->terminated = 0;
     return fmi2OK;
