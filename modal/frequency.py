@@ -25,8 +25,8 @@ from .basis import bending_end_values, torsion_end_values, use_series
 from .joints import Clamped, Joint, PinnedSpring
 from .parameters import ArmParameters
 
-__all__ = ["FrequencyEquation", "RootFinder", "SIN_THETA2_MIN", "bending_member", "rod_member", "check_configuration",
-           "negative_eigenvalue_count"]
+__all__ = ["FrequencyEquation", "RootFinder", "SIN_THETA2_MIN", "bending_member", "rod_member", "dof_matrix",
+           "check_configuration", "negative_eigenvalue_count"]
 
 #: Smallest |sin(theta2)| accepted with the pinned-spring joint.
 SIN_THETA2_MIN = 1e-3
@@ -119,6 +119,35 @@ def negative_eigenvalue_count(K: np.ndarray) -> np.ndarray:
     if tiny.any():
         neg[tiny] = np.count_nonzero(np.linalg.eigvalsh(K[tiny]) < 0.0, axis=1)
     return neg
+
+
+def dof_matrix(rows, index: dict[str, int]) -> np.ndarray:
+    """The matrix taking a frame's joint dofs to member end values, from named terms.
+
+    Parameters
+    ----------
+    rows : sequence of sequences of (str, float)
+        Per member end value, the ``(dof name, coefficient)`` terms that make it (an empty row
+        is an end value fixed at zero).
+    index : dict of str to int
+        Column of each dof name; the matrix has ``len(index)`` columns.
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(rows), len(index))
+
+    Examples
+    --------
+    >>> dof_matrix([[("a", 1.0)], [], [("a", 0.5), ("b", -2.0)]], {"a": 0, "b": 1})
+    array([[ 1. ,  0. ],
+           [ 0. ,  0. ],
+           [ 0.5, -2. ]])
+    """
+    t = np.zeros((len(rows), len(index)))
+    for r, terms in enumerate(rows):
+        for nm, coef in terms:
+            t[r, index[nm]] += coef
+    return t
 
 
 def _bending_count(b: np.ndarray) -> np.ndarray:
@@ -401,14 +430,9 @@ class FrequencyEquation(RootFinder):
         names = (["theta1"] if self.pinned else []) + ["w_e", "r2"] + (["t2"] if torsion else []) + ["w_t", "r_t"]
         self.dofs = tuple(names)
         idx = {nm: k for k, nm in enumerate(names)}
-        nd = len(names)
 
         def tmat(rows):
-            t = np.zeros((len(rows), nd))
-            for r, terms in enumerate(rows):
-                for nm, coef in terms:
-                    t[r, idx[nm]] += coef
-            return t
+            return dof_matrix(rows, idx)
 
         th = [("theta1", 1.0)] if self.pinned else []
         self._T2b = tmat([[], [(nm, self.s2 * cf) for nm, cf in th], [("w_e", 1.0)], [("r2", 1.0)]])

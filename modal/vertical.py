@@ -20,8 +20,13 @@ What it shares with the horizontal subsystem rather than copying it:
   ``det H``, count bisection for near-double roots);
 - the roots' driver, the SVD null vectors, the Rayleigh-Ritz treatment of clusters, the
   normalization and the sign rule (``modal.modes``), and the Gauss-Legendre quadrature;
-- the exact zero-order-hold step of each modal oscillator (:func:`modal.response.step_matrices`)
-  and the strain-gauge description (:class:`modal.response.Gauges`).
+- the field-set machinery (``modal.modes._LinkFieldSet``: storage, point checks, the quadrature
+  order and the paired sampling of the inner products) and the mode-set results
+  (``modal.modes._NaturalModes``: omega, frequencies, the modal mass and stiffness matrices);
+- the Wittrick-Williams count step (``RootFinder._ww_count``) and the joint-dof maps
+  (:func:`modal.frequency.dof_matrix`);
+- the exact zero-order-hold simulation of the modal oscillators (:meth:`modal.response.ModalModel.simulate`,
+  run on this model's matrices) and the strain-gauge description (:class:`modal.response.Gauges`).
 
 Unknowns per mode (12): 4 bending coefficients of each link, 2 axial coefficients of each link.
 ``H`` is equilibrated by rows and then by columns (the axial rows carry EA ~ 1e7 N beside
@@ -37,11 +42,11 @@ import numpy as np
 
 from ._validation import check_finite, check_in_range, check_int_in_range, check_positive
 from .basis import bending_basis, bending_end_values, torsion_basis, torsion_end_values, use_series
-from .frequency import RootFinder, _bending_count, bending_member, rod_member
+from .frequency import RootFinder, _bending_count, bending_member, dof_matrix, rod_member
 from .joints import Clamped, PlanarJoint, SpringHinge
 from .modes import MAX_MODES, _build_modeset, _gauss, _LinkFieldSet, _NaturalModes, _roots
 from .parameters import ArmParameters
-from .response import Gauges, step_matrices
+from .response import Gauges, ModalModel
 
 __all__ = [
     "VerticalFrequencyEquation",
@@ -178,11 +183,7 @@ class VerticalFrequencyEquation(RootFinder):
         nd = len(names)
 
         def tmat(rows):
-            t = np.zeros((len(rows), nd))
-            for r, terms in enumerate(rows):
-                for nm, coef in terms:
-                    t[r, idx[nm]] += coef
-            return t
+            return dof_matrix(rows, idx)
 
         c, s = self.c, self.s
         r3 = "R3" if self.spring3 else "Rc"
@@ -853,8 +854,8 @@ class VerticalModalModel:
     inputs are the horizontal loads (tau1, the horizontal tip force, joint-1 motion) wired into
     its load, gain and rigid-field machinery, while the in-plane model has other inputs, outputs
     and statics; a common base would have to change the horizontal model's public attributes. What
-    is shared is the part that is the same: the exact zero-order-hold step of each modal
-    oscillator (:func:`modal.response.step_matrices`) and the gauges (:class:`modal.response.Gauges`).
+    is shared is the part that is the same: the exact zero-order-hold simulation of the modal
+    oscillators (:meth:`modal.response.ModalModel.simulate`) and the gauges (:class:`modal.response.Gauges`).
 
     Parameters
     ----------
@@ -975,23 +976,6 @@ class VerticalModalModel:
         ValueError
             For a bad time grid or inputs.
         """
-        t = np.asarray(t, dtype=float)
-        if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
-            raise ValueError(f"t has shape {t.shape}: it must be a 1-D grid of at least two finite times")
-        dt = float(t[1] - t[0])
-        if not dt > 0.0 or not np.allclose(np.diff(t), dt, rtol=1e-9, atol=0.0):
-            raise ValueError("t must be a uniform, increasing grid")
-        u = self._inputs(u, rows=t.size)
-        Phi, Gam = step_matrices(self.omega, self.damping_ratio, dt)
-        n = self.omega.size
-        x = np.zeros((2, n))
-        if q0 is not None:
-            x[0] = q0
-        if qdot0 is not None:
-            x[1] = qdot0
-        qs = np.empty((t.size, n))
-        Q = u @ self.B.T
-        for k in range(t.size):
-            qs[k] = x[0]
-            x = np.einsum("nij,jn->in", Phi, x) + Gam.T * Q[k]
-        return qs @ self.C.T + u @ self.D.T, qs
+        # the horizontal model's exact zero-order-hold stepping, on this model's omega, damping, B, C, D
+        # and input check (it reads nothing else)
+        return ModalModel.simulate(self, t, u, q0=q0, qdot0=qdot0)
