@@ -72,6 +72,12 @@ class _LinkFieldSet:
         return self._eq.theta3
 
     @property
+    def equation(self):
+        """The configuration's frequency equation (a :class:`~modal.frequency.FrequencyEquation`
+        or a :class:`~modal.vertical.VerticalFrequencyEquation`)."""
+        return self._eq
+
+    @property
     def coefficients(self) -> np.ndarray:
         """Basis coefficients of each field, shape (n, size) (a copy)."""
         return self._coef.copy()
@@ -179,11 +185,6 @@ class FieldSet(_LinkFieldSet):
     def torsion(self) -> bool:
         """Whether link-2 torsion is modelled."""
         return self._eq.torsion
-
-    @property
-    def equation(self) -> FrequencyEquation:
-        """The configuration's frequency equation."""
-        return self._eq
 
     # --- fields --------------------------------------------------------------------
     def phi(self, x2, *, derivative: int = 0) -> np.ndarray:

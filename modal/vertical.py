@@ -445,11 +445,6 @@ class VerticalFieldSet(_LinkFieldSet):
         """Joint 3's model."""
         return self._eq.elbow
 
-    @property
-    def equation(self) -> VerticalFrequencyEquation:
-        """The configuration's frequency equation."""
-        return self._eq
-
     # --- fields --------------------------------------------------------------------
     def _bending(self, link: int, x, derivative: int) -> np.ndarray:
         p = self.params
