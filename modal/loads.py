@@ -267,25 +267,15 @@ def generalized_force(fields: FieldSet, load: Load) -> np.ndarray:
     nq = fields._n_quad()
     t, wq = _gauss(nq)
     u = 0.5 * (t + 1.0)
-    x2, x3 = u * p.L2, u * p.L3
-    Q = np.zeros(len(fields))
-    if load.q2 != (0.0, 0.0) or load.elbow_force or load.elbow_moment:
-        y2 = fields.phi(np.concatenate([x2, [p.L2]]))
-        Q += 0.5 * p.L2 * (y2[:, :-1] * (wq * (load.q2[0] + load.q2[1] * x2))).sum(axis=1)
-        Q += load.elbow_force * y2[:, -1]
-        if load.elbow_moment:
-            Q += load.elbow_moment * fields.phi([p.L2], derivative=1)[:, 0]
-    if load.q3 != (0.0, 0.0) or load.tip_force or load.tip_moment:
-        y3 = fields.psi(np.concatenate([x3, [p.L3]]))
-        Q += 0.5 * p.L3 * (y3[:, :-1] * (wq * (load.q3[0] + load.q3[1] * x3))).sum(axis=1)
-        Q += load.tip_force * y3[:, -1]
-        if load.tip_moment:
-            Q += load.tip_moment * fields.psi([p.L3], derivative=1)[:, 0]
-    if fields.torsion and (load.m2 or load.elbow_torque):
-        t2 = fields.eta(np.concatenate([x2, [p.L2]]))
-        Q += 0.5 * p.L2 * load.m2 * (t2[:, :-1] * wq).sum(axis=1) + load.elbow_torque * t2[:, -1]
+    s = fields._samples(nq)  # the fields at the nodes and end points, as the inner products use them
+    y2e, s2e, y3e, s3e, t2e, theta1 = s["points"]
+    Q = (0.5 * p.L2) * (s["y2"] * (wq * (load.q2[0] + load.q2[1] * u * p.L2))).sum(axis=1)
+    Q += (0.5 * p.L3) * (s["y3"] * (wq * (load.q3[0] + load.q3[1] * u * p.L3))).sum(axis=1)
+    Q += load.elbow_force * y2e + load.elbow_moment * s2e + load.tip_force * y3e + load.tip_moment * s3e
+    if fields.torsion:
+        Q += (0.5 * p.L2 * load.m2) * (s["t2"] * wq).sum(axis=1) + load.elbow_torque * t2e
     if isinstance(fields.joint, PinnedSpring):
-        Q += load.tau1 * fields.theta1
+        Q += load.tau1 * theta1
     return Q
 
 
