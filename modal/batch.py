@@ -26,7 +26,8 @@ import numpy as np
 
 from ._validation import check_int_in_range
 from .basis import bending_basis, torsion_basis
-from .frequency import FrequencyEquation, _bending_count, bending_member, negative_eigenvalue_count, rod_member
+from .frequency import (FrequencyEquation, _bending_count, bending_member, chandrupatla, negative_eigenvalue_count,
+                        rod_member)
 from .joints import Joint, PinnedSpring
 from .modes import MAX_MODES, _gauss, solve_modes
 from .parameters import ArmParameters
@@ -211,40 +212,8 @@ def _polish(batch: BatchFrequencyEquation, cfg, lo, hi, *, xtol: float = 1e-14, 
     a, b = hi.copy(), lo.copy()
     fa, fb = f(a), f(b)
     failed = np.sign(fa) * np.sign(fb) > 0
-    c, fc = a.copy(), fa.copy()
-    done = (fa == 0) | (fb == 0) | failed
-    x = np.where(fa == 0, a, b)
-    t = np.full_like(a, 0.5)
-    for _ in range(maxiter):
-        xt = a + t * (b - a)
-        act = ~done  # evaluate det H only where the iteration is still open
-        ft = fa.copy()
-        if act.any():
-            ft[act] = batch.det_h(cfg[act], xt[act], s2[act], s3[act])
-        ft = np.where(act, ft, fa)
-        same = np.sign(ft) == np.sign(fa)
-        c, fc = np.where(same, a, b), np.where(same, fa, fb)
-        b, fb = np.where(same, b, a), np.where(same, fb, fa)
-        a, fa = np.where(act, xt, a), np.where(act, ft, fa)
-        small_a = np.abs(fa) < np.abs(fb)
-        xm = np.where(small_a, a, b)
-        fm = np.where(small_a, fa, fb)
-        tol = 2 * _EPS * np.abs(xm) + xtol * np.abs(xm)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tl = tol / np.abs(b - a)
-        newly = ~done & ((tl > 0.5) | (fm == 0))
-        x = np.where(newly, xm, x)
-        done |= newly
-        if done.all():
-            break
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xi = (a - b) / (c - b)
-            ph = (fa - fb) / (fc - fb)
-            iqi = (ph**2 < xi) & ((1 - ph) ** 2 < 1 - xi)
-            tq = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
-        t = np.where(iqi, tq, 0.5)
-        t = np.clip(np.nan_to_num(t, nan=0.5), np.minimum(tl, 0.5), 1 - np.minimum(tl, 0.5))
-    x = np.where(done, x, 0.5 * (a + b))
+    x = chandrupatla(lambda w, rows: batch.det_h(cfg[rows], w, s2[rows], s3[rows]), a, b, fa, fb, skip=failed,
+                     xtol=xtol, maxiter=maxiter)
     return x, failed
 
 

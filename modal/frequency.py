@@ -25,7 +25,7 @@ from .basis import bending_end_values, torsion_end_values, use_series
 from .joints import Clamped, Joint, PinnedSpring
 from .parameters import ArmParameters
 
-__all__ = ["FrequencyEquation", "RootFinder", "SIN_THETA2_MIN", "bending_member", "rod_member", "dof_matrix",
+__all__ = ["FrequencyEquation", "RootFinder", "chandrupatla", "SIN_THETA2_MIN", "bending_member", "rod_member", "dof_matrix",
            "check_configuration", "negative_eigenvalue_count"]
 
 #: Smallest |sin(theta2)| accepted with the pinned-spring joint.
@@ -215,6 +215,75 @@ def rod_member(Tb: np.ndarray, EA: float) -> np.ndarray:
     return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
 
 
+def chandrupatla(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, *, skip: np.ndarray | None = None,
+                 xtol: float = 1e-14, maxiter: int = 100) -> np.ndarray:
+    """Chandrupatla's bracketing iteration on many brackets at once (inverse quadratic or bisection).
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, rows)``: the function at points ``x`` for the bracket numbers ``rows`` (only the
+        brackets still open are evaluated).
+    a, b : numpy.ndarray
+        Bracket ends, ``fa`` and ``fb`` of opposite signs (or zero).
+    fa, fb : numpy.ndarray
+        The function there.
+    skip : numpy.ndarray of bool, optional
+        Brackets not to iterate (their result is ``b``).
+    xtol : float, optional
+        Relative tolerance on the root.
+    maxiter : int, optional
+
+    Returns
+    -------
+    numpy.ndarray
+        The roots (the bracket's midpoint where ``maxiter`` ran out).
+
+    Examples
+    --------
+    >>> r = chandrupatla(lambda x, rows: x**2 - 2.0, np.array([2.0]), np.array([1.0]), np.array([2.0]),
+    ...                  np.array([-1.0]))
+    >>> bool(abs(r[0] - 2**0.5) < 1e-14 * 2**0.5)
+    True
+    """
+    a, b = np.array(a, dtype=float), np.array(b, dtype=float)
+    fa, fb = np.array(fa, dtype=float), np.array(fb, dtype=float)
+    c, fc = a.copy(), fa.copy()
+    done = (fa == 0) | (fb == 0)
+    if skip is not None:
+        done |= skip
+    x = np.where(fa == 0, a, b)
+    t = np.full_like(a, 0.5)
+    for _ in range(maxiter):
+        if done.all():
+            break
+        xt = a + t * (b - a)
+        act = ~done
+        ft = fa.copy()
+        ft[act] = f(xt[act], act)
+        same = np.sign(ft) == np.sign(fa)
+        c, fc = np.where(same, a, b), np.where(same, fa, fb)
+        b, fb = np.where(same, b, a), np.where(same, fb, fa)
+        a, fa = np.where(act, xt, a), np.where(act, ft, fa)
+        small_a = np.abs(fa) < np.abs(fb)
+        xm = np.where(small_a, a, b)
+        fm = np.where(small_a, fa, fb)
+        tol = 2 * _EPS * np.abs(xm) + xtol * np.abs(xm)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tl = tol / np.abs(b - a)  # converged once the bracket [a, b] is narrower than 2 tol
+        newly = ~done & ((tl > 0.5) | (fm == 0))
+        x = np.where(newly, xm, x)
+        done |= newly
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi = (a - b) / (c - b)
+            ph = (fa - fb) / (fc - fb)
+            iqi = (ph**2 < xi) & ((1 - ph) ** 2 < 1 - xi)
+            tq = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
+        t = np.where(iqi, tq, 0.5)
+        t = np.clip(np.nan_to_num(t, nan=0.5), np.minimum(tl, 0.5), 1 - np.minimum(tl, 0.5))
+    return np.where(done, x, 0.5 * (a + b))
+
+
 class RootFinder:
     """Root isolation (Wittrick-Williams) and polishing (det H), shared by every frequency equation.
 
@@ -336,36 +405,8 @@ class RootFinder:
             if good.any():
                 out[good] = self.polish(lo[good], hi[good], xtol=xtol, maxiter=maxiter)
             return out
-        c, fc = a.copy(), fa.copy()
-        done = (fa == 0) | (fb == 0)
-        x = np.where(fa == 0, a, b)
-        t = np.full_like(a, 0.5)
-        for _ in range(maxiter):
-            xt = a + t * (b - a)
-            ft = f(xt)
-            same = np.sign(ft) == np.sign(fa)
-            c, fc = np.where(same, a, b), np.where(same, fa, fb)
-            b, fb = np.where(same, b, a), np.where(same, fb, fa)
-            a, fa = xt, ft
-            small_a = np.abs(fa) < np.abs(fb)
-            xm = np.where(small_a, a, b)
-            fm = np.where(small_a, fa, fb)
-            tol = 2 * _EPS * np.abs(xm) + xtol * np.abs(xm)
-            tl = tol / np.abs(b - a)  # converged once the bracket [a, b] is narrower than 2 tol
-            newly = ~done & ((tl > 0.5) | (fm == 0))
-            x = np.where(newly, xm, x)
-            done |= newly
-            if done.all():
-                break
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xi = (a - b) / (c - b)
-                ph = (fa - fb) / (fc - fb)
-                iqi = (ph**2 < xi) & ((1 - ph) ** 2 < 1 - xi)
-                tq = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
-            t = np.where(iqi, tq, 0.5)
-            t = np.clip(np.nan_to_num(t, nan=0.5), np.minimum(tl, 0.5), 1 - np.minimum(tl, 0.5))
-        x = np.where(done, x, 0.5 * (a + b))
-        return x
+        return chandrupatla(lambda w, rows: self.det_h(w, s2[rows], s3[rows]), a, b, fa, fb, xtol=xtol,
+                            maxiter=maxiter)
 
     def _ww_count(self, omega: np.ndarray, j0: np.ndarray) -> np.ndarray:
         """The Wittrick-Williams count ``J = J0 + s{K(omega)}`` from the members' clamped counts ``j0``.
