@@ -26,8 +26,8 @@ import numpy as np
 
 from ._validation import check_int_in_range
 from .basis import bending_basis, torsion_basis
-from .frequency import (FrequencyEquation, _bending_count, bending_member, chandrupatla, negative_eigenvalue_count,
-                        rod_member)
+from .frequency import (FrequencyEquation, bending_member, chandrupatla, rod_member,
+                        wittrick_williams_count)
 from .joints import Joint, PinnedSpring
 from .modes import MAX_MODES, _gauss, solve_modes
 from .parameters import ArmParameters
@@ -181,16 +181,8 @@ class BatchFrequencyEquation:
         """Wittrick-Williams count per row: natural frequencies of ``cfg[i]`` strictly below ``omega[i]``."""
         omega = np.asarray(omega, dtype=float)
         cfg = np.asarray(cfg, dtype=int)
-        lam, mu, kap = self.template.wavenumbers(omega)
-        p = self.params
-        j0 = _bending_count(lam * p.L2) + _bending_count(mu * p.L3)
-        if self.torsion:
-            j0 = j0 + np.floor(kap * p.L2 / np.pi).astype(int)
-        K = self.dynamic_stiffness(cfg, omega)
-        bad = ~np.all(np.isfinite(K), axis=(1, 2))
-        if bad.any():  # exactly on a member pole: step off it
-            K[bad] = self.dynamic_stiffness(cfg[bad], omega[bad] * (1.0 + 64 * _EPS))
-        return j0 + negative_eigenvalue_count(K)
+        return wittrick_williams_count(lambda w, rows: self.dynamic_stiffness(cfg[rows], w), omega,
+                                       self.template.member_count(omega))
 
 
 class BatchRoots(NamedTuple):

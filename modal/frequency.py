@@ -25,7 +25,7 @@ from .basis import bending_end_values, torsion_end_values, use_series
 from .joints import Clamped, Joint, PinnedSpring
 from .parameters import ArmParameters
 
-__all__ = ["FrequencyEquation", "RootFinder", "chandrupatla", "SIN_THETA2_MIN", "bending_member", "rod_member", "dof_matrix",
+__all__ = ["FrequencyEquation", "RootFinder", "chandrupatla", "wittrick_williams_count", "SIN_THETA2_MIN", "bending_member", "rod_member", "dof_matrix",
            "check_configuration", "negative_eigenvalue_count"]
 
 #: Smallest |sin(theta2)| accepted with the pinned-spring joint.
@@ -213,6 +213,37 @@ def rod_member(Tb: np.ndarray, EA: float) -> np.ndarray:
     D = np.stack([Tb[:, 0, 0], Tb[:, 1, 0]], axis=1)
     F = EA * np.stack([-Tb[:, 0, 1], Tb[:, 1, 1]], axis=1)
     return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
+
+
+def wittrick_williams_count(stiffness, omega: np.ndarray, j0: np.ndarray) -> np.ndarray:
+    """The Wittrick-Williams count ``J = J0 + s{K(omega)}``: natural frequencies below each omega.
+
+    Parameters
+    ----------
+    stiffness : callable
+        ``stiffness(omega, rows)``: the exact dynamic stiffness matrices at ``omega`` for the
+        entries ``rows`` (a boolean mask of the full array) [shape (m, nd, nd)].
+    omega : numpy.ndarray, shape (m,)
+    j0 : numpy.ndarray of int, shape (m,)
+        The members' clamped-clamped counts.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (m,)
+        ``j0`` plus the number of negative eigenvalues of K; at an omega exactly on a member pole
+        (K not finite) the count is taken 64 ulp above it.
+
+    Examples
+    --------
+    >>> K = lambda w, rows: np.array([[[1.0 - x * x]] for x in w])
+    >>> wittrick_williams_count(K, np.array([0.5, 2.0]), np.array([0, 1])).tolist()
+    [0, 2]
+    """
+    K = stiffness(omega, np.ones(omega.shape, dtype=bool))
+    bad = ~np.all(np.isfinite(K), axis=(1, 2))
+    if bad.any():  # exactly on a member pole: step off it
+        K[bad] = stiffness(omega[bad] * (1.0 + 64 * _EPS), bad)
+    return j0 + negative_eigenvalue_count(K)
 
 
 def chandrupatla(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, *, skip: np.ndarray | None = None,
@@ -414,11 +445,7 @@ class RootFinder:
         ``s{K}`` is the number of negative eigenvalues of ``self.dynamic_stiffness(omega)``; at an
         omega exactly on a member pole (K not finite) the count is taken 64 ulp above it.
         """
-        K = self.dynamic_stiffness(omega)
-        bad = ~np.all(np.isfinite(K), axis=(1, 2))
-        if bad.any():  # exactly on a member pole: step off it
-            K[bad] = self.dynamic_stiffness(omega[bad] * (1.0 + 64 * _EPS))
-        return j0 + negative_eigenvalue_count(K)
+        return wittrick_williams_count(lambda w, rows: self.dynamic_stiffness(w), omega, j0)
 
 
 class FrequencyEquation(RootFinder):
@@ -652,12 +679,19 @@ class FrequencyEquation(RootFinder):
         numpy.ndarray of int, shape (m,)
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        return self._ww_count(omega, self.member_count(omega))
+
+    def member_count(self, omega: np.ndarray) -> np.ndarray:
+        """J0 of the Wittrick-Williams count: the members' clamped-clamped frequencies below omega.
+
+        It depends on the parameters and the torsion setting only, not on the angles.
+        """
         lam, mu, kap = self.wavenumbers(omega)
         p = self.params
         j0 = _bending_count(lam * p.L2) + _bending_count(mu * p.L3)
         if self.torsion:
             j0 = j0 + np.floor(kap * p.L2 / np.pi).astype(int)
-        return self._ww_count(omega, j0)
+        return j0
 
     # ------------------------------------------------------------------ roots
     def frequency_scale(self) -> float:
