@@ -43,7 +43,7 @@ from modal import ArmParameters, PinnedSpring
 
 from ._exudyn import exu, eu
 from .model import FEOptions, build_arm_model
-from .transient import DEFAULT_STEP, NEWTON_INCREMENT_TOLERANCE, half_sine
+from .transient import DEFAULT_STEP, half_sine, solve_dynamic
 
 __all__ = [
     "Slew",
@@ -618,24 +618,10 @@ def simulate_fe_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per
             return True
 
         mbs.SetPostStepUserFunction(record)
-    ss = exu.SimulationSettings()
-    ti = ss.timeIntegration
-    ti.numberOfSteps = n_steps
-    ti.endTime = case.t_end
-    ti.verboseMode = 0
-    ti.newton.residualMode = 1
-    ti.newton.relativeTolerance = NEWTON_INCREMENT_TOLERANCE
-    ti.newton.absoluteTolerance = NEWTON_INCREMENT_TOLERANCE
-    ti.generalizedAlpha.spectralRadius = float(spectral_radius)
-    ti.generalizedAlpha.computeInitialAccelerations = False
-    ss.solution.file.write = False
-    ss.solution.sensors.writePeriod = step
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     t0 = time.perf_counter()
-    ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    solve_dynamic(mbs, n_steps=n_steps, t_end=case.t_end, step=step, spectral_radius=spectral_radius,
+                  label=case.label)
     seconds = time.perf_counter() - t0
-    if ok is False:
-        raise RuntimeError(f"exudyn's dynamic solver failed on {case.label} at step {step!r} s")
     grid = np.arange(n_steps + 1) * step
 
     def series(sensor, column):

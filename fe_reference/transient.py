@@ -20,6 +20,7 @@ __all__ = [
     "PulseResponse",
     "half_sine",
     "simulate_fe_pulse",
+    "solve_dynamic",
     "simulate_modal_pulse",
     "compare_pulse",
     "standard_pulses",
@@ -147,6 +148,51 @@ def _check_step(step: float, t_end: float) -> int:
     return n
 
 
+def solve_dynamic(mbs, *, n_steps: int, t_end: float, step: float, spectral_radius: float, label: str) -> None:
+    """Run exudyn's generalized-alpha solver on an assembled system from rest, sensors every step.
+
+    Newton tests its increment (``residualMode`` 1, :data:`NEWTON_INCREMENT_TOLERANCE`): the
+    shear-stiffness penalty of the beams puts a round-off floor of 1e-6..1e-5 N under the
+    residual that grows with the mesh, so a residual test would stall. The model has massless
+    coordinates (Euler-Bernoulli sections), so it starts with zero accelerations instead of
+    solving M a = f (every load is zero at t = 0).
+
+    Parameters
+    ----------
+    mbs : exudyn MainSystem
+        Assembled.
+    n_steps : int
+    t_end : float
+        End time [s].
+    step : float
+        Time step [s] (also the sensors' write period).
+    spectral_radius : float
+        Generalized-alpha's rho_inf.
+    label : str
+        What is simulated, for the error message.
+
+    Raises
+    ------
+    RuntimeError
+        If the solver fails.
+    """
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.numberOfSteps = n_steps
+    ti.endTime = t_end
+    ti.verboseMode = 0
+    ti.newton.residualMode = 1
+    ti.newton.relativeTolerance = NEWTON_INCREMENT_TOLERANCE
+    ti.newton.absoluteTolerance = NEWTON_INCREMENT_TOLERANCE
+    ti.generalizedAlpha.spectralRadius = float(spectral_radius)
+    ti.generalizedAlpha.computeInitialAccelerations = False
+    ss.solution.file.write = False
+    ss.solution.sensors.writePeriod = step
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    if mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha) is False:
+        raise RuntimeError(f"exudyn's dynamic solver failed on {label} at step {step!r} s")
+
+
 def simulate_fe_pulse(pulse: Pulse, *, step: float = DEFAULT_STEP, elements_per_link: int = 32,
                       spectral_radius: float = 0.9, options: FEOptions | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Tip deflection of the exudyn model under a half-sine pulse (generalized-alpha, no damping).
@@ -206,27 +252,8 @@ def simulate_fe_pulse(pulse: Pulse, *, step: float = DEFAULT_STEP, elements_per_
     sensor = mbs.AddSensor(eu.SensorNode(nodeNumber=model.nodes3[-1], storeInternal=True, writeToFile=False,
                                          outputVariableType=exu.OutputVariableType.Displacement))
     mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ti = ss.timeIntegration
-    ti.numberOfSteps = n_steps
-    ti.endTime = pulse.t_end
-    ti.verboseMode = 0
-    # Newton: the shear-stiffness penalty (GA) puts a round-off floor of 1e-6..1e-5 N under the
-    # residual that grows with the mesh, so a residual test stalls; test the Newton increment
-    # instead (residualMode 1): stop when it is below 1e-10 (m or rad), 1e-7 of the peaks here.
-    ti.newton.residualMode = 1
-    ti.newton.relativeTolerance = NEWTON_INCREMENT_TOLERANCE
-    ti.newton.absoluteTolerance = NEWTON_INCREMENT_TOLERANCE
-    ti.generalizedAlpha.spectralRadius = float(spectral_radius)
-    # the model has massless coordinates (Euler-Bernoulli sections): start from rest with
-    # zero accelerations instead of solving M a = f (the loads are zero at t = 0)
-    ti.generalizedAlpha.computeInitialAccelerations = False
-    ss.solution.file.write = False
-    ss.solution.sensors.writePeriod = step
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    if ok is False:
-        raise RuntimeError(f"exudyn's dynamic solver failed on {pulse.label} at step {step!r} s")
+    solve_dynamic(mbs, n_steps=n_steps, t_end=pulse.t_end, step=step, spectral_radius=spectral_radius,
+                  label=pulse.label)
     data = np.asarray(mbs.GetSensorStoredData(sensor))
     t, y = data[:, 0], -data[:, 3]
     grid = np.arange(n_steps + 1) * step

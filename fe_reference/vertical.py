@@ -409,6 +409,7 @@ def simulate_fe_vertical_pulse(params: ArmParameters, *, theta3: float, shoulder
     ((51,), True)
     """
     from ._exudyn import exu
+    from .transient import solve_dynamic
 
     if load not in _PULSE_LOADS:
         raise ValueError(f"load = {load!r} is not allowed: it must be one of {_PULSE_LOADS}")
@@ -442,21 +443,8 @@ def simulate_fe_vertical_pulse(params: ArmParameters, *, theta3: float, shoulder
     sensor = mbs.AddSensor(eu.SensorNode(nodeNumber=model.nodes3[-1], storeInternal=True, writeToFile=False,
                                          outputVariableType=exu.OutputVariableType.Displacement))
     mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ti = ss.timeIntegration
-    ti.numberOfSteps = n_steps
-    ti.endTime = t_end
-    ti.verboseMode = 0
-    ti.newton.residualMode = 1          # as fe_reference.transient: test the Newton increment
-    ti.newton.relativeTolerance = 1e-10
-    ti.newton.absoluteTolerance = 1e-10
-    ti.generalizedAlpha.spectralRadius = float(spectral_radius)
-    ti.generalizedAlpha.computeInitialAccelerations = False   # massless rotations; loads zero at t = 0
-    ss.solution.file.write = False
-    ss.solution.sensors.writePeriod = step
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    if mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha) is False:
-        raise RuntimeError(f"exudyn's dynamic solver failed on the {load} pulse")
+    solve_dynamic(mbs, n_steps=n_steps, t_end=t_end, step=step, spectral_radius=spectral_radius,
+                  label=f"the {load} pulse")
     data = np.asarray(mbs.GetSensorStoredData(sensor))
     t, y = data[:, 0], data[:, 1:4] @ model.n3
     grid = np.arange(n_steps + 1) * step
