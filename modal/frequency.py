@@ -247,20 +247,23 @@ def wittrick_williams_count(stiffness, omega: np.ndarray, j0: np.ndarray) -> np.
 
 
 def chandrupatla(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, *, skip: np.ndarray | None = None,
-                 xtol: float = 1e-14, maxiter: int = 100) -> np.ndarray:
+                 only_open: bool = True, xtol: float = 1e-14, maxiter: int = 100) -> np.ndarray:
     """Chandrupatla's bracketing iteration on many brackets at once (inverse quadratic or bisection).
 
     Parameters
     ----------
     f : callable
-        ``f(x, rows)``: the function at points ``x`` for the bracket numbers ``rows`` (only the
-        brackets still open are evaluated).
+        ``f(x, rows)``: the function at points ``x`` for the brackets ``rows`` (a boolean mask).
     a, b : numpy.ndarray
         Bracket ends, ``fa`` and ``fb`` of opposite signs (or zero).
     fa, fb : numpy.ndarray
         The function there.
     skip : numpy.ndarray of bool, optional
         Brackets not to iterate (their result is ``b``).
+    only_open : bool, optional
+        Evaluate ``f`` only on the brackets still open (default), or on all of them every
+        iteration (the same roots; a batched ``f`` then sees the same batch every time, which
+        keeps its results bit for bit).
     xtol : float, optional
         Relative tolerance on the root.
     maxiter : int, optional
@@ -290,8 +293,11 @@ def chandrupatla(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray
             break
         xt = a + t * (b - a)
         act = ~done
-        ft = fa.copy()
-        ft[act] = f(xt[act], act)
+        if only_open:
+            ft = fa.copy()
+            ft[act] = f(xt[act], act)
+        else:
+            ft = f(xt, np.ones(act.shape, dtype=bool))
         same = np.sign(ft) == np.sign(fa)
         c, fc = np.where(same, a, b), np.where(same, fa, fb)
         b, fb = np.where(same, b, a), np.where(same, fb, fa)
@@ -436,8 +442,8 @@ class RootFinder:
             if good.any():
                 out[good] = self.polish(lo[good], hi[good], xtol=xtol, maxiter=maxiter)
             return out
-        return chandrupatla(lambda w, rows: self.det_h(w, s2[rows], s3[rows]), a, b, fa, fb, xtol=xtol,
-                            maxiter=maxiter)
+        return chandrupatla(lambda w, rows: self.det_h(w, s2[rows], s3[rows]), a, b, fa, fb, only_open=False,
+                            xtol=xtol, maxiter=maxiter)
 
     def _ww_count(self, omega: np.ndarray, j0: np.ndarray) -> np.ndarray:
         """The Wittrick-Williams count ``J = J0 + s{K(omega)}`` from the members' clamped counts ``j0``.
