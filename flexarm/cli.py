@@ -454,22 +454,8 @@ def _sweep_vertical(args, joints) -> int:
     _check_angle("--theta2", args.theta2, 0.0, 180.0)
     params = ArmParameters.preset(args.preset)
     angles = np.linspace(args.start, args.stop, args.steps)
-    prog = _Progress("sweep")
-    hz = np.full((angles.size, args.n), np.nan)
-    failures: list[tuple[float, str]] = []
-    guess, last = None, None
-    for i, deg in enumerate(angles):
-        try:
-            m = solve_vertical_modes(params, theta3=math.radians(deg), shoulder=joints[0], elbow=joints[1],
-                                     n_modes=args.n, guess=guess)
-        except (ValueError, ArithmeticError) as exc:  # keep every point computed so far and go on
-            failures.append((float(deg), f"{type(exc).__name__}: {exc}"))
-            guess = None
-        else:
-            hz[i] = m.frequencies_hz
-            guess, last = m.omega, m
-        prog(i + 1, angles.size)
-    prog.finish()
+    hz, failures, last = _sweep_points(angles, args.n, lambda deg, guess: solve_vertical_modes(
+        params, theta3=math.radians(deg), shoulder=joints[0], elbow=joints[1], n_modes=args.n, guess=guess))
 
     def jrec(j):
         return {"model": j.name, "K": j.K if j.name == "spring" else None}
@@ -499,6 +485,30 @@ def _sweep_vertical(args, joints) -> int:
     return 0
 
 
+def _sweep_points(angles, n: int, solve):
+    """Solve ``solve(deg, guess)`` at every angle, each seeded with the previous point's frequencies.
+
+    A point that fails is recorded and the sweep goes on. Returns the frequencies [Hz] (NaN where
+    a point failed), the failures ``(deg, message)`` and the last mode set solved.
+    """
+    prog = _Progress("sweep")
+    hz = np.full((angles.size, n), np.nan)
+    failures: list[tuple[float, str]] = []
+    guess, last = None, None
+    for i, deg in enumerate(angles):
+        try:
+            m = solve(float(deg), guess)
+        except (ValueError, ArithmeticError) as exc:  # keep every point computed so far and go on
+            failures.append((float(deg), f"{type(exc).__name__}: {exc}"))
+            guess = None
+        else:
+            hz[i] = m.frequencies_hz
+            guess, last = m.omega, m
+        prog(i + 1, angles.size)
+    prog.finish()
+    return hz, failures, last
+
+
 def cmd_sweep(args) -> int:
     from modal import solve_modes
 
@@ -514,24 +524,14 @@ def cmd_sweep(args) -> int:
         shown = ", ".join(f"{a:g}" for a in skipped[:6]) + (", ..." if len(skipped) > 6 else "")
         print(f"flexarm: note: skipped theta2 = {shown} deg ({len(skipped)} of {len(skipped) + angles.size} points): "
               f"the pinned-spring joint needs theta2 in [{lo!r}, {hi!r}] deg (sin(theta2) >= 0.001)", file=sys.stderr)
-    prog = _Progress("sweep")
-    hz = np.full((angles.size, args.n), np.nan)
-    failures: list[tuple[float, str]] = []
-    guess, last = None, None
-    for i, deg in enumerate(angles):
+
+    def solve(deg, guess):
         th2 = math.radians(deg) if args.angle == "theta2" else math.radians(args.theta2)
         th3 = math.radians(deg) if args.angle == "theta3" else math.radians(args.theta3)
-        try:
-            m = solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=args.n, torsion=not args.no_torsion,
-                            guess=guess)
-        except (ValueError, ArithmeticError) as exc:  # keep every point computed so far and go on
-            failures.append((float(deg), f"{type(exc).__name__}: {exc}"))
-            guess = None
-        else:
-            hz[i] = m.frequencies_hz
-            guess, last = m.omega, m
-        prog(i + 1, angles.size)
-    prog.finish()
+        return solve_modes(params, theta2=th2, theta3=th3, joint=joint, n_modes=args.n, torsion=not args.no_torsion,
+                           guess=guess)
+
+    hz, failures, last = _sweep_points(angles, args.n, solve)
     if args.json:
         print(json.dumps({args.angle + "_deg": angles.tolist(),
                           "frequencies_hz": [[None if math.isnan(v) else v for v in row] for row in hz.tolist()],
