@@ -147,6 +147,26 @@ class ModelSpec:
     gauges: Gauges = dataclasses.field(default_factory=Gauges)
     static_correction: bool = True
 
+    #: Number of model inputs (``modal.response.INPUT_NAMES``) and outputs (``OUTPUT_NAMES``).
+    n_inputs: typing.ClassVar[int] = N_INPUTS
+    n_outputs: typing.ClassVar[int] = N_OUTPUTS
+
+    def make_layout(self) -> "_Layout":
+        """The packing of a node's model vector (see :meth:`solve_node`)."""
+        return _Layout(self.n_modes)
+
+    def solve_node(self, theta2: float, theta3: float) -> tuple[object, np.ndarray]:
+        """The modes at (theta2, theta3) [rad] and their packed model ``[omega | B | C | D | eta(L2)]``.
+
+        The modes object only needs ``inner_product(other)`` (Eq. (37) cross products), which the
+        grid uses for sign alignment and the state transfer.
+        """
+        modes = solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_modes,
+                            torsion=self.torsion)
+        model = ModalModel(modes, gauges=self.gauges, static_correction=self.static_correction)
+        eta = modes.eta([self.params.L2])[:, 0]
+        return modes, np.concatenate([modes.omega, model.B.ravel(), model.C.ravel(), model.D.ravel(), eta])
+
 
 def step_coefficients(omega: np.ndarray, zeta: float, dt: float) -> tuple[np.ndarray, ...]:
     """Exact zero-order-hold step of ``q'' + 2 zeta w q' + w^2 q = Q`` per mode.
@@ -223,19 +243,20 @@ def _coefficients(w: np.ndarray, zeta: float, dt: float, positive: bool) -> tupl
 
 
 class _Layout:
-    """Slices of a node's packed vector ``[omega | B (n x 5) | C (7 x n) | D (7 x 5) | eta(L2)]``."""
+    """Slices of a node's packed vector ``[omega | B (n x ni) | C (no x n) | D (no x ni) | eta(L2)]``."""
 
-    def __init__(self, n: int):
+    def __init__(self, n: int, n_inputs: int = N_INPUTS, n_outputs: int = N_OUTPUTS):
         self.n = n
+        self.n_inputs, self.n_outputs = n_inputs, n_outputs
         k = 0
         self.omega = slice(k, k + n)
         k += n
-        self.B = slice(k, k + N_INPUTS * n)
-        k += N_INPUTS * n
-        self.C = slice(k, k + N_OUTPUTS * n)
-        k += N_OUTPUTS * n
-        self.D = slice(k, k + N_INPUTS * N_OUTPUTS)
-        k += N_INPUTS * N_OUTPUTS
+        self.B = slice(k, k + n_inputs * n)
+        k += n_inputs * n
+        self.C = slice(k, k + n_outputs * n)
+        k += n_outputs * n
+        self.D = slice(k, k + n_inputs * n_outputs)
+        k += n_inputs * n_outputs
         self.eta = slice(k, k + n)
         k += n
         self.size = k
@@ -243,8 +264,8 @@ class _Layout:
     def sign_multiplier(self, sigma: np.ndarray) -> np.ndarray:
         """Factors that flip mode k's entries (B rows, C columns, eta) by sigma[k]."""
         m = np.ones(self.size)
-        m[self.B] = np.repeat(sigma, N_INPUTS)
-        m[self.C] = np.tile(sigma, N_OUTPUTS)
+        m[self.B] = np.repeat(sigma, self.n_inputs)
+        m[self.C] = np.tile(sigma, self.n_outputs)
         m[self.eta] = sigma
         return m
 
@@ -394,7 +415,7 @@ class ModeGrid:
         self.step = float(step)
         self.lim2 = theta2_limits(spec.joint)
         self.lim3 = THETA3_LIMITS
-        self.layout = _Layout(spec.n_modes)
+        self.layout = spec.make_layout()
         self._nodes: collections.OrderedDict = collections.OrderedDict()
         self._edges: collections.OrderedDict = collections.OrderedDict()
         self._cells: collections.OrderedDict = collections.OrderedDict()
@@ -432,12 +453,7 @@ class ModeGrid:
         if nd is not None:
             self._nodes.move_to_end(key)
             return nd
-        s = self.spec
-        t2, t3 = self.coord2(i), self.coord3(j)
-        modes = solve_modes(s.params, theta2=t2, theta3=t3, joint=s.joint, n_modes=s.n_modes, torsion=s.torsion)
-        model = ModalModel(modes, gauges=s.gauges, static_correction=s.static_correction)
-        eta = modes.eta([s.params.L2])[:, 0]
-        vec = np.concatenate([modes.omega, model.B.ravel(), model.C.ravel(), model.D.ravel(), eta])
+        modes, vec = self.spec.solve_node(self.coord2(i), self.coord3(j))
         nd = _Node(modes, vec)
         self.solves += 1
         self._nodes[key] = nd
@@ -526,13 +542,14 @@ class ModalEngine:
         self.cell_index = (0, 0)
         self._dt = None
         self._M = None
-        self._z = np.zeros(2 * n + N_INPUTS)
-        self._u = np.zeros(N_INPUTS)
+        ni, no = self._ni, self._no = spec.n_inputs, spec.n_outputs
+        self._z = np.zeros(2 * n + ni)
+        self._u = np.zeros(ni)
         ar = np.arange(n)
-        ncol = 2 * n + N_INPUTS
+        ncol = 2 * n + ni
         self._diag_flat = np.concatenate((ar * ncol + ar, ar * ncol + n + ar, (n + ar) * ncol + ar,
                                           (n + ar) * ncol + n + ar))
-        self._M_buf = np.zeros((2 * n + N_OUTPUTS, ncol))
+        self._M_buf = np.zeros((2 * n + no, ncol))
         self._M_flat = self._M_buf.reshape(-1)
         cell = self.grid.cell(0, 0)
         self._s = cell.weights(self.t2, self.t3)
@@ -544,9 +561,9 @@ class ModalEngine:
         L = self._layout
         n = self.n
         self.omega = vec[L.omega]
-        self.B = vec[L.B].reshape(n, N_INPUTS)
-        self.C = vec[L.C].reshape(N_OUTPUTS, n)
-        self.D = vec[L.D].reshape(N_OUTPUTS, N_INPUTS)
+        self.B = vec[L.B].reshape(n, self._ni)
+        self.C = vec[L.C].reshape(self._no, n)
+        self.D = vec[L.D].reshape(self._no, self._ni)
         self.eta = vec[L.eta]
         self._positive = bool(self.omega[0] > 0.0)  # omega ascending
         self._M = None
@@ -696,7 +713,7 @@ class ModalEngine:
         z = self._z
         n2 = 2 * self.n
         z[:n2] = self.x
-        if len(u) == N_INPUTS:
+        if len(u) == self._ni:
             z[n2:] = u
         else:
             z[n2:] = self._u_of(u)

@@ -1,0 +1,250 @@
+"""The coupling of the horizontal and vertical subsystems while joint 1 turns: the inter-plane Coriolis terms.
+
+The two subsystems are independent linear systems (docs/model.md, sections 1 and 10) until joint 1
+turns. In the frame turning with joint 1 at rate ``omega1`` (acceleration ``alpha1``) a point of
+the arm at horizontal distance X from the axis, deflected by y out of the plane, has the kinetic
+energy ``1/2 m [(X' - omega1 y)^2 + (y' + omega1 X)^2 + Z'^2]``. Its terms linear in the product of
+``omega1`` and the deflections are ``m omega1 (X y' - X' y)``. With X = X_rigid + X_e, X_e the
+horizontal (outward) part of the in-plane elastic displacement, Lagrange's equations give
+
+- on the horizontal deflection y: ``-m (alpha1 X_e + 2 omega1 X_e')`` (beside the rigid parts
+  ``-m (alpha1 X_rigid + 2 omega1 X_rigid')``, the alpha1 and Coriolis loads of ``modal.loads``);
+- on the in-plane displacement, along the outward horizontal r: ``+m (alpha1 y + 2 omega1 y')``.
+
+In modal coordinates (horizontal q_h, vertical q_v) with the coupling matrix
+
+    Gamma[j, k] = int rho2 y2_j (v2_k . r) dx2 + int rho3 y3_j (v3_k . r) dx3
+                  + Mc y2_j(L2) (U_c,k . r) + Mtip y3_j(L3) (r_tip,k . r)
+
+(:func:`interplane_coupling`; v_i = u_i e_i + w_i n_i the in-plane displacement of link i, r the
+outward horizontal in the arm's plane) the forces are
+
+    Q_h = -Gamma (alpha1 q_v + 2 omega1 q_v'),        Q_v = Gamma^T (alpha1 q_h + 2 omega1 q_h')
+
+a gyroscopic (skew) pair: it does no work at constant omega1. Neglected, as in the horizontal model
+(docs/model.md 9.5): the centrifugal softening ``m omega1^2 y`` and ``m omega1^2 X_e``, the
+centrifugal tension, and the gyroscopic couples of the bodies' rotary inertias between the planes.
+
+:class:`CoupledModalModel` is the exact reference of both subsystems of one configuration with
+this coupling: a zero-order-hold step of the joint state space, exact for inputs, omega1 and alpha1
+held over each step (a matrix exponential per step; the FMU's engine steps it differently and is
+held to this).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._validation import check_finite, check_in_range
+from .modes import FieldSet, _gauss
+from .vertical import VerticalFieldSet
+
+__all__ = ["outward_components", "interplane_coupling", "CoupledModalModel"]
+
+
+def outward_components(theta2: float, theta3: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The outward horizontal r of the arm's plane in each link's axes: ``((r.e2, r.n2), (r.e3, r.n3))``.
+
+    With theta2 from the upward vertical to link 2 and link 3 at theta2 - theta3 from it, a link at
+    angle beta from the vertical has ``r.e = sin(beta)`` and ``r.n = -cos(beta)`` (n = e_z x e, the
+    normal towards the upward side of a horizontal link).
+
+    Examples
+    --------
+    >>> [tuple(round(v, 12) + 0.0 for v in c) for c in outward_components(math.pi / 2, 0.0)]
+    [(1.0, 0.0), (1.0, 0.0)]
+    """
+    b3 = theta2 - theta3
+    return (math.sin(theta2), -math.cos(theta2)), (math.sin(b3), -math.cos(b3))
+
+
+def interplane_coupling(horizontal: FieldSet, vertical: VerticalFieldSet, *, theta2: float) -> np.ndarray:
+    """The coupling matrix Gamma of the inter-plane Coriolis terms (module docstring), shape (n_h, n_v).
+
+    Parameters
+    ----------
+    horizontal : modal.modes.FieldSet
+        Horizontal fields (modes) of the configuration (theta2, theta3).
+    vertical : modal.vertical.VerticalFieldSet
+        In-plane fields (modes) of the same arm at the same theta3.
+    theta2 : float
+        Shoulder angle from the upward vertical [rad] (sets the outward horizontal in the plane).
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(horizontal), len(vertical))
+        ``Gamma[j, k] = int m y_j (v_k . r)`` over the links and the elbow and tip masses [kg] per
+        unit modal coordinates.
+
+    Raises
+    ------
+    ValueError
+        If the two sets belong to different arms or elbow angles, or theta2 is not finite.
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped, solve_modes, solve_vertical_modes
+    >>> p = ArmParameters.preset()
+    >>> h = solve_modes(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=3)
+    >>> v = solve_vertical_modes(p, theta3=0.0, shoulder=Clamped(), elbow=Clamped(), n_modes=3)
+    >>> G = interplane_coupling(h, v, theta2=math.pi / 2)
+    >>> G.shape, bool(np.abs(G[:, :2]).max() < 1e-12)   # straight horizontal arm: bending w is vertical
+    ((3, 3), True)
+    """
+    if not isinstance(horizontal, FieldSet):
+        raise TypeError(f"horizontal must be a modal FieldSet, got {type(horizontal).__name__}")
+    if not isinstance(vertical, VerticalFieldSet):
+        raise TypeError(f"vertical must be a VerticalFieldSet, got {type(vertical).__name__}")
+    check_finite("theta2", theta2)
+    p = horizontal.params
+    if vertical.params != p:
+        raise ValueError("horizontal and vertical belong to different arms (their ArmParameters differ)")
+    if vertical.theta3 != horizontal.theta3:
+        raise ValueError(f"vertical.theta3 = {vertical.theta3!r} rad differs from horizontal.theta3 = "
+                         f"{horizontal.theta3!r} rad: the coupling needs both subsystems at one configuration")
+    (r2e, r2n), (r3e, r3n) = outward_components(float(theta2), horizontal.theta3)
+    nq = max(horizontal._n_quad(), vertical._n_quad())
+    wq = _gauss(nq)[1]
+    h, v = horizontal._samples(nq), vertical._samples(nq)
+    out2 = r2e * v["u2"] + r2n * v["w2"]  # (n_v, nq): v2 . r at the nodes
+    out3 = r3e * v["u3"] + r3n * v["w3"]
+    G = (0.5 * p.L2 * p.rho2) * (h["y2"] * wq) @ out2.T + (0.5 * p.L3 * p.rho3) * (h["y3"] * wq) @ out3.T
+    hp, vp = h["points"], v["points"]  # horizontal: y2(L2) row 0, y3(L3) row 2; vertical: w3, u3, w2, u2 at the ends
+    G += p.Mc * np.outer(hp[0], r2e * vp[3] + r2n * vp[2])
+    G += p.Mtip * np.outer(hp[2], r3e * vp[1] + r3n * vp[0])
+    return G
+
+
+class CoupledModalModel:
+    """Both subsystems of one configuration, coupled by joint 1's rate: the exact reference.
+
+    State ``x = [q_h, q_v, q_h', q_v']``; per mode ``q'' + 2 zeta w q' + w^2 q = B u + Q_c`` with
+    ``Q_c`` the inter-plane forces of the module docstring, outputs ``y = C q + D u`` (both
+    subsystems' rows stacked, inputs stacked likewise).
+
+    Parameters
+    ----------
+    horizontal, vertical : object
+        Modal models with ``omega`` (n,), ``B`` (n, m), ``C`` (p, n) and ``D`` (p, m):
+        ``modal.response.ModalModel`` and ``modal.vertical.VerticalModalModel`` (or any pair).
+    coupling : array_like, shape (n_h, n_v)
+        Gamma (:func:`interplane_coupling`), in the same modes.
+    damping_ratio : float, optional
+        Modal damping ratio of every mode, 0..10.
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped, solve_modes, solve_vertical_modes
+    >>> from modal.response import ModalModel
+    >>> from modal.vertical import VerticalModalModel
+    >>> p = ArmParameters.preset()
+    >>> h = solve_modes(p, theta2=1.2, theta3=0.5, joint=Clamped(), n_modes=3)
+    >>> v = solve_vertical_modes(p, theta3=0.5, shoulder=Clamped(), elbow=Clamped(), n_modes=3)
+    >>> m = CoupledModalModel(ModalModel(h), VerticalModalModel(v), interplane_coupling(h, v, theta2=1.2))
+    >>> t = np.linspace(0.0, 0.5, 51)
+    >>> y, x = m.simulate(t, np.zeros((51, m.n_inputs)), omega1=np.ones(51), q0=np.r_[1e-3, 0, 0, 0, 0, 0])
+    >>> e = [m.energy(xk) for xk in x]
+    >>> bool(abs(e[-1] - e[0]) < 1e-12 * e[0])   # gyroscopic: no work at constant omega1
+    True
+    """
+
+    def __init__(self, horizontal, vertical, coupling, *, damping_ratio: float = 0.0):
+        check_in_range("damping_ratio", damping_ratio, 0.0, 10.0)
+        self.horizontal, self.vertical = horizontal, vertical
+        self.n_h, self.n_v = len(horizontal.omega), len(vertical.omega)
+        G = np.asarray(coupling, dtype=float)
+        if G.shape != (self.n_h, self.n_v):
+            raise ValueError(f"coupling has shape {G.shape}: it must be ({self.n_h}, {self.n_v})")
+        self.coupling = G
+        self.damping_ratio = float(damping_ratio)
+        self.omega = np.concatenate([horizontal.omega, vertical.omega])
+        n = self.n = self.n_h + self.n_v
+        mh, mv = horizontal.B.shape[1], vertical.B.shape[1]
+        self.B = np.zeros((n, mh + mv))
+        self.B[:self.n_h, :mh] = horizontal.B
+        self.B[self.n_h:, mh:] = vertical.B
+        ph, pv = horizontal.C.shape[0], vertical.C.shape[0]
+        self.C = np.zeros((ph + pv, n))
+        self.C[:ph, :self.n_h] = horizontal.C
+        self.C[ph:, self.n_h:] = vertical.C
+        self.D = np.zeros((ph + pv, mh + mv))
+        self.D[:ph, :mh] = horizontal.D
+        self.D[ph:, mh:] = vertical.D
+        # the skew map of the coupling forces: Q_c = S (alpha1 q + 2 omega1 q')
+        S = np.zeros((n, n))
+        S[:self.n_h, self.n_h:] = -G
+        S[self.n_h:, :self.n_h] = G.T
+        self.skew = S
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of stacked inputs (horizontal, then vertical)."""
+        return self.B.shape[1]
+
+    def state_matrix(self, omega1: float, alpha1: float) -> np.ndarray:
+        """``A`` of ``x' = A x + B_x u`` at joint-1 rate and acceleration (omega1, alpha1), shape (2n, 2n)."""
+        n, w = self.n, self.omega
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -np.diag(w * w) + alpha1 * self.skew
+        A[n:, n:] = -np.diag(2.0 * self.damping_ratio * w) + 2.0 * omega1 * self.skew
+        return A
+
+    def energy(self, x: np.ndarray) -> float:
+        """Mechanical energy ``sum(q'^2 + w^2 q^2)/2`` of the state ``x = [q, q']`` [J]."""
+        x = np.asarray(x, dtype=float)
+        q, v = x[:self.n], x[self.n:]
+        return 0.5 * float(v @ v + (self.omega**2 * q) @ q)
+
+    def simulate(self, t, u, *, omega1=None, alpha1=None, q0=None, qdot0=None) -> tuple[np.ndarray, np.ndarray]:
+        """Exact response to inputs, omega1 and alpha1 held constant over each interval of a time grid.
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            Increasing times [s].
+        u : array_like, shape (N, n_inputs)
+            Stacked inputs; ``u[k]`` acts over ``[t[k], t[k+1]]``.
+        omega1, alpha1 : array_like, shape (N,), optional
+            Joint-1 rate [rad/s] and acceleration [rad/s^2] over each interval (default 0).
+        q0, qdot0 : array_like, shape (n,), optional
+            Initial modal state.
+
+        Returns
+        -------
+        y : numpy.ndarray, shape (N, n_outputs)
+        x : numpy.ndarray, shape (N, 2 n)
+            The state ``[q, q']`` at each time.
+        """
+        from scipy.linalg import expm
+
+        t = np.asarray(t, dtype=float)
+        N = t.shape[0]
+        u = np.asarray(u, dtype=float)
+        if t.ndim != 1 or N < 2 or np.any(np.diff(t) <= 0.0):
+            raise ValueError("t must be an increasing 1-D array of at least 2 times")
+        if u.shape != (N, self.n_inputs):
+            raise ValueError(f"u has shape {u.shape}: it must have shape {(N, self.n_inputs)}")
+        w1 = np.zeros(N) if omega1 is None else np.broadcast_to(np.asarray(omega1, dtype=float), (N,))
+        a1 = np.zeros(N) if alpha1 is None else np.broadcast_to(np.asarray(alpha1, dtype=float), (N,))
+        for name, a in (("u", u), ("omega1", w1), ("alpha1", a1)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} contains NaN or inf: every value must be finite")
+        n, m = self.n, self.n_inputs
+        x = np.zeros((N, 2 * n))
+        if q0 is not None:
+            x[0, :n] = q0
+        if qdot0 is not None:
+            x[0, n:] = qdot0
+        Bx = np.zeros((2 * n, m))
+        Bx[n:] = self.B
+        aug = np.zeros((2 * n + m, 2 * n + m))
+        for k in range(N - 1):
+            aug[:2 * n, :2 * n] = self.state_matrix(w1[k], a1[k])
+            aug[:2 * n, 2 * n:] = Bx
+            E = expm(aug * (t[k + 1] - t[k]))
+            x[k + 1] = E[:2 * n, :2 * n] @ x[k] + E[:2 * n, 2 * n:] @ u[k]
+        y = x[:, :n] @ self.C.T + u @ self.D.T
+        return y, x
