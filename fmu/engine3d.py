@@ -1,0 +1,529 @@
+"""The 3-D FMU's numerical core: both subsystems on one configuration grid, coupled by joint 1's rate.
+
+:class:`Spec3D` packs, at every node of the (theta2, theta3) grid of :class:`fmu.engine.ModeGrid`,
+the horizontal modes (``modal.solve_modes``) and the vertical ones (``modal.solve_vertical_modes``,
+which depend on theta3 only and are solved once per theta3), their models (inputs: the horizontal
+``modal.response.INPUT_NAMES`` then ``modal.arm3d.VERTICAL_INPUTS``; outputs: ``OUTPUT_NAMES`` then
+``VERTICAL_OUTPUT_NAMES``) and the inter-plane coupling matrix Gamma (``modal.interplane``). The grid's
+sign alignment, interpolation and state transfer then work on the joint mode set unchanged: its
+cross inner products are block diagonal (the planes are orthogonal), so are the transfers.
+
+:class:`Engine3D` is :class:`fmu.engine.ModalEngine` with that spec, plus the coupling: with joint 1
+turning, the forces ``Q_h = -Gamma (alpha1 q_v + 2 omega1 q_v')`` and
+``Q_v = Gamma^T (alpha1 q_h + 2 omega1 q_h')`` are held over each step at the mean of the state at
+its start and end (an implicit trapezoid around the exact modal step: second order in the step,
+and, the coupling being skew, free of artificial energy at constant omega1); a rate jump of joint
+1 (sampled theta1) adds the impulse of the alpha1 part. Without joint-1 motion the two planes step
+exactly and independently.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import typing
+
+import numpy as np
+
+from ._modal import (
+    ArmParameters,
+    Clamped,
+    Gauges,
+    ModalModel,
+    SpringHinge,
+    VERTICAL_INPUTS,
+    VerticalLoadModel,
+    interplane_coupling,
+    tip_in_base_frame,
+    tip_in_plane,
+    vertical_inputs,
+    solve_modes,
+    solve_vertical_modes,
+)
+from .engine import N_INPUTS, N_OUTPUTS, ModalEngine, _coefficients, _Layout
+
+__all__ = ["Spec3D", "Engine3D", "InPlaneMotion", "InPlaneLoads", "N_INPUTS_3D", "N_OUTPUTS_3D", "VERTICAL_OFFSET_IN",
+           "VERTICAL_OFFSET_OUT", "OUTPUTS_3D", "Arm3DStepper"]
+
+#: Number of vertical outputs (``modal.vertical.VERTICAL_OUTPUT_NAMES``).
+N_VERTICAL_OUTPUTS = 8
+#: Inputs and outputs of the joint model: horizontal first, then vertical.
+N_INPUTS_3D = N_INPUTS + len(VERTICAL_INPUTS)
+N_OUTPUTS_3D = N_OUTPUTS + N_VERTICAL_OUTPUTS
+#: Where the vertical inputs and outputs start.
+VERTICAL_OFFSET_IN = N_INPUTS
+VERTICAL_OFFSET_OUT = N_OUTPUTS
+
+
+class _Layout3D(_Layout):
+    """:class:`fmu.engine._Layout` plus the coupling matrix Gamma (n_h x n_v) at the end of the vector."""
+
+    def __init__(self, n_h: int, n_v: int):
+        super().__init__(n_h + n_v, N_INPUTS_3D, N_OUTPUTS_3D)
+        self.n_h, self.n_v = n_h, n_v
+        self.Gamma = slice(self.size, self.size + n_h * n_v)
+        self.size += n_h * n_v
+
+    def sign_multiplier(self, sigma: np.ndarray) -> np.ndarray:
+        m = np.ones(self.size)
+        m[:self.Gamma.start] = super().sign_multiplier(sigma)[:self.Gamma.start]
+        m[self.Gamma] = np.outer(sigma[:self.n_h], sigma[self.n_h:]).ravel()
+        return m
+
+
+class _PairModes:
+    """The horizontal and vertical modes of one node as one mode set (block-diagonal cross products)."""
+
+    __slots__ = ("horizontal", "vertical")
+
+    def __init__(self, horizontal, vertical):
+        self.horizontal, self.vertical = horizontal, vertical
+
+    def inner_product(self, other: "_PairModes") -> np.ndarray:
+        ph = self.horizontal.inner_product(other.horizontal)
+        pv = self.vertical.inner_product(other.vertical)
+        nh, nv = ph.shape[0], pv.shape[0]
+        P = np.zeros((nh + nv, ph.shape[1] + pv.shape[1]))
+        P[:nh, :ph.shape[1]] = ph
+        P[nh:, ph.shape[1]:] = pv
+        return P
+
+
+@functools.lru_cache(maxsize=512)
+def _vertical_node(params: ArmParameters, theta3: float, shoulder, elbow, n_v: int, gauges: Gauges,
+                   static_correction: bool):
+    modes = solve_vertical_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_v)
+    return modes, VerticalLoadModel(modes, gauges=gauges, static_correction=static_correction)
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec3D:
+    """Everything the 3-D mode tables depend on (hashable: it keys the grid cache).
+
+    Parameters
+    ----------
+    params : ArmParameters
+    joint : Clamped or PinnedSpring
+        Joint 1 (named ``joint`` as in :class:`fmu.engine.ModelSpec`, whose grid code reads it).
+    shoulder, elbow : Clamped or SpringHinge
+        Joints 2 and 3.
+    n_horizontal, n_vertical : int
+        Modes kept per subsystem.
+    torsion : bool
+    gauges : Gauges
+    static_correction : bool
+    """
+
+    params: ArmParameters
+    joint: object
+    shoulder: object = Clamped()
+    elbow: object = Clamped()
+    n_horizontal: int = 4
+    n_vertical: int = 4
+    torsion: bool = True
+    gauges: Gauges = dataclasses.field(default_factory=Gauges)
+    static_correction: bool = True
+
+    n_inputs: typing.ClassVar[int] = N_INPUTS_3D
+    n_outputs: typing.ClassVar[int] = N_OUTPUTS_3D
+
+    @property
+    def n_modes(self) -> int:
+        """Modes of both subsystems."""
+        return self.n_horizontal + self.n_vertical
+
+    def make_layout(self) -> _Layout3D:
+        return _Layout3D(self.n_horizontal, self.n_vertical)
+
+    def solve_node(self, theta2: float, theta3: float) -> tuple[_PairModes, np.ndarray]:
+        """Both subsystems' modes at (theta2, theta3) and the packed joint model with Gamma."""
+        h = solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_horizontal,
+                        torsion=self.torsion)
+        hm = ModalModel(h, gauges=self.gauges, static_correction=self.static_correction)
+        v, vm = _vertical_node(self.params, float(theta3), self.shoulder, self.elbow, self.n_vertical, self.gauges,
+                               self.static_correction)
+        nh, nv = self.n_horizontal, self.n_vertical
+        n = nh + nv
+        B = np.zeros((n, N_INPUTS_3D))
+        B[:nh, :N_INPUTS] = hm.B
+        B[nh:, N_INPUTS:] = vm.B
+        C = np.zeros((N_OUTPUTS_3D, n))
+        C[:N_OUTPUTS, :nh] = hm.C
+        C[N_OUTPUTS:, nh:] = vm.C
+        D = np.zeros((N_OUTPUTS_3D, N_INPUTS_3D))
+        D[:N_OUTPUTS, :N_INPUTS] = hm.D
+        D[N_OUTPUTS:, N_INPUTS:] = vm.D
+        eta = np.concatenate([h.eta([self.params.L2])[:, 0], np.zeros(nv)])
+        G = interplane_coupling(h, v, theta2=theta2)
+        vec = np.concatenate([h.omega, v.omega, B.ravel(), C.ravel(), D.ravel(), eta, G.ravel()])
+        return _PairModes(h, v), vec
+
+
+class Engine3D(ModalEngine):
+    """Modal state of both subsystems, configuration following, exact steps, and the inter-plane coupling.
+
+    The state is ``x = [q_h, q_v, q_h', q_v']``. :meth:`advance` takes joint 1's rate and
+    acceleration over the step (the coupling's); everything else is :class:`fmu.engine.ModalEngine`.
+
+    Parameters
+    ----------
+    spec : Spec3D
+    theta2, theta3 : float
+        Initial configuration [rad] (the grid's origin).
+    damping_ratio, grid_step, shared
+        As :class:`fmu.engine.ModalEngine`.
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped
+    >>> eng = Engine3D(Spec3D(ArmParameters.preset(), Clamped()), math.pi / 2, 0.0, shared=False)
+    >>> eng.n, len(eng.B[0])
+    (8, 18)
+    """
+
+    def __init__(self, spec: Spec3D, theta2: float, theta3: float, *, damping_ratio: float = 0.0,
+                 grid_step: float = math.radians(1.0), shared: bool = True):
+        self.n_h, self.n_v = spec.n_horizontal, spec.n_vertical
+        super().__init__(spec, theta2, theta3, damping_ratio=damping_ratio, grid_step=grid_step, shared=shared)
+
+    def _set_model(self, vec: np.ndarray) -> None:
+        L = self._layout
+        n = self.n
+        self.omega = vec[L.omega]
+        self.B = vec[L.B].reshape(n, self._ni)
+        self.C = vec[L.C].reshape(self._no, n)
+        self.D = vec[L.D].reshape(self._no, self._ni)
+        self.eta = vec[L.eta]
+        self.Gamma = vec[L.Gamma].reshape(self.n_h, self.n_v)
+        self._skew = None
+        self._positive = bool(self.omega.min() > 0.0)
+        self._M = None
+        self._moved = True
+
+    @property
+    def skew(self) -> np.ndarray:
+        """``S`` of the coupling forces ``Q_c = S (alpha1 q + 2 omega1 q')``, shape (n, n)."""
+        S = self._skew
+        if S is None:
+            nh = self.n_h
+            S = np.zeros((self.n, self.n))
+            S[:nh, nh:] = -self.Gamma
+            S[nh:, :nh] = self.Gamma.T
+            self._skew = S
+        return S
+
+    def advance(self, dt: float, u, u_feed=None, *, omega1: float = 0.0, alpha1: float = 0.0) -> np.ndarray:
+        """Advance over ``dt`` [s] with the inputs ``u`` (:data:`N_INPUTS_3D`) held; return the outputs.
+
+        Parameters
+        ----------
+        dt : float
+            Step [s].
+        u : sequence of float
+            Inputs held over the step (horizontal, then vertical).
+        u_feed : sequence of float, optional
+            Inputs for the outputs' feedthrough ``D u`` when they differ from the loads of the step
+            (sampled joint motion loads the modes by impulses while the static correction follows the
+            local mean accelerations; :meth:`fmu.engine.ModalEngine.advance`).
+        omega1, alpha1 : float, optional
+            Joint 1's rate and acceleration over the step [rad/s, rad/s^2], for the inter-plane
+            coupling (``u`` carries alpha1 separately, as the horizontal rigid-rotation load).
+        """
+        if omega1 == 0.0 and alpha1 == 0.0:
+            y = super().advance(dt, u)
+        else:
+            y = self._advance_coupled(dt, u, omega1, alpha1)
+        if u_feed is not None:
+            y = self.y = y + self.D @ (np.asarray(u_feed, dtype=float) - self._u_of(u))
+        return y
+
+    def _advance_coupled(self, dt: float, u, omega1: float, alpha1: float) -> np.ndarray:
+        n = self.n
+        uu = np.array(self._u_of(u))
+        p00, p01, p10, p11, g0, g1 = _coefficients(self.omega, self.zeta, dt, self._positive)
+        S = self.skew
+        # x+ = Phi x + Gam (B u + F (x + x+)/2),  F = [alpha1 S, 2 omega1 S]
+        Phi = np.block([[np.diag(p00), np.diag(p01)], [np.diag(p10), np.diag(p11)]])
+        Gam = np.concatenate([np.diag(g0), np.diag(g1)], axis=0)  # (2n, n)
+        F = np.concatenate([alpha1 * S, (2.0 * omega1) * S], axis=1)  # (n, 2n)
+        half = 0.5 * (Gam @ F)
+        lhs = np.eye(2 * n) - half
+        rhs = (Phi + half) @ self.x + Gam @ (self.B @ uu)
+        self.x = np.linalg.solve(lhs, rhs)
+        self.y = self.C @ self.x[:n] + self.D @ uu
+        return self.y
+
+    def impulse(self, delta_omega1: float, elapsed: float = 0.0) -> None:
+        """A joint-1 rate jump ``delta_omega1`` [rad/s], ``elapsed`` [s] ago: the alpha1 load's and the coupling's impulse."""
+        if delta_omega1 == 0.0:
+            return
+        n = self.n
+        b = self.B[:, 2] * delta_omega1 + delta_omega1 * (self.skew @ self.x[:n])
+        self._propagate_velocity_jump(b, elapsed)
+
+    def input_impulse(self, column: int, delta: float, elapsed: float = 0.0) -> None:
+        """The impulse ``delta`` of input ``column`` (e.g. a rate jump of joint 2 on rotation2), ``elapsed`` [s] ago."""
+        if delta == 0.0:
+            return
+        self._propagate_velocity_jump(self.B[:, column] * delta, elapsed)
+
+    def _propagate_velocity_jump(self, b: np.ndarray, elapsed: float) -> None:
+        n = self.n
+        if elapsed == 0.0:
+            self.x[n:] += b
+            return
+        _, p01, _, p11, _, _ = _coefficients(self.omega, self.zeta, elapsed, self._positive)
+        x = self.x.copy()
+        x[:n] += p01 * b
+        x[n:] += p11 * b
+        self.x = x
+
+    def equilibrium(self, u) -> None:
+        """Set the state to the static equilibrium under constant inputs ``u`` (e.g. gravity at rest).
+
+        Raises
+        ------
+        ValueError
+            With a rigid mode (a free joint has no equilibrium under load).
+        """
+        if not self._positive:
+            raise ValueError("a free joint (K = 0) has no static equilibrium under load")
+        n = self.n
+        self.x = np.concatenate([(self.B @ self._u_of(u)) / self.omega**2, np.zeros(n)])
+        self.y = self.outputs(u)
+
+    def retuned(self, spec):  # pragma: no cover - the 3-D FMU does not tune joint stiffnesses during a run
+        raise NotImplementedError("retuning the 3-D engine is not supported")
+
+
+class InPlaneLoads(typing.NamedTuple):
+    """What :class:`InPlaneMotion` gives for one step (project signs: theta2, theta3 as the joints count them).
+
+    Attributes
+    ----------
+    jump2, jump3 : float
+        Rate jumps of theta2 and theta3 [rad/s] to apply first (as impulses of rotation2 = -theta2'',
+        rotation3 = +theta3'').
+    elapsed : float
+        How long ago the jumps happened [s] (0: now).
+    alpha2, alpha3 : float
+        Accelerations held over the step [rad/s^2].
+    alpha2_feedthrough, alpha3_feedthrough : float
+        Accelerations for the static correction's feedthrough [rad/s^2].
+    omega2, omega3 : float
+        Rates over the step [rad/s] (the centripetal loads).
+    """
+
+    jump2: float
+    jump3: float
+    elapsed: float
+    alpha2: float
+    alpha3: float
+    alpha2_feedthrough: float
+    alpha3_feedthrough: float
+    omega2: float
+    omega3: float
+
+
+#: The in-plane loads of a step without joint-2 or joint-3 motion.
+NO_INPLANE_MOTION = InPlaneLoads(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+class InPlaneMotion:
+    """Bookkeeping of the joint-2 and joint-3 reference motion, as :class:`fmu.engine.Joint1Motion` for joint 1.
+
+    From samples: theta2 and theta3 are taken as linear between the samples; each slope change
+    is a rate jump, learned at the next sample and applied then, propagated exactly over the step it
+    was late. From rates: the host's omega and alpha of each joint, alpha held over the step.
+
+    Examples
+    --------
+    >>> m = InPlaneMotion(0.0, 0.0)
+    >>> m.samples(0.0, 0.0, 0.01).jump2, m.samples(0.001, 0.0, 0.01).jump2   # first slope: 0.1 rad/s
+    (0.0, 0.1)
+    """
+
+    __slots__ = ("t2", "t3", "rate2", "rate3", "h")
+
+    def __init__(self, theta2: float, theta3: float):
+        self.t2, self.t3 = float(theta2), float(theta3)
+        self.rate2 = self.rate3 = 0.0
+        self.h = 0.0
+
+    def samples(self, theta2: float, theta3: float, dt: float) -> InPlaneLoads:
+        """Loads of step ``[t, t + dt]`` from the samples theta2, theta3 at t."""
+        if theta2 == self.t2 and theta3 == self.t3 and self.rate2 == 0.0 and self.rate3 == 0.0:
+            self.h = dt
+            return NO_INPLANE_MOTION
+        if self.h > 0.0:
+            s2, s3 = (theta2 - self.t2) / self.h, (theta3 - self.t3) / self.h
+            j2, j3 = s2 - self.rate2, s3 - self.rate3
+            loads = InPlaneLoads(j2, j3, self.h, 0.0, 0.0, j2 / self.h, j3 / self.h, s2, s3)
+        else:
+            s2, s3 = self.rate2, self.rate3
+            loads = InPlaneLoads(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s2, s3)
+        self.t2, self.t3, self.rate2, self.rate3, self.h = theta2, theta3, s2, s3, dt
+        return loads
+
+    def rates(self, theta2: float, theta3: float, dt: float, omega2: float, alpha2: float, omega3: float,
+              alpha3: float) -> InPlaneLoads:
+        """Loads of the step from the host's rates and accelerations at t (the angles only place the arm)."""
+        j2, j3 = omega2 - self.rate2, omega3 - self.rate3
+        self.t2, self.t3, self.h = theta2, theta3, dt
+        self.rate2, self.rate3 = omega2 + alpha2 * dt, omega3 + alpha3 * dt
+        return InPlaneLoads(j2, j3, 0.0, alpha2, alpha3, alpha2, alpha3, omega2 + 0.5 * alpha2 * dt,
+                            omega3 + 0.5 * alpha3 * dt)
+
+    def get_state(self) -> list:
+        """The state as a list of floats."""
+        return [self.t2, self.t3, self.rate2, self.rate3, self.h]
+
+    def set_state(self, state) -> None:
+        """Restore :meth:`get_state`'s list."""
+        self.t2, self.t3, self.rate2, self.rate3, self.h = (float(x) for x in state)
+
+
+#: Outputs of :meth:`Arm3DStepper.outputs`, in order (SI; base frame x, y, z with z up; the arm's frame:
+#: horizontal normal n = (-sin theta1, cos theta1, 0), outward r = (cos theta1, sin theta1, 0), up z).
+OUTPUTS_3D = ("tip_x", "tip_y", "tip_z", "tip_horizontal", "tip_outward", "tip_vertical",
+              "tip_velocity_x", "tip_velocity_y", "tip_velocity_z", "tip_acceleration_x", "tip_acceleration_y",
+              "tip_acceleration_z", "strain_link2_h", "strain_link3_h", "shear_strain_link2", "strain_link2_v",
+              "strain_link3_v", "joint1_reaction_torque", "joint2_reaction_torque", "joint3_reaction_torque",
+              "theta1_joint", "theta2_joint", "theta3_joint", "sag_x", "sag_y", "sag_z")
+
+
+class Arm3DStepper:
+    """The 3-D arm per communication step, without FMI: joint motion of all three joints, loads, coupling, outputs.
+
+    Joint 1 as :class:`fmu.engine.Joint1Motion` (samples or rates); joints 2 and 3 as
+    :class:`InPlaneMotion`. The tip deflection is relative to the rigid arm at the reference
+    angles (the prescribed angles of clamped joints, the servo references of spring joints); the
+    rates are the elastic ones in the arm's (turning) frame, expressed in the base axes.
+
+    Parameters
+    ----------
+    spec : Spec3D
+    theta1, theta2, theta3 : float
+        Initial joint angles [rad] (theta2, theta3: the grid's origin).
+    damping_ratio : float, optional
+    grid_step : float, optional
+        Configuration grid spacing [rad].
+    g : float, optional
+        Gravitational acceleration [m/s^2] along -z (0: none). The arm starts at rest in its sagged
+        equilibrium (not available with a free joint).
+    joint_motion : {0, 1}, optional
+        0: the joint angles are samples (linear between them); 1: the rates and accelerations are given.
+    shared : bool, optional
+        Use the process-wide grid cache.
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped
+    >>> s = Arm3DStepper(Spec3D(ArmParameters.preset(), Clamped()), 0.0, math.pi / 2, 0.0, g=9.81, shared=False)
+    >>> y = s.outputs()
+    >>> bool(y["tip_z"] < -0.05 and abs(y["tip_z"] - y["sag_z"]) < 1e-12)   # at rest in the sag
+    True
+    """
+
+    def __init__(self, spec: Spec3D, theta1: float, theta2: float, theta3: float, *, damping_ratio: float = 0.0,
+                 grid_step: float = math.radians(1.0), g: float = 0.0, joint_motion: int = 0, shared: bool = True):
+        from .engine import Joint1Motion
+
+        self.spec = spec
+        self.g = float(g)
+        self.joint_motion = int(joint_motion)
+        self.engine = Engine3D(spec, theta2, theta3, damping_ratio=damping_ratio, grid_step=grid_step, shared=shared)
+        self.motion1 = Joint1Motion(theta1, theta2, theta3)
+        self.motion23 = InPlaneMotion(theta2, theta3)
+        self._last_u = self._inputs(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), theta1, theta2, theta3, 0.0, 0.0, 0.0)[0]
+        if self.g != 0.0:
+            self.engine.equilibrium(self._last_u)
+        self._w1 = 0.0
+        self._refs = (float(theta1), float(theta2), float(theta3))
+        self.y = self.engine.outputs(self._last_u)
+
+    def _inputs(self, tau1, tau2, tau3, force, theta1, theta2, theta3, omega1, omega2, omega3,
+                alpha2=0.0, alpha3=0.0, h_loads=(0.0, 0.0, 0.0)):
+        """The engine's input vector (and the in-plane tip force split) at a configuration."""
+        c1, s1 = math.cos(theta1), math.sin(theta1)
+        fx, fy, fz = force
+        f_h = -s1 * fx + c1 * fy
+        f_r = c1 * fx + s1 * fy
+        b3 = theta2 - theta3
+        sb, cb = math.sin(b3), math.cos(b3)
+        f_ax, f_no = f_r * sb + fz * cb, -f_r * cb + fz * sb
+        v = vertical_inputs(theta2=theta2, tau2=tau2, tau3=tau3, tip_force_axial=f_ax, tip_force_normal=f_no,
+                            alpha2=alpha2, alpha3=alpha3, omega2=omega2, omega3=omega3, omega1=omega1, g=self.g)
+        u = np.concatenate([[tau1, f_h, h_loads[0], h_loads[1], h_loads[2]], v])
+        return u, v
+
+    def step(self, dt: float, *, theta1: float, theta2: float, theta3: float, tau1: float = 0.0, tau2: float = 0.0,
+             tau3: float = 0.0, force=(0.0, 0.0, 0.0), omega1: float = 0.0, alpha1: float = 0.0,
+             omega2: float = 0.0, alpha2: float = 0.0, omega3: float = 0.0, alpha3: float = 0.0) -> dict:
+        """Advance over ``[t, t + dt]`` with the joint angles (and, with joint_motion = 1, rates) at t and the
+        loads held; return :meth:`outputs` at t + dt."""
+        eng = self.engine
+        if self.joint_motion == 0:
+            l1 = self.motion1.samples(theta1, theta2, theta3, dt)
+            l23 = self.motion23.samples(theta2, theta3, dt)
+        else:
+            l1 = self.motion1.rates(theta1, theta2, theta3, dt, omega1, alpha1)
+            l23 = self.motion23.rates(theta2, theta3, dt, omega2, alpha2, omega3, alpha3)
+        # rate jumps happened in the model of the last step: apply them before moving
+        if l1.impulse != 0.0:
+            eng.impulse(l1.impulse, l1.elapsed)
+        if l23.jump2 != 0.0:
+            eng.input_impulse(VERTICAL_OFFSET_IN + 4, -l23.jump2, l23.elapsed)
+        if l23.jump3 != 0.0:
+            eng.input_impulse(VERTICAL_OFFSET_IN + 5, l23.jump3, l23.elapsed)
+        if theta2 != eng.t2 or theta3 != eng.t3:
+            eng.set_configuration(theta2, theta3)
+        w1 = self.motion1.rate  # joint 1's rate over the step
+        u, _ = self._inputs(tau1, tau2, tau3, force, theta1, theta2, theta3, w1, l23.omega2, l23.omega3,
+                            l23.alpha2, l23.alpha3, (l1.alpha1, l1.coriolis2, l1.coriolis3))
+        uf = u.copy()
+        uf[2] = l1.alpha1_feedthrough
+        uf[VERTICAL_OFFSET_IN + 4] = -l23.alpha2_feedthrough
+        uf[VERTICAL_OFFSET_IN + 5] = l23.alpha3_feedthrough
+        same = uf[2] == u[2] and uf[VERTICAL_OFFSET_IN + 4] == u[VERTICAL_OFFSET_IN + 4] \
+            and uf[VERTICAL_OFFSET_IN + 5] == u[VERTICAL_OFFSET_IN + 5]
+        self.y = eng.advance(dt, u, None if same else uf, omega1=w1, alpha1=l1.alpha1)
+        self._last_u = u
+        self._w1 = w1
+        self._refs = (self.motion1.theta_end, theta2 + self.motion23.rate2 * dt, theta3 + self.motion23.rate3 * dt)
+        return self.outputs()
+
+    def outputs(self) -> dict:
+        """The :data:`OUTPUTS_3D` at the current state, as a dict of floats."""
+        eng = self.engine
+        y = self.y
+        t1, t2r, t3r = self._refs
+        t2, t3 = eng.t2, eng.t3
+        o = VERTICAL_OFFSET_OUT
+        horiz = float(y[0])
+        out_r, up = tip_in_plane(t2, t3, float(y[o]), float(y[o + 1]))
+        tip = tip_in_base_frame(t1, horiz, out_r, up)
+        # elastic rates: C q' and C q'' with q'' from the modal equations (the coupling forces included)
+        n = eng.n
+        q, v = eng.x[:n], eng.x[n:]
+        w = eng.omega
+        acc = eng.B @ self._last_u - (2.0 * eng.zeta) * w * v - w * w * q
+        if self._w1 != 0.0:
+            acc = acc + 2.0 * self._w1 * (eng.skew @ v)
+        rows = eng.C[[0, o, o + 1]]
+        vel_h, vel_a, vel_n = rows @ v
+        acc_h, acc_a, acc_n = rows @ acc
+        vel = tip_in_base_frame(t1, vel_h, *tip_in_plane(t2, t3, vel_a, vel_n))
+        accel = tip_in_base_frame(t1, acc_h, *tip_in_plane(t2, t3, acc_a, acc_n))
+        if self.g != 0.0:
+            _, vg = self._inputs(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), t1, t2, t3, 0.0, 0.0, 0.0)
+            ug = np.zeros(N_INPUTS_3D)
+            ug[VERTICAL_OFFSET_IN + 8:VERTICAL_OFFSET_IN + 10] = vg[8:10]
+            ys = eng.static_outputs(ug)
+            sag = tip_in_base_frame(t1, 0.0, *tip_in_plane(t2, t3, float(ys[o]), float(ys[o + 1])))
+        else:
+            sag = (0.0, 0.0, 0.0)
+        vals = (*tip, horiz, out_r, up, *vel, *accel, y[2], y[3], y[4], y[o + 4], y[o + 5], y[5],
+                -y[o + 6], y[o + 7], t1 + y[1], t2r - y[o + 2], t3r + y[o + 3], *sag)
+        return dict(zip(OUTPUTS_3D, (float(x) for x in vals)))
