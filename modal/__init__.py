@@ -8,6 +8,8 @@ from .joints import Clamped, PinnedSpring, SpringHinge
 from .modes import FieldSet, ModeSet, solve_modes
 from .parameters import ArmParameters, load_paper_tables
 from .vertical import VerticalModeSet, solve_vertical_modes
+from .vertical_loads import (VerticalLoad, gravity_load, inplane_rigid_inertia, inplane_unit_loads,
+                             vertical_forced_fields, vertical_generalized_force)
 
 try:
     __version__ = _metadata.version("flexarm")
@@ -22,6 +24,12 @@ __all__ = [
     "solve_modes",
     "solve_vertical_modes",
     "VerticalModeSet",
+    "VerticalLoad",
+    "vertical_generalized_force",
+    "vertical_forced_fields",
+    "inplane_unit_loads",
+    "gravity_load",
+    "inplane_rigid_inertia",
     "ModeSet",
     "FieldSet",
     "FrequencyEquation",
