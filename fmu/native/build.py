@@ -51,9 +51,9 @@ MODEL_NAME3 = f"{MODEL_NAME}3"
 #: File name of the FMI 3.0 FMU.
 FMU_FILENAME3 = f"{MODEL_NAME3}.fmu"
 #: The C translation units, in compilation order.
-C_SOURCES = ("fmi2_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c")
+C_SOURCES = ("fmi2_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c")
 #: The FMI 3.0 variant's translation units: fmi3_flexarm.c includes fmi2_flexarm.c (entry points renamed).
-C_SOURCES3 = ("fmi3_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c")
+C_SOURCES3 = ("fmi3_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c")
 #: A C++ unit with no code, listed in ``SourceFiles`` after the C sources (not in ``C_SOURCES``): importers that
 #: build the FMU from its model description (``fmpy compile``: fmpy's CMakeLists takes no link options and
 #: links no libm) then link with the C++ driver, which links libm, so the library depends on libm itself.
@@ -65,7 +65,7 @@ _LINK_SOURCE_TEXT = """\
    "undefined symbol: sincos"). Valid C and C++; sources/CMakeLists.txt does not need it. */
 """
 #: Headers of this package shipped with the sources.
-C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h")
+C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h", "flexarm_linalg.h", "flexarm_vertical.h")
 #: The FMI 2.0 headers, copied from fmpy's c-code folder (2-clause BSD, Modelica Association).
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: The FMI 3.0 headers (the FMI 3.0 variant needs both sets).
@@ -113,7 +113,7 @@ or with gcc directly:
 
 fmpy can do the same: `fmpy compile FlexArmHorizontalNative.fmu` (or
 fmpy.build.build_platform_binary(<extracted FMU folder>)) reads the file list from the model
-description's SourceFiles: the four C files and flexarm_link_libm.cpp, a C++ unit without code
+description's SourceFiles: the C files and flexarm_link_libm.cpp, a C++ unit without code
 that makes CMake link with the C++ driver, which links libm (fmpy's CMakeLists links no libm
 and takes no link options from the FMU). It needs a C++ compiler, as fmpy's CMakeLists does anyway. flexarm_model.h is generated from the model's variable table and holds the GUID
 of this build: a binary only loads with the modelDescription.xml of the same build.

@@ -16,7 +16,9 @@ import numpy as np
 
 from .build import MODEL_NAME, build_native_fmu
 
-__all__ = ["native_fmu", "native_fmu3", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion", "c_host",
+__all__ = ["native_fmu", "native_fmu3", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion",
+           "NativeVerticalSolver", "vertical_config_struct", "VERTICAL_FIELDS", "N_VERTICAL_INPUTS", "N_VERTICAL_OUTPUTS",
+           "c_host",
            "run_c_host", "host_script", "wine_available", "win64_host", "run_wine_host", "windows_path", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
            "N_INPUTS", "N_OUTPUTS"]
 
@@ -390,6 +392,124 @@ class NativeSolver:
     def motion(self, theta1: float, theta2: float, theta3: float) -> "NativeMotion":
         """The C port of ``fmu.engine.Joint1Motion``."""
         return NativeMotion(self, theta1, theta2, theta3)
+
+
+class _VConfig(ctypes.Structure):
+    _fields_ = [("params", ctypes.c_double * 23), ("theta3", ctypes.c_double), ("K2", ctypes.c_double),
+                ("K3", ctypes.c_double), ("spring2", ctypes.c_int), ("spring3", ctypes.c_int), ("n_modes", ctypes.c_int)]
+
+
+def vertical_config_struct(params, theta3: float, shoulder, elbow, n_modes: int = 4) -> _VConfig:
+    """The vertical C API's configuration struct (``fv_api_config``) from ``modal`` objects.
+
+    The 23 parameters in ``ArmParameters.field_names(vertical=True)`` order, EI2v and EI3v resolved
+    (``in_plane_rigidities``); a joint is ``SpringHinge`` (spring flag 1, its K) or ``Clamped`` (0).
+    """
+    from modal import ArmParameters, SpringHinge
+
+    c = _VConfig()
+    vals = [getattr(params, f) for f in ArmParameters.field_names(vertical=True)]
+    vals[15], vals[16] = params.in_plane_rigidities()
+    c.params[:] = [float(v) for v in vals]
+    c.theta3 = float(theta3)
+    c.spring2, c.spring3 = int(isinstance(shoulder, SpringHinge)), int(isinstance(elbow, SpringHinge))
+    c.K2 = float(shoulder.K) if c.spring2 else 0.0
+    c.K3 = float(elbow.K) if c.spring3 else 0.0
+    c.n_modes = int(n_modes)
+    return c
+
+
+#: Inputs and outputs of the C in-plane modal model (``modal.vertical.VERTICAL_INPUT_NAMES``, ``..._OUTPUT_NAMES``).
+N_VERTICAL_INPUTS, N_VERTICAL_OUTPUTS = 4, 8
+#: The fields of :meth:`NativeVerticalSolver.fields`, by index.
+VERTICAL_FIELDS = ("w2", "u2", "w3", "u3")
+
+
+class NativeVerticalSolver:
+    """ctypes access to the vertical (in-plane) solver's flat C API (``flexarm_vertical.h``) in a native FMU binary."""
+
+    def __init__(self, library: str | Path | None = None):
+        self.lib = lib = ctypes.CDLL(str(native_library() if library is None else library))
+        vp, i = ctypes.c_void_p, ctypes.c_int
+        lib.flexarm_vertical_api_version.restype = i
+        for name, args in (("flexarm_vertical_count", [vp, i, vp, vp, vp]),
+                           ("flexarm_vertical_det_h", [vp, i, vp, vp, vp]),
+                           ("flexarm_vertical_solve", [vp, vp, i, vp, vp, vp, vp, vp]),
+                           ("flexarm_vertical_fields", [vp, i, i, i, vp, vp, vp]),
+                           ("flexarm_vertical_products", [vp, vp, vp, vp]),
+                           ("flexarm_vertical_cross_products", [vp, vp, vp, vp, vp]),
+                           ("flexarm_vertical_static_outputs", [vp, vp, i, vp, vp, vp])):
+            f = getattr(lib, name)
+            f.argtypes, f.restype = args, i
+
+    _check = staticmethod(NativeSolver._check)
+
+    def count(self, cfg: _VConfig, omega) -> np.ndarray:
+        """Wittrick-Williams counts J(omega) of the planar frame."""
+        w = np.ascontiguousarray(omega, dtype=float)
+        J = np.zeros(w.size, dtype=np.intc)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_vertical_count(ctypes.byref(cfg), w.size, _ptr(w), _ptr(J), err), err)
+        return J.astype(int)
+
+    def det_h(self, cfg: _VConfig, omega) -> np.ndarray:
+        """Row- and column-equilibrated det H(omega), basis chosen by lambda L."""
+        w = np.ascontiguousarray(omega, dtype=float)
+        out = np.zeros(w.size)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_vertical_det_h(ctypes.byref(cfg), w.size, _ptr(w), _ptr(out), err), err)
+        return out
+
+    def solve(self, cfg: _VConfig, gauges=None, static_correction: bool = True) -> dict:
+        """``omega`` (n,), ``B`` (n, 4), ``C`` (8, n), ``D`` (8, 4): ``VerticalModalModel`` of one configuration."""
+        n = cfg.n_modes
+        out = {"omega": np.zeros(n), "B": np.zeros((n, N_VERTICAL_INPUTS)), "C": np.zeros((N_VERTICAL_OUTPUTS, n)),
+               "D": np.zeros((N_VERTICAL_OUTPUTS, N_VERTICAL_INPUTS))}
+        g = gauges_vector(gauges)
+        err = ctypes.create_string_buffer(512)
+        rc = self.lib.flexarm_vertical_solve(ctypes.byref(cfg), _ptr(g), int(static_correction), _ptr(out["omega"]),
+                                             _ptr(out["B"]), _ptr(out["C"]), _ptr(out["D"]), err)
+        self._check(rc, err)
+        return out
+
+    def fields(self, cfg: _VConfig, which: str, x, derivative: int = 0) -> np.ndarray:
+        """Mode shapes at points: ``which`` in :data:`VERTICAL_FIELDS` (w2, u2, w3, u3); shape (n, len(x))."""
+        x = np.ascontiguousarray(np.atleast_1d(x), dtype=float)
+        out = np.zeros((cfg.n_modes, x.size))
+        err = ctypes.create_string_buffer(512)
+        rc = self.lib.flexarm_vertical_fields(ctypes.byref(cfg), VERTICAL_FIELDS.index(which), int(derivative), x.size,
+                                              _ptr(x), _ptr(out), err)
+        self._check(rc, err)
+        return out
+
+    def products(self, cfg: _VConfig) -> tuple[np.ndarray, np.ndarray]:
+        """The C side's own modal mass and stiffness matrices (docs/model.md 10.4)."""
+        n = cfg.n_modes
+        M, K = np.zeros((n, n)), np.zeros((n, n))
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_vertical_products(ctypes.byref(cfg), _ptr(M), _ptr(K), err), err)
+        return M, K
+
+    def cross_products(self, old: _VConfig, new: _VConfig) -> tuple[np.ndarray, np.ndarray]:
+        """``<new_i, old_j>`` and ``[new_i, old_j]`` with the new configuration's weights (the state transfer)."""
+        M, K = np.zeros((new.n_modes, old.n_modes)), np.zeros((new.n_modes, old.n_modes))
+        err = ctypes.create_string_buffer(512)
+        rc = self.lib.flexarm_vertical_cross_products(ctypes.byref(old), ctypes.byref(new), _ptr(M), _ptr(K), err)
+        self._check(rc, err)
+        return M, K
+
+    def static_outputs(self, cfg: _VConfig, u, gauges=None) -> np.ndarray:
+        """Outputs (8, len(u)) of the exact static deflection under each row of ``u`` (tau2, tau3, F_axial,
+        F_normal)."""
+        U = np.ascontiguousarray(np.atleast_2d(u), dtype=float)
+        if U.shape[1] != N_VERTICAL_INPUTS:
+            raise ValueError(f"u has shape {U.shape}: each row holds the {N_VERTICAL_INPUTS} inputs")
+        y = np.zeros((N_VERTICAL_OUTPUTS, U.shape[0]))
+        g = gauges_vector(gauges)
+        err = ctypes.create_string_buffer(512)
+        rc = self.lib.flexarm_vertical_static_outputs(ctypes.byref(cfg), _ptr(g), U.shape[0], _ptr(U), _ptr(y), err)
+        self._check(rc, err)
+        return y
 
 
 class NativeMotion:

@@ -1,5 +1,6 @@
 /* Exact modes of the arm in C: bases, H(omega), Wittrick-Williams count, roots, shapes, maps (port of modal/). */
 #include "flexarm_modal.h"
+#include "flexarm_linalg.h"
 
 #include <float.h>
 #include <math.h>
@@ -54,7 +55,7 @@ void fa_repr(double x, char *out)
 
 /* ------------------------------------------------------------------ validation */
 
-static int check_positive(const char *name, double v, char *err)
+int fa_check_positive(const char *name, double v, char *err)
 {
     if (!(isfinite(v) && v > 0.0)) {
         char r[40];
@@ -65,7 +66,7 @@ static int check_positive(const char *name, double v, char *err)
     return 0;
 }
 
-static int check_nonnegative(const char *name, double v, char *err)
+int fa_check_nonnegative(const char *name, double v, char *err)
 {
     if (!(isfinite(v) && v >= 0.0)) {
         char r[40];
@@ -76,7 +77,7 @@ static int check_nonnegative(const char *name, double v, char *err)
     return 0;
 }
 
-static int check_range(const char *name, double v, double lo, double hi, const char *unit, char *err)
+int fa_check_range(const char *name, double v, double lo, double hi, const char *unit, char *err)
 {
     if (!(isfinite(v) && lo <= v && v <= hi)) {
         char r[40];
@@ -89,14 +90,14 @@ static int check_range(const char *name, double v, double lo, double hi, const c
 
 int fa_check_params(const fa_params *p, char *err)
 {
-    if (check_positive("L2", p->L2, err) || check_positive("L3", p->L3, err) || check_positive("rho2", p->rho2, err)
-        || check_positive("rho3", p->rho3, err) || check_positive("EI2", p->EI2, err)
-        || check_positive("EI3", p->EI3, err) || check_positive("GJ2", p->GJ2, err))
+    if (fa_check_positive("L2", p->L2, err) || fa_check_positive("L3", p->L3, err) || fa_check_positive("rho2", p->rho2, err)
+        || fa_check_positive("rho3", p->rho3, err) || fa_check_positive("EI2", p->EI2, err)
+        || fa_check_positive("EI3", p->EI3, err) || fa_check_positive("GJ2", p->GJ2, err))
         return -1;
-    if (check_nonnegative("Mc", p->Mc, err) || check_nonnegative("Mtip", p->Mtip, err)
-        || check_nonnegative("Ic", p->Ic, err) || check_nonnegative("Itip", p->Itip, err)
-        || check_nonnegative("J1", p->J1, err) || check_nonnegative("b2", p->b2, err)
-        || check_nonnegative("Jc0", p->Jc0, err))
+    if (fa_check_nonnegative("Mc", p->Mc, err) || fa_check_nonnegative("Mtip", p->Mtip, err)
+        || fa_check_nonnegative("Ic", p->Ic, err) || fa_check_nonnegative("Itip", p->Itip, err)
+        || fa_check_nonnegative("J1", p->J1, err) || fa_check_nonnegative("b2", p->b2, err)
+        || fa_check_nonnegative("Jc0", p->Jc0, err))
         return -1;
     if (!isfinite(p->Jc_sin2)) {
         char r[40];
@@ -119,12 +120,12 @@ int fa_check_params(const fa_params *p, char *err)
 
 int fa_check_gauges(const fa_gauges *g, const fa_params *p, char *err)
 {
-    if (check_nonnegative("x2", g->x2, err) || check_nonnegative("x3", g->x3, err)
-        || check_nonnegative("x2_shear", g->x2_shear, err) || check_nonnegative("r2", g->r2, err)
-        || check_nonnegative("r3", g->r3, err) || check_nonnegative("r2_shear", g->r2_shear, err))
+    if (fa_check_nonnegative("x2", g->x2, err) || fa_check_nonnegative("x3", g->x3, err)
+        || fa_check_nonnegative("x2_shear", g->x2_shear, err) || fa_check_nonnegative("r2", g->r2, err)
+        || fa_check_nonnegative("r3", g->r3, err) || fa_check_nonnegative("r2_shear", g->r2_shear, err))
         return -1;
-    if (check_range("x2", g->x2, 0.0, p->L2, "m", err) || check_range("x3", g->x3, 0.0, p->L3, "m", err)
-        || check_range("x2_shear", g->x2_shear, 0.0, p->L2, "m", err))
+    if (fa_check_range("x2", g->x2, 0.0, p->L2, "m", err) || fa_check_range("x3", g->x3, 0.0, p->L3, "m", err)
+        || fa_check_range("x2_shear", g->x2_shear, 0.0, p->L2, "m", err))
         return -1;
     return 0;
 }
@@ -136,13 +137,13 @@ int fa_config_init(fa_config *cfg, const fa_params *p, double theta2, double the
     int d_theta1 = -1, d_we, d_r2, d_t2 = -1, d_wt, d_rt;
     memset(cfg, 0, sizeof(*cfg));
     if (fa_check_params(p, err)) return -1;
-    if (check_range("theta2", theta2, 0.0, M_PI, "rad", err)) return -1;
-    if (check_range("theta3", theta3, -M_PI, M_PI, "rad", err)) return -1;
+    if (fa_check_range("theta2", theta2, 0.0, M_PI, "rad", err)) return -1;
+    if (fa_check_range("theta3", theta3, -M_PI, M_PI, "rad", err)) return -1;
     if (pinned) {
         double s2 = sin(theta2);
         char r2[40];
         fa_repr(theta2, r2);
-        if (check_nonnegative("K1", K1, err)) return -1;
+        if (fa_check_nonnegative("K1", K1, err)) return -1;
         if (s2 < FA_SIN_THETA2_MIN) {
             double lo = asin(FA_SIN_THETA2_MIN);
             fa_format_error(err,
@@ -254,7 +255,7 @@ static void series_masks(const fa_config *cfg, double omega, int *s2, int *s3)
 }
 
 /* out[d][k]: d-th derivative (0..nd-1) of bending basis function k at x. */
-static void bending_basis(double lam, double x, double L, int series, int nd, double out[][4])
+void fa_bending_basis(double lam, double x, double L, int series, int nd, double out[][4])
 {
     int d, j, k;
     if (series) {
@@ -290,7 +291,7 @@ static void bending_basis(double lam, double x, double L, int series, int nd, do
 }
 
 /* out[d][k], d = 0, 1: torsion basis sin(kappa x)/kappa, cos(kappa x) and derivatives. */
-static void torsion_basis(double kap, double x, int nd, double out[][2])
+void fa_torsion_basis(double kap, double x, int nd, double out[][2])
 {
     double kx = kap * x;
     double e0 = (kx == 0.0) ? x : sin(kx) / kap;
@@ -312,24 +313,24 @@ static void torsion_basis(double kap, double x, int nd, double out[][2])
 }
 
 /* End values at x = 0 and x = L: out[end][deriv][func]. */
-static void bending_end(double lam, double L, int series, double out[2][4][4])
+void fa_bending_end(double lam, double L, int series, double out[2][4][4])
 {
     if (series) {
         int d, j;
         memset(out[0], 0, sizeof(out[0]));
         for (d = 0; d < 4; d++) out[0][d][d] = 1.0;
-        bending_basis(lam, L, L, 1, 4, out[1]);
+        fa_bending_basis(lam, L, L, 1, 4, out[1]);
         (void)j;
     } else {
-        bending_basis(lam, 0.0, L, 0, 4, out[0]);
-        bending_basis(lam, L, L, 0, 4, out[1]);
+        fa_bending_basis(lam, 0.0, L, 0, 4, out[0]);
+        fa_bending_basis(lam, L, L, 0, 4, out[1]);
     }
 }
 
-static void torsion_end(double kap, double L, double out[2][2][2])
+void fa_torsion_end(double kap, double L, double out[2][2][2])
 {
-    torsion_basis(kap, 0.0, 2, out[0]);
-    torsion_basis(kap, L, 2, out[1]);
+    fa_torsion_basis(kap, 0.0, 2, out[0]);
+    fa_torsion_basis(kap, L, 2, out[1]);
 }
 
 /* ------------------------------------------------------------------ H(omega) (modal/frequency.py _assemble) */
@@ -405,9 +406,9 @@ void fa_h_matrix(const fa_config *cfg, double omega, int ser2, int ser3, int equ
     double lam, mu, kap, w2 = omega * omega;
     double B2[2][4][4], B3[2][4][4], Tb[2][2][2];
     fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
-    bending_end(lam, p->L2, ser2, B2);
-    bending_end(mu, p->L3, ser3, B3);
-    if (cfg->torsion) torsion_end(kap, p->L2, Tb);
+    fa_bending_end(lam, p->L2, ser2, B2);
+    fa_bending_end(mu, p->L3, ser3, B3);
+    if (cfg->torsion) fa_torsion_end(kap, p->L2, Tb);
     assemble(cfg, B2, B3, Tb, w2, 1.0, H);
     if (equilibrate) {
         int i, j;
@@ -437,7 +438,7 @@ double fa_det_h(const fa_config *cfg, double omega, int ser2, int ser3)
 /* ------------------------------------------------------------------ Wittrick-Williams */
 
 /* Member stiffness K = F D^-1 (4x4) from end displacements D and end forces F (rows: quantities, cols: functions). */
-static int member_stiffness(int m, const double *D, const double *F, double *K)
+int fa_member_stiffness(int m, const double *D, const double *F, double *K)
 {
     /* K D = F  ->  D^T K^T = F^T */
     double A[16], b[4];
@@ -456,7 +457,43 @@ static int member_stiffness(int m, const double *D, const double *F, double *K)
     return 0;
 }
 
-static void add_transformed(int nd, int m, const double T[][FA_MAX_DOFS], const double *Km, double *K)
+/* Exact dynamic stiffness of a bending member on (w(0), w'(0), w(L), w'(L)) from its basis end values B
+   (modal.frequency.bending_member): end forces (EI w'''(0), -EI w''(0), -EI w'''(L), EI w''(L)) times the inverse
+   of the end displacements. */
+int fa_bending_member(double B[2][4][4], double EI, double *Km)
+{
+    double D[16], F[16];
+    int j;
+    for (j = 0; j < 4; j++) {
+        D[0 * 4 + j] = B[0][0][j];
+        D[1 * 4 + j] = B[0][1][j];
+        D[2 * 4 + j] = B[1][0][j];
+        D[3 * 4 + j] = B[1][1][j];
+        F[0 * 4 + j] = EI * B[0][3][j];
+        F[1 * 4 + j] = -EI * B[0][2][j];
+        F[2 * 4 + j] = -EI * B[1][3][j];
+        F[3 * 4 + j] = EI * B[1][2][j];
+    }
+    return fa_member_stiffness(4, D, F, Km);
+}
+
+/* Exact dynamic stiffness of a rod member (torsion or axial) on (u(0), u(L)) from the end values Tb of the basis
+   sin(kx)/k, cos(kx) (modal.frequency.rod_member). */
+int fa_rod_member(double Tb[2][2][2], double EA, double *Km)
+{
+    double D[4], F[4];
+    int j;
+    for (j = 0; j < 2; j++) {
+        D[0 * 2 + j] = Tb[0][0][j];
+        D[1 * 2 + j] = Tb[1][0][j];
+        F[0 * 2 + j] = -EA * Tb[0][1][j];
+        F[1 * 2 + j] = EA * Tb[1][1][j];
+    }
+    return fa_member_stiffness(2, D, F, Km);
+}
+
+/* K (nd x nd) += T^T Km T, T: m rows of `ldt` doubles (the first nd used). */
+void fa_add_transformed(int nd, int m, const double *T, int ldt, const double *Km, double *K)
 {
     /* K += T^T Km T, T: m x nd */
     int a, b, i, j;
@@ -464,8 +501,8 @@ static void add_transformed(int nd, int m, const double T[][FA_MAX_DOFS], const 
         for (b = 0; b < nd; b++) {
             double s = 0.0;
             for (i = 0; i < m; i++) {
-                if (T[i][a] == 0.0) continue;
-                for (j = 0; j < m; j++) s += T[i][a] * Km[i * m + j] * T[j][b];
+                if (T[i * ldt + a] == 0.0) continue;
+                for (j = 0; j < m; j++) s += T[i * ldt + a] * Km[i * m + j] * T[j * ldt + b];
             }
             K[a * nd + b] += s;
         }
@@ -476,38 +513,22 @@ int fa_dynamic_stiffness(const fa_config *cfg, double omega, double *K)
     const fa_params *p = &cfg->p;
     int ser2, ser3, nd = cfg->nd, i, j, ok = 0;
     double lam, mu, kap, B2[2][4][4], B3[2][4][4], Tb[2][2][2];
-    double D[16], F[16], Km[16];
+    double Km[16];
     fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
     series_masks(cfg, omega, &ser2, &ser3);
-    bending_end(lam, p->L2, ser2, B2);
-    bending_end(mu, p->L3, ser3, B3);
+    fa_bending_end(lam, p->L2, ser2, B2);
+    fa_bending_end(mu, p->L3, ser3, B3);
     memset(K, 0, sizeof(double) * nd * nd);
     for (i = 0; i < 2; i++) {
         double(*B)[4][4] = i == 0 ? B2 : B3;
         double EI = i == 0 ? p->EI2 : p->EI3;
-        for (j = 0; j < 4; j++) {
-            D[0 * 4 + j] = B[0][0][j];
-            D[1 * 4 + j] = B[0][1][j];
-            D[2 * 4 + j] = B[1][0][j];
-            D[3 * 4 + j] = B[1][1][j];
-            F[0 * 4 + j] = EI * B[0][3][j];
-            F[1 * 4 + j] = -EI * B[0][2][j];
-            F[2 * 4 + j] = -EI * B[1][3][j];
-            F[3 * 4 + j] = EI * B[1][2][j];
-        }
-        if (member_stiffness(4, D, F, Km)) ok = -1;
-        add_transformed(nd, 4, i == 0 ? cfg->T2b : cfg->T3b, Km, K);
+        if (fa_bending_member(B, EI, Km)) ok = -1;
+        fa_add_transformed(nd, 4, i == 0 ? &cfg->T2b[0][0] : &cfg->T3b[0][0], FA_MAX_DOFS, Km, K);
     }
     if (cfg->torsion) {
-        torsion_end(kap, p->L2, Tb);
-        for (j = 0; j < 2; j++) {
-            D[0 * 2 + j] = Tb[0][0][j];
-            D[1 * 2 + j] = Tb[1][0][j];
-            F[0 * 2 + j] = -p->GJ2 * Tb[0][1][j];
-            F[1 * 2 + j] = p->GJ2 * Tb[1][1][j];
-        }
-        if (member_stiffness(2, D, F, Km)) ok = -1;
-        add_transformed(nd, 2, cfg->Tt, Km, K);
+        fa_torsion_end(kap, p->L2, Tb);
+        if (fa_rod_member(Tb, p->GJ2, Km)) ok = -1;
+        fa_add_transformed(nd, 2, &cfg->Tt[0][0], FA_MAX_DOFS, Km, K);
     }
     for (i = 0; i < nd; i++) K[i * nd + i] += cfg->lstiff[i] - omega * omega * cfg->lmass[i];
     for (i = 0; i < nd; i++)
@@ -520,9 +541,9 @@ int fa_dynamic_stiffness(const fa_config *cfg, double omega, double *K)
     return ok;
 }
 
-static int negative_eigenvalue_count(const double *K, int n)
+int fa_negative_eigenvalue_count(const double *K, int n)
 {
-    double A[FA_MAX_DOFS * FA_MAX_DOFS], d[FA_MAX_DOFS];
+    double A[FA_LDL_MAX * FA_LDL_MAX], d[FA_LDL_MAX];
     int i, j, k, neg = 0, tiny = 0;
     for (i = 0; i < n; i++) {
         d[i] = sqrt(fabs(K[i * n + i]));
@@ -541,7 +562,7 @@ static int negative_eigenvalue_count(const double *K, int n)
         }
     }
     if (tiny) {
-        double B[FA_MAX_DOFS * FA_MAX_DOFS], ev[FA_MAX_DOFS], V[FA_MAX_DOFS * FA_MAX_DOFS];
+        double B[FA_LDL_MAX * FA_LDL_MAX], ev[FA_LDL_MAX], V[FA_LDL_MAX * FA_LDL_MAX];
         memcpy(B, K, sizeof(double) * n * n);
         fa_eigh_jacobi(B, n, ev, V);
         neg = 0;
@@ -550,7 +571,7 @@ static int negative_eigenvalue_count(const double *K, int n)
     return neg;
 }
 
-static int bending_count(double b)
+int fa_bending_count(double b)
 {
     double i = floor(b / M_PI);
     double x = 1.0 / cosh(fmin(b, 700.0)) - cos(b);
@@ -565,11 +586,11 @@ int fa_count(const fa_config *cfg, double omega)
     double lam, mu, kap, K[FA_MAX_DOFS * FA_MAX_DOFS];
     int j0;
     fa_wavenumbers(cfg, omega, &lam, &mu, &kap);
-    j0 = bending_count(lam * p->L2) + bending_count(mu * p->L3);
+    j0 = fa_bending_count(lam * p->L2) + fa_bending_count(mu * p->L3);
     if (cfg->torsion) j0 += (int)floor(kap * p->L2 / M_PI);
     if (fa_dynamic_stiffness(cfg, omega, K)) /* exactly on a member pole: step off it */
         fa_dynamic_stiffness(cfg, omega * (1.0 + 64 * EPS), K);
-    return j0 + negative_eigenvalue_count(K, cfg->nd);
+    return j0 + fa_negative_eigenvalue_count(K, cfg->nd);
 }
 
 static double frequency_scale(const fa_config *cfg)
@@ -605,10 +626,67 @@ static int pts_reserve(pts_t *P, int cap)
     return 0;
 }
 
+/* The horizontal frequency equation as a root problem for the shared isolation, bisection and polishing. */
+static int rp_count(const void *ctx, double omega) { return fa_count((const fa_config *)ctx, omega); }
+
+static double rp_det(const void *ctx, double omega, int s2, int s3)
+{
+    return fa_det_h((const fa_config *)ctx, omega, s2, s3);
+}
+
+static void rp_series(const void *ctx, double omega, int *s2, int *s3)
+{
+    series_masks((const fa_config *)ctx, omega, s2, s3);
+}
+
+static int rp_singular(const void *ctx, double w)
+{
+    const fa_config *cfg = (const fa_config *)ctx;
+    double H[FA_MAX_SIZE * FA_MAX_SIZE], sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE];
+    int s2, s3;
+    series_masks(cfg, w, &s2, &s3);
+    fa_h_matrix(cfg, w, s2, s3, 1, H);
+    fa_svd_jacobi(H, cfg->size, sig, V);
+    return !(sig[cfg->size - 1] > 1e-8 * sig[0]);
+}
+
+static void root_problem(const fa_config *cfg, fa_root_problem *rp)
+{
+    rp->ctx = cfg;
+    rp->count = rp_count;
+    rp->det = rp_det;
+    rp->series = rp_series;
+    rp->singular = rp_singular;
+    rp->w0 = frequency_scale(cfg);
+}
+
 int fa_isolate(const fa_config *cfg, const int *ks, int nk, double *lo, double *hi, int *mult, char *err)
 {
+    fa_root_problem rp;
+    root_problem(cfg, &rp);
+    return fa_root_isolate(&rp, ks, nk, lo, hi, mult, err);
+}
+
+int fa_bisect(const fa_config *cfg, double lo, double hi, int k, double *root, char *err)
+{
+    fa_root_problem rp;
+    root_problem(cfg, &rp);
+    return fa_root_bisect(&rp, lo, hi, k, root, err);
+}
+
+int fa_polish(const fa_config *cfg, double lo, double hi, int k, double *root, char *err)
+{
+    fa_root_problem rp;
+    root_problem(cfg, &rp);
+    return fa_root_polish(&rp, lo, hi, k, root, err);
+}
+
+/* Brackets [lo, hi] with count(lo) < k <= count(hi) holding one root each (modal/frequency.py RootFinder.isolate);
+   mult > 1 where several roots coincide to 8 ulp. */
+int fa_root_isolate(const fa_root_problem *rp, const int *ks, int nk, double *lo, double *hi, int *mult, char *err)
+{
     int kmax = 0, i, r, top, ng = 96;
-    double w0 = frequency_scale(cfg);
+    double w0 = rp->w0;
     pts_t G = {0}, P = {0};
     int *pos = NULL, *need = NULL;
     int rc = -1;
@@ -617,7 +695,7 @@ int fa_isolate(const fa_config *cfg, const int *ks, int nk, double *lo, double *
     if (pts_reserve(&G, ng)) goto oom;
     for (i = 0; i < ng; i++) {
         G.x[i] = w0 * pow(2.0, (i - 48) / 4.0);
-        G.J[i] = fa_count(cfg, G.x[i]);
+        G.J[i] = rp->count(rp->ctx, G.x[i]);
     }
     G.n = ng;
     while (G.J[G.n - 1] < kmax) {
@@ -630,7 +708,7 @@ int fa_isolate(const fa_config *cfg, const int *ks, int nk, double *lo, double *
         if (pts_reserve(&G, G.n + 64)) goto oom;
         for (i = 1; i <= 64; i++) {
             G.x[G.n] = last * pow(2.0, i / 4.0);
-            G.J[G.n] = fa_count(cfg, G.x[G.n]);
+            G.J[G.n] = rp->count(rp->ctx, G.x[G.n]);
             G.n++;
         }
     }
@@ -690,7 +768,7 @@ int fa_isolate(const fa_config *cfg, const int *ks, int nk, double *lo, double *
             step = (x1 - x0) / 8.0;
             for (m = 0; m < 7; m++) {
                 nx[m] = (m + 1) * step + x0;
-                nJ[m] = fa_count(cfg, nx[m]);
+                nJ[m] = rp->count(rp->ctx, nx[m]);
             }
             memmove(P.x + kk + 7, P.x + kk, sizeof(double) * (P.n - kk));
             memmove(P.J + kk + 7, P.J + kk, sizeof(int) * (P.n - kk));
@@ -722,22 +800,19 @@ done:
 static double sgn(double x) { return (double)((x > 0.0) - (x < 0.0)); }
 
 /* Root k in [lo, hi] by bisection on the count, to a few ulp; checked on H (modal/frequency.py bisect). */
-int fa_bisect(const fa_config *cfg, double lo, double hi, int k, double *root, char *err)
+int fa_root_bisect(const fa_root_problem *rp, double lo, double hi, int k, double *root, char *err)
 {
-    double H[FA_MAX_SIZE * FA_MAX_SIZE], sig[FA_MAX_SIZE], V[FA_MAX_SIZE * FA_MAX_SIZE], w;
-    int it, s2, s3;
+    double w;
+    int it;
     for (it = 0; it < 200; it++) {
         double mid;
         if (!(hi - lo > 4 * EPS * hi)) break;
         mid = 0.5 * (lo + hi);
-        if (fa_count(cfg, mid) >= k) hi = mid;
+        if (rp->count(rp->ctx, mid) >= k) hi = mid;
         else lo = mid;
     }
     w = 0.5 * (lo + hi);
-    series_masks(cfg, w, &s2, &s3);
-    fa_h_matrix(cfg, w, s2, s3, 1, H);
-    fa_svd_jacobi(H, cfg->size, sig, V);
-    if (sig[cfg->size - 1] > 1e-8 * sig[0]) {
+    if (!rp->singular(rp->ctx, w)) {
         fa_format_error(err,
                         "root isolation failed near %.17g rad/s: the Wittrick-Williams count changes there but H is "
                         "not singular; the parameters are numerically ill-conditioned (extreme stiffness or length "
@@ -752,19 +827,19 @@ int fa_bisect(const fa_config *cfg, double lo, double hi, int k, double *root, c
 /* Root in a bracket holding one root (Chandrupatla on det H). Where det H shows no sign change (two roots
    closer than its round-off), the bracket is narrowed by bisection on the count of root number k (k >= 1;
    k <= 0: an error instead). */
-int fa_polish(const fa_config *cfg, double lo, double hi, int k, double *root, char *err)
+int fa_root_polish(const fa_root_problem *rp, double lo, double hi, int k, double *root, char *err)
 {
     const double xtol = 1e-14;
     int s2, s3, it;
     double a, b, c, fa, fb, fc, t = 0.5;
-    series_masks(cfg, hi, &s2, &s3);
+    rp->series(rp->ctx, hi, &s2, &s3);
     if (lo < hi * 1e-12) lo = hi * 1e-12; /* det H vanishes at omega = 0: start just above */
     a = hi;
     b = lo;
-    fa = fa_det_h(cfg, a, s2, s3);
-    fb = fa_det_h(cfg, b, s2, s3);
+    fa = rp->det(rp->ctx, a, s2, s3);
+    fb = rp->det(rp->ctx, b, s2, s3);
     if (sgn(fa) * sgn(fb) > 0) {
-        if (k >= 1) return fa_bisect(cfg, lo, hi, k, root, err);
+        if (k >= 1) return fa_root_bisect(rp, lo, hi, k, root, err);
         fa_format_error(err,
                         "root polishing failed: det H does not change sign over the bracket (%.17g, %.17g) rad/s "
                         "that the Wittrick-Williams count isolated; the parameters are numerically ill-conditioned "
@@ -779,7 +854,7 @@ int fa_polish(const fa_config *cfg, double lo, double hi, int k, double *root, c
     c = a;
     fc = fa;
     for (it = 0; it < 100; it++) {
-        double xt = a + t * (b - a), ft = fa_det_h(cfg, xt, s2, s3);
+        double xt = a + t * (b - a), ft = rp->det(rp->ctx, xt, s2, s3);
         double xm, fm, tol, tl, xi, ph, tq, lim;
         if (sgn(ft) == sgn(fa)) {
             c = a;
@@ -852,7 +927,7 @@ void fa_fields_free(fa_fields *f)
 /* ------------------------------------------------------------------ polynomials (numpy.polynomial.polynomial) */
 
 /* The `deriv`-th derivative of the m ascending coefficients c, in place (numpy's polyder; zero if deriv >= m). */
-static int poly_der(double *c, int m, int deriv)
+int fa_poly_der(double *c, int m, int deriv)
 {
     int i, j;
     if (deriv <= 0) return m;
@@ -868,7 +943,7 @@ static int poly_der(double *c, int m, int deriv)
 }
 
 /* Horner, as numpy's polyval. */
-static double poly_val(const double *c, int m, double x)
+double fa_poly_val(const double *c, int m, double x)
 {
     double v = c[m - 1] + x * 0.0;
     int i;
@@ -881,8 +956,8 @@ static double poly_value(const double *c, int m, double x, int deriv)
 {
     double d[FA_POLY2];
     memcpy(d, c, sizeof(double) * m);
-    m = poly_der(d, m, deriv);
-    return poly_val(d, m, x);
+    m = fa_poly_der(d, m, deriv);
+    return fa_poly_val(d, m, x);
 }
 
 static int poly_any(const double *c, int m)
@@ -925,13 +1000,13 @@ double fa_field_value(const fa_fields *f, int k, int which, double x, int deriv)
         double B[5][4];
         double L = which == 0 ? cfg->p.L2 : cfg->p.L3;
         int off = which == 0 ? cfg->ia : cfg->ib;
-        bending_basis(which == 0 ? f->lam[k] : f->mu[k], clip(x, 0.0, L), L, which == 0 ? f->ser2[k] : f->ser3[k],
+        fa_bending_basis(which == 0 ? f->lam[k] : f->mu[k], clip(x, 0.0, L), L, which == 0 ? f->ser2[k] : f->ser3[k],
                       deriv + 1, B);
         for (j = 0; j < 4; j++) v += B[deriv][j] * c[off + j];
     } else {
         double T[3][2];
         if (!cfg->torsion) return 0.0;
-        torsion_basis(f->kap[k], clip(x, 0.0, cfg->p.L2), deriv + 1, T);
+        fa_torsion_basis(f->kap[k], clip(x, 0.0, cfg->p.L2), deriv + 1, T);
         for (j = 0; j < 2; j++) v += T[deriv][j] * c[cfg->ic + j];
     }
     if (f->poly) { /* exact forced fields: plus the particular solution (modal.loads.LoadedFieldSet) */
@@ -1024,7 +1099,7 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
             double u = q < nq ? 0.5 * (t[q] + 1.0) : 1.0;
             double x2 = q < nq ? u * p->L2 : p->L2, x3 = q < nq ? u * p->L3 : p->L3;
             double v0 = 0, v1 = 0, v2 = 0;
-            bending_basis(f->lam[k], x2, p->L2, f->ser2[k], 3, B);
+            fa_bending_basis(f->lam[k], x2, p->L2, f->ser2[k], 3, B);
             for (j = 0; j < 4; j++) {
                 v0 += B[0][j] * c[cfg->ia + j];
                 v1 += B[1][j] * c[cfg->ia + j];
@@ -1047,7 +1122,7 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                 s->points[1 * n + k] = v1;
             }
             v0 = v1 = v2 = 0;
-            bending_basis(f->mu[k], x3, p->L3, f->ser3[k], 3, B);
+            fa_bending_basis(f->mu[k], x3, p->L3, f->ser3[k], 3, B);
             for (j = 0; j < 4; j++) {
                 v0 += B[0][j] * c[cfg->ib + j];
                 v1 += B[1][j] * c[cfg->ib + j];
@@ -1070,7 +1145,7 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                 s->points[3 * n + k] = v1;
             }
             if (cfg->torsion) {
-                torsion_basis(f->kap[k], x2, 2, T);
+                fa_torsion_basis(f->kap[k], x2, 2, T);
                 v0 = T[0][0] * c[cfg->ic] + T[0][1] * c[cfg->ic + 1];
                 v1 = T[1][0] * c[cfg->ic] + T[1][1] * c[cfg->ic + 1];
                 if (f->poly) {
@@ -1162,7 +1237,7 @@ int fa_inner_product(const fa_fields *a, const fa_fields *b, double *M) { return
 int fa_stiffness_product(const fa_fields *a, const fa_fields *b, double *K) { return products(a, b, K, 1); }
 
 /* Cholesky factor L (lower, row-major) of a symmetric positive definite m x m matrix A; -1 if not definite. */
-static int cholesky(const double *A, int m, double *L)
+int fa_cholesky(const double *A, int m, double *L)
 {
     int i, j, k;
     memset(L, 0, sizeof(double) * m * m);
@@ -1181,7 +1256,7 @@ static int cholesky(const double *A, int m, double *L)
 }
 
 /* Inverse of a lower-triangular m x m matrix (row-major), by forward substitution on the unit vectors. */
-static void lower_inverse(const double *L, int m, double *Li)
+void fa_lower_inverse(const double *L, int m, double *Li)
 {
     int i, j, k;
     memset(Li, 0, sizeof(double) * m * m);
@@ -1193,14 +1268,14 @@ static void lower_inverse(const double *L, int m, double *Li)
         }
 }
 
-/* Rayleigh-Ritz in the span of the m fields k..k+m-1 of the n fields f, with their mass and strain-energy
-   products M, K (n x n): K x = w^2 M x with M-orthonormal x; the fields' coefficients become (L^-T X)^T times the
-   old ones, L the Cholesky factor of the cluster's mass block (modal/modes.py). Returns 0, -1 if that block is
-   not positive definite, -2 out of memory. */
-static int ritz_cluster(fa_fields *f, int k, int m, const double *M, const double *K, int n)
+/* Rayleigh-Ritz in the span of the m fields k..k+m-1 of n fields (coefficients coef, `stride` per field), with
+   their mass and strain-energy products M, K (n x n): K x = w^2 M x with M-orthonormal x; the fields' coefficients
+   become (L^-T X)^T times the old ones, L the Cholesky factor of the cluster's mass block (modal/modes.py).
+   Returns 0, -1 if that block is not positive definite, -2 out of memory. */
+int fa_ritz_cluster(double *coef, int stride, int k, int m, const double *M, const double *K, int n)
 {
     size_t mm = (size_t)m * m;
-    double *w = (double *)malloc(sizeof(double) * (7 * mm + m + (size_t)m * FA_MAX_SIZE));
+    double *w = (double *)calloc(7 * mm + m + (size_t)m * stride, sizeof(double));
     double *Mg, *Kg, *L, *Li, *A, *X, *T, *ev, *C0;
     int a, b, c, d, rc = 0;
     if (!w) return -2;
@@ -1218,11 +1293,11 @@ static int ritz_cluster(fa_fields *f, int k, int m, const double *M, const doubl
             Mg[a * m + b] = M[(k + a) * n + k + b];
             Kg[a * m + b] = K[(k + a) * n + k + b];
         }
-    if (cholesky(Mg, m, L)) {
+    if (fa_cholesky(Mg, m, L)) {
         rc = -1;
         goto done;
     }
-    lower_inverse(L, m, Li);
+    fa_lower_inverse(L, m, Li);
     for (a = 0; a < m; a++) /* A = Li Kg Li^T */
         for (b = 0; b < m; b++) {
             double v = 0.0;
@@ -1239,12 +1314,12 @@ static int ritz_cluster(fa_fields *f, int k, int m, const double *M, const doubl
             for (c = 0; c < m; c++) v += Li[c * m + b] * X[c * m + a];
             T[b * m + a] = v;
         }
-    memcpy(C0, f->coef + (size_t)k * FA_MAX_SIZE, sizeof(double) * m * FA_MAX_SIZE);
+    memcpy(C0, coef + (size_t)k * stride, sizeof(double) * m * stride);
     for (a = 0; a < m; a++) /* new_a = sum_b T[b, a] old_b */
-        for (c = 0; c < FA_MAX_SIZE; c++) {
+        for (c = 0; c < stride; c++) {
             double v = 0.0;
-            for (b = 0; b < m; b++) v += T[b * m + a] * C0[b * FA_MAX_SIZE + c];
-            f->coef[(size_t)(k + a) * FA_MAX_SIZE + c] = v;
+            for (b = 0; b < m; b++) v += T[b * m + a] * C0[b * stride + c];
+            coef[(size_t)(k + a) * stride + c] = v;
         }
 done:
     free(w);
@@ -1326,7 +1401,7 @@ int fa_solve_modes(const fa_config *cfg, int n_modes, fa_fields **out, char *err
         for (k = 0; k < n; k += gsize[k]) {
             int m = gsize[k], rc;
             if (m > 1) {
-                rc = ritz_cluster(f, k, m, M, K, n);
+                rc = fa_ritz_cluster(f->coef, FA_MAX_SIZE, k, m, M, K, n);
                 if (rc == -2) goto oom;
                 if (rc) {
                     fa_format_error(err, "mode shapes failed near %.17g rad/s: the mass matrix of the %d nearly "
@@ -1534,9 +1609,9 @@ static void poly_ends(const double *c, int m, double L, int nd, double *out0, do
     int k;
     memcpy(d, c, sizeof(double) * m);
     for (k = 0; k < nd; k++) {
-        out0[k * stride] = poly_val(d, m, 0.0);
-        outL[k * stride] = poly_val(d, m, L);
-        if (m > 1) m = poly_der(d, m, 1);
+        out0[k * stride] = fa_poly_val(d, m, 0.0);
+        outL[k * stride] = fa_poly_val(d, m, L);
+        if (m > 1) m = fa_poly_der(d, m, 1);
         else d[0] = 0.0;
     }
 }
