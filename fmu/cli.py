@@ -1,4 +1,4 @@
-"""Command-line pieces of the FMU: ``flexarm build-fmu [-o DIR]`` and the main job's FMU run (:func:`demo`)."""
+"""Command-line pieces of the FMU: ``flexarm build-fmu [-o DIR] [--model 3d]`` and the main job's FMU run (:func:`demo`)."""
 
 from __future__ import annotations
 
@@ -18,10 +18,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmi", type=int, choices=(2, 3), default=2,
                         help="with --native: FMI version, 2 (FlexArmHorizontalNative.fmu, default) or 3 "
                              "(FlexArmHorizontalNative3.fmu, FMI 3.0 co-simulation)")
+    parser.add_argument("--model", choices=("horizontal", "3d"), default="horizontal",
+                        help="horizontal (FlexArmHorizontal.fmu, default) or 3d (FlexArm3D.fmu: both vibration "
+                             "planes, three joints, gravity; pythonfmu, FMI 2.0)")
 
 
 def run(args) -> int:
     """``build-fmu``: build the FMU into ``args.out`` and validate it with fmpy; 0 on success."""
+    model = getattr(args, "model", "horizontal")
+    if model == "3d" and getattr(args, "native", False):
+        print("--model 3d has no native build: FlexArm3D is a pythonfmu FMU (FMI 2.0); drop --native",
+              file=sys.stderr)
+        return 2
     if getattr(args, "native", False):
         from .native.build import build_and_validate
 
@@ -33,7 +41,7 @@ def run(args) -> int:
 
     from .build import build_fmu
 
-    path = build_fmu(args.out)
+    path = build_fmu(args.out, model=model)
     problems = validate_fmu(str(path))
     print(f"built {path}")
     for p in problems:
