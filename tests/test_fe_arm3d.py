@@ -218,7 +218,7 @@ def test_free_joint1_keeps_the_torque_impulse():
          + p.Itip)
     impulse = 2 * 1.0 * 0.1 / math.pi
     omega = np.gradient(r.theta[:, 0], r.t)
-    assert omega[-50:].mean() * J == pytest.approx(impulse, rel=2e-3)
+    assert omega[-50:].mean() * J == pytest.approx(impulse, rel=2e-4)  # (measured 2.2e-5)
 
 
 # --- the inter-plane case ---------------------------------------------------------------------------
