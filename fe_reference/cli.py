@@ -16,10 +16,12 @@ from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
 from .compare import BOUNDS, Case, CaseResult, analytic_joint, compare_case, standard_cases
 from .modes import solve_fe_modes
 from .transient import DEFAULT_STEP, PulseResponse, compare_pulse, simulate_fe_pulse, standard_pulses
-from .vertical import VERTICAL_BOUNDS, VerticalCaseResult, compare_vertical_case, vertical_cases
+from .vertical import (VERTICAL_BOUNDS, VerticalCaseResult, compare_vertical_case, simulate_fe_vertical_pulse,
+                       simulate_modal_vertical_pulse, vertical_cases)
 
 __all__ = ["add_arguments", "run", "format_table", "format_vertical_table", "TIME_BOUND", "PLANES",
-           "VERTICAL_MESHES", "VERTICAL_N_MODES"]
+           "VERTICAL_MESHES", "VERTICAL_N_MODES", "VERTICAL_PULSE_ELEMENTS", "VERTICAL_PULSE_STEP",
+           "VERTICAL_PULSE_T_END", "vertical_pulses", "compare_vertical_pulse"]
 
 #: Issue 3's bound on the time responses: max |FE - analytic| over 2 s / peak tip deflection.
 TIME_BOUND = 0.01
@@ -29,6 +31,14 @@ PLANES = ("horizontal", "vertical", "both")
 VERTICAL_MESHES = (16, 32, 64)
 #: Modes compared per vertical case (issue 9: Richardson on the first five).
 VERTICAL_N_MODES = 5
+#: Mesh, step and length of the in-plane pulse responses. The tau3 pulse excites the 51 Hz in-plane mode
+#: strongly, and its phase drift sets the error: at 32 elements the mesh's stiffening alone gives 1.4 % of the
+#: peak over 0.6 s (h = 0.1 ms), and generalized-alpha's period elongation at h = 0.5 ms gives about -2.4 %
+#: (64 elements); the two partly cancel at 32 elements and 0.5 ms (1.2 %), neither is small. 48 elements and
+#: 0.2 ms: 0.41 % (tau3), 0.10-0.41 % for all three.
+VERTICAL_PULSE_ELEMENTS = 48
+VERTICAL_PULSE_STEP = 2.0e-4
+VERTICAL_PULSE_T_END = 0.6
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -59,8 +69,53 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plane", choices=PLANES, default="both",
                         help="subsystems compared: horizontal (out-of-plane modes, figures, time responses), "
                              "vertical (the in-plane modes of fe_reference.vertical.vertical_cases: frequencies on "
-                             "16/32/64 elements, Richardson, observed order, MAC, orthogonality), or both "
-                             "(default both)")
+                             "16/32/64 elements, Richardson, observed order, MAC, orthogonality; and, unless --quick or "
+                             "--no-time, the tau2 / tau3 / tip-force pulses against the modal response at 48 "
+                             "elements, 0.2 ms), or both (default both)")
+
+
+def vertical_pulses() -> list[tuple[str, dict]]:
+    """The in-plane pulse cases of issue 9: a 20 ms half-sine of 1 N m (tau2, tau3) or 1 N (tip force along n3).
+
+    >>> [kw["load"] for _, kw in vertical_pulses()]
+    ['tau2', 'tau3', 'tip_force_normal']
+    """
+    from modal import SpringHinge
+
+    r = math.radians
+    return [("tau2 s/c th3=60", dict(load="tau2", theta3=r(60.0), shoulder=SpringHinge(K=100.0), elbow=Clamped())),
+            ("tau3 c/s th3=30", dict(load="tau3", theta3=r(30.0), shoulder=Clamped(), elbow=SpringHinge(K=100.0))),
+            ("tip force c/c th3=90", dict(load="tip_force_normal", theta3=r(90.0), shoulder=Clamped(),
+                                          elbow=Clamped()))]
+
+
+def compare_vertical_pulse(params: ArmParameters, *, label: str, elements_per_link: int = VERTICAL_PULSE_ELEMENTS,
+                           step: float = VERTICAL_PULSE_STEP, t_end: float = VERTICAL_PULSE_T_END, **case) -> dict:
+    """One in-plane pulse: :func:`fe_reference.vertical.simulate_fe_vertical_pulse` against the modal response.
+
+    Parameters
+    ----------
+    params : ArmParameters
+    label : str
+    elements_per_link, step, t_end : optional
+        FE mesh, time step [s] and length [s].
+    **case
+        ``load, theta3, shoulder, elbow`` (one entry of :func:`vertical_pulses`).
+
+    Returns
+    -------
+    dict
+        ``label, load, elements_per_link, step_s, t_end_s, peak_m`` (largest |modal tip displacement along
+        n3|), ``error`` (``max |FE - modal| / peak``) and ``fe_seconds``.
+    """
+    t0 = time.perf_counter()
+    t, fe = simulate_fe_vertical_pulse(params, t_end=t_end, step=step, elements_per_link=elements_per_link, **case)
+    seconds = time.perf_counter() - t0
+    modal = simulate_modal_vertical_pulse(params, t, **case)
+    peak = float(np.abs(modal).max())
+    return {"label": label, "load": case["load"], "elements_per_link": int(elements_per_link), "step_s": float(step),
+            "t_end_s": float(t_end), "peak_m": peak, "error": float(np.abs(fe - modal).max() / peak),
+            "fe_seconds": seconds}
 
 
 def _fmt(x: float) -> str:
@@ -245,7 +300,9 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
     v_cases = [(name, label, kw) for name in (presets or ArmParameters.preset_names())
                for label, kw in vertical_cases()] if do_v else []
     n_pulses = 0 if (args.no_time or not do_h) else len(standard_pulses())
-    total, done = len(cases) + (2 if do_h else 0) + n_pulses + len(v_cases), 0
+    # the in-plane pulses: with the vertical plane, unless --no-time or --quick, on the first preset
+    v_pulses = vertical_pulses() if (do_v and not args.no_time and not args.quick) else []
+    total, done = len(cases) + (2 if do_h else 0) + n_pulses + len(v_cases) + len(v_pulses), 0
 
     def tick():
         nonlocal done
@@ -312,6 +369,22 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
               f"elements per link; Richardson ({VERTICAL_MESHES[1]}, {VERTICAL_MESHES[2]}); MAC and orthogonality at "
               f"{VERTICAL_MESHES[2]}")
         print(v_table)
+    v_responses = []
+    if v_pulses:
+        v_preset = (presets or ArmParameters.preset_names())[0]
+        for label, kw in v_pulses:
+            v_responses.append(compare_vertical_pulse(ArmParameters.preset(v_preset), label=f"{v_preset} {label}",
+                                                      **kw))
+            tick()
+        print()
+        print(f"In-plane pulse responses over {VERTICAL_PULSE_T_END:g} s, 20 ms half-sine of 1 N m / 1 N, "
+              f"{VERTICAL_PULSE_ELEMENTS} elements per link, generalized-alpha h = {VERTICAL_PULSE_STEP:g} s, zero "
+              "damping; analytic: modal.vertical.VerticalModalModel, 20 modes, static correction")
+        for r in v_responses:
+            print(f"  {r['label']:60s} peak {1e3 * r['peak_m']:7.4f} mm  max|FE-analytic| {100 * r['error']:6.3f} % "
+                  f"of peak  ({r['fe_seconds']:.1f} s)")
+    elif do_v and not args.no_time:
+        print("(in-plane pulse responses skipped with --quick)")
 
     # verdict: a miss of the 32-element bound is a discretization shortfall, not a disagreement, when
     # the same case converges at second order onto the analytic value (Richardson bound met)
@@ -330,6 +403,9 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
             failures.append((r.pulse.label, "time"))
     for r in v_results:
         failures.extend(("vertical " + r.label, k) for k, ok in r.checks().items() if not ok)
+    for r in v_responses:
+        if not r["error"] <= TIME_BOUND:
+            failures.append(("vertical pulse " + r["label"], "time"))
     summary = {}
     for _, k in failures:
         summary[k] = summary.get(k, 0) + 1
@@ -338,7 +414,7 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
         print("Bounds: " + ", ".join(f"{k} {v:g}" for k, v in BOUNDS.items()) + f", time {TIME_BOUND:g}")
     if do_v:
         print("Vertical bounds: " + ", ".join(f"{k} {v:g}" for k, v in VERTICAL_BOUNDS.items())
-              + " (Richardson on the first five modes)")
+              + " (Richardson on the first five modes)" + (f", time {TIME_BOUND:g}" if v_responses else ""))
     if explained:
         n_pairs = sum(int(np.sum(np.abs(r.error_at(32)) > BOUNDS["freq32"])) for r in results if 32 in r.meshes)
         print(f"freq32 missed in {n_pairs} (case, mode) pairs of {len(explained)} cases, all explained: those modes "
@@ -346,7 +422,8 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
               "elements per link (see fe_reference/README.md)")
     if failures:
         print("FAILED: " + ", ".join(f"{k} in {v}" for k, v in summary.items())
-              + f" (of {len(results)} horizontal cases, {len(responses)} time responses, {len(v_results)} vertical cases)")
+              + f" (of {len(results)} horizontal cases, {len(responses)} time responses, {len(v_results)} vertical cases"
+              + (f", {len(v_responses)} in-plane pulses" if v_responses else "") + ")")
     else:
         print("No unexplained failure: the FE model confirms the analytic model.")
 
@@ -376,6 +453,7 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
             "richardson_errors": r.richardson_error.tolist(), "order": r.order.tolist(), "mac": r.mac.tolist(),
             "orthogonality": r.orthogonality.tolist(), "checks": r.checks(),
         } for r, (name, _label, kw) in zip(v_results, v_cases)],
+        "vertical_time_responses": v_responses,
         "failures": [list(f) for f in failures],
         "freq32_explained_by_discretization": explained,
         "seconds": time.perf_counter() - t_start,

@@ -1,4 +1,4 @@
-"""Command-line pieces of the FMU: ``flexarm build-fmu [-o DIR] [--model 3d]`` and the main job's FMU run (:func:`demo`)."""
+"""Command-line pieces of the FMU: ``flexarm build-fmu [-o DIR] [--model 3d]`` and the main job's FMU run."""
 
 from __future__ import annotations
 

@@ -114,6 +114,19 @@ def test_build_fmu_command_builds_flexarm3d(tmp_path, capsys):
         parser.parse_args(["--model", "2d"])
 
 
+@pytest.mark.parametrize("name", ["fmu.slave3d", "fmu.variables3d"])
+def test_modules_have_a_docstring_and_all(name):
+    import importlib
+    import inspect
+
+    mod = importlib.import_module(name)
+    assert mod.__doc__ and mod.__doc__.strip()
+    assert isinstance(mod.__all__, list) and all(hasattr(mod, n) for n in mod.__all__)
+    for n, obj in vars(mod).items():
+        if inspect.isfunction(obj) and obj.__module__ == name:
+            assert n == n.lower(), n
+
+
 def test_readme_variable_table_is_the_fmus():
     readme = (Path(__file__).resolve().parents[1] / "fmu" / "README.md").read_text(encoding="utf-8")
     assert v3.markdown_table(v3.variable_table()) in readme
@@ -566,10 +579,12 @@ def reference_outputs(params=None):
 
 
 def _input_table():
-    names = ("time",) + tuple(REF_ANGLES) + _IN_NAMES
+    rates = ("omega1", "alpha1", "omega2", "alpha2", "omega3", "alpha3")  # zero: a column for every input
+    names = ("time",) + tuple(REF_ANGLES) + _IN_NAMES + rates
     tab = np.zeros(len(REF_INPUT_ROWS), dtype=[(n, float) for n in names])
     for k, row in enumerate(REF_INPUT_ROWS):
-        tab[k] = (row[0], *REF_ANGLES.values(), *row[1:])
+        tab[k] = (row[0], *REF_ANGLES.values(), *row[1:], *([0.0] * len(rates)))
+    assert set(names[1:]) == set(v3.INPUTS)
     return tab
 
 
