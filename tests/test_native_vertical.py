@@ -373,3 +373,189 @@ def test_bad_calls_are_rejected_with_a_message(native):
         native.static_outputs(_bad(K3=0.0), [[1.0, 0.0, 0.0, 0.0]])
     assert VERTICAL_FIELDS == ("w2", "u2", "w3", "u3")
     assert (N_VERTICAL_INPUTS, N_VERTICAL_OUTPUTS) == (len(VERTICAL_INPUT_NAMES), len(VERTICAL_OUTPUT_NAMES))
+
+
+# --- general in-plane loads (modal.vertical_loads): unit loads, exact statics, virtual work -----------------------
+
+from modal.vertical_loads import (UNIT_LOAD_NAMES, VerticalLoad, inplane_rigid_inertia, inplane_unit_loads,  # noqa: E402
+                                  vertical_forced_fields, vertical_generalized_force)
+from fmu.native.testing import VERTICAL_LOAD_FIELDS, vertical_load_vector  # noqa: E402
+
+_PAIR_FIELDS = ("p2", "p3", "a2", "a3", "elbow_force", "tip_force")
+_SCALAR_FIELDS = ("elbow_moment", "rotor3_moment", "hub2_moment", "tip_moment", "tau2", "tau3")
+
+
+def _single_loads(rng):
+    """Each component of a VerticalLoad alone (every path of the particular solutions and the right-hand side on
+    its own), then three random mixes."""
+    out = []
+    for nm in _PAIR_FIELDS:
+        out += [VerticalLoad(**{nm: (1.3, 0.0)}), VerticalLoad(**{nm: (0.0, -2.1)})]
+    out += [VerticalLoad(**{nm: 0.7}) for nm in _SCALAR_FIELDS]
+    u = lambda: float(rng.uniform(-1.0, 1.0))
+    for _ in range(3):
+        out.append(VerticalLoad(**{nm: (u(), u()) for nm in _PAIR_FIELDS}, **{nm: u() for nm in _SCALAR_FIELDS}))
+    return out
+
+
+def _newtons(ld, params):
+    """A load's size in newtons: distributed values times the link length, slopes times its square, couples and
+    torques over a link length."""
+    L2, L3 = params.L2, params.L3
+    sizes = [abs(ld.p2[0]) * L2, abs(ld.p2[1]) * L2**2, abs(ld.a2[0]) * L2, abs(ld.a2[1]) * L2**2,
+             abs(ld.p3[0]) * L3, abs(ld.p3[1]) * L3**2, abs(ld.a3[0]) * L3, abs(ld.a3[1]) * L3**2,
+             *map(abs, ld.elbow_force), *map(abs, ld.tip_force)]
+    sizes += [abs(getattr(ld, nm)) / min(L2, L3) for nm in _SCALAR_FIELDS]
+    return max(sizes)
+
+
+def _load_quantities(fields, params, gauges, x2, x3):
+    """Outputs (in metres, :func:`_row_factors`) and w2, u2, w3, u3 with derivatives 0..3 at points (times L^d) of
+    each field, shape (n, q)."""
+    parts = [(fields.outputs(gauges) * _row_factors(params)[:, None]).T]
+    for name, x, L in (("w2", x2, params.L2), ("u2", x2, params.L2), ("w3", x3, params.L3), ("u3", x3, params.L3)):
+        for d in range(4):
+            parts.append(getattr(fields, name)(x, derivative=d) * L**d)
+    return np.concatenate(parts, axis=1)
+
+
+def _native_load_quantities(native, cfg, loads, params, gauges, x2, x3, omega):
+    parts = [(native.load_outputs(cfg, loads, omega=omega, gauges=gauges) * _row_factors(params)[:, None]).T]
+    for name, x, L in (("w2", x2, params.L2), ("u2", x2, params.L2), ("w3", x3, params.L3), ("u3", x3, params.L3)):
+        for d in range(4):
+            parts.append(native.load_fields(cfg, loads, name, x, d, omega=omega) * L**d)
+    return np.concatenate(parts, axis=1)
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+def test_unit_loads_equal_python(native, case):
+    """inplane_unit_loads: the same formulas, so equal to an ulp."""
+    params, th3, sh, el, n, _ = CASES[case]
+    ref = inplane_unit_loads(params, theta3=th3, shoulder=sh, elbow=el)
+    got = native.unit_loads(_struct(CASES[case]))
+    want = np.array([vertical_load_vector(ref[k]) for k in UNIT_LOAD_NAMES])
+    assert got.shape == (len(UNIT_LOAD_NAMES), len(VERTICAL_LOAD_FIELDS))
+    np.testing.assert_allclose(got, want, rtol=2.3e-16, atol=1e-300)
+
+
+@pytest.mark.parametrize("case", range(len(STATIC_CASES)))
+def test_static_solutions_under_general_loads_equal_python(native, case):
+    """Exact statics under each kind of load (each component alone, random mixes, the nine unit loads): the eight
+    outputs and the fields w2, u2, w3, u3 with derivatives 0..3 at points, in metres, each load scaled to 1 N
+    (:func:`_newtons`), to 1e-12 of the larger of the quantity's range over the loads and the load's range over the
+    quantities."""
+    params, th3, sh, el, n, gauges = STATIC_CASES[case]
+    unit = inplane_unit_loads(params, theta3=th3, shoulder=sh, elbow=el)
+    loads = _single_loads(np.random.default_rng(400 + case)) + [unit[k] for k in UNIT_LOAD_NAMES]
+    loads = [ld.scaled(1.0 / _newtons(ld, params)) for ld in loads if _newtons(ld, params) > 0.0]
+    eq = VerticalFrequencyEquation(params, th3, sh, el)
+    x2, x3 = _points(params)
+    ref = _load_quantities(vertical_forced_fields(eq, 0.0, loads), params, gauges, x2, x3)
+    got = _native_load_quantities(native, _struct(STATIC_CASES[case]), loads, params, gauges, x2, x3, 0.0)
+    assert got.shape == ref.shape
+    assert np.all(np.abs(got - ref) <= TOL * _range_scale(ref) + 1e-300)
+
+
+@pytest.mark.parametrize("case", [0, 6, 12, 24, 25, 27, 29])
+def test_harmonic_solutions_under_general_loads_equal_python(native, case):
+    """Undamped amplitudes at a forcing frequency halfway (geometrically) between the first two elastic natural
+    frequencies, free hinges included: as the statics, to 1e-12 of the range times the amplification
+    max(w1, w2)^2 / min |w_k^2 - omega^2| (the forced problem's conditioning near a resonance). Without distributed
+    axial loads: their dynamic particular solution -(a + b x)/(rho w^2) exceeds the rod's actual response by
+    1/(k L)^2 ~ 1e8 at these frequencies, so both implementations lose ~8 digits to the cancellation (they differ
+    there by up to 3e-10 of the response)."""
+    params, th3, sh, el, n, gauges = CASES[case]
+    modes = solve_vertical_modes(params, theta3=th3, shoulder=sh, elbow=el, n_modes=4)
+    w = modes.omega[modes.omega > 0.0]
+    omega = math.sqrt(w[0] * w[1])
+    amp = w[1] ** 2 / np.min(np.abs(modes.omega**2 - omega**2))
+    loads = [ld for ld in _single_loads(np.random.default_rng(500 + case)) if ld.a2 == ld.a3 == (0.0, 0.0)]
+    loads = [ld.scaled(1.0 / _newtons(ld, params)) for ld in loads]
+    eq = VerticalFrequencyEquation(params, th3, sh, el)
+    x2, x3 = _points(params)
+    ref = _load_quantities(vertical_forced_fields(eq, omega, loads), params, gauges, x2, x3)
+    got = _native_load_quantities(native, _struct(CASES[case]), loads, params, gauges, x2, x3, omega)
+    assert np.all(np.abs(got - ref) <= TOL * amp * _range_scale(ref) + 1e-300)
+
+
+@pytest.mark.parametrize("case", range(0, len(CASES), 3))
+def test_generalized_force_equals_python(native, case):
+    """Virtual work of every kind of load on the modes, to 1e-12 (plus twice the reference's orthonormality defect
+    of the mode) of the load's size in newtons (:func:`_newtons`) times the mode's range in metres (as in
+    :func:`test_modal_model_and_shapes_equal_python`); a group of near-degenerate modes through the norm of its
+    works (basis-independent)."""
+    params, th3, sh, el, n, gauges = CASES[case]
+    modes, model = _python(CASES[case])
+    size = np.abs(_python_quantities(modes, model, params)).max(axis=1)
+    tol = TOL + 2.0 * _defects(modes)[0]
+    cfg = _struct(CASES[case])
+    unit = inplane_unit_loads(params, theta3=th3, shoulder=sh, elbow=el)
+    near = np.zeros(n, dtype=bool)
+    for g in _groups(modes.omega):
+        near[g] = g.size > 1
+    for ld in _single_loads(np.random.default_rng(600 + case)) + [unit[k] for k in UNIT_LOAD_NAMES]:
+        ref = vertical_generalized_force(modes, ld)
+        got = native.generalized_force(cfg, ld)
+        scale = size * _newtons(ld, params)
+        assert np.all((np.abs(got - ref) <= tol * scale)[~near]), ld
+        for g in _groups(modes.omega):
+            if g.size > 1:
+                assert abs(np.linalg.norm(got[g]) - np.linalg.norm(ref[g])) <= tol[g].max() * scale[g].max()
+
+
+@pytest.mark.parametrize("elbow", [Clamped(), SpringHinge(K=80.0)])
+@pytest.mark.parametrize("theta3", [0.0, 0.8, -2.5])
+def test_static_distributed_loads_give_the_moments_of_statics(native, elbow, theta3):
+    """Shoulder clamped, linear distributed loads on both links: EI2 w2''(0) is their moment about the shoulder,
+    int x2 p2 + int p3 (L2 cos(theta3) + x3) + int a3 L2 sin(theta3), and EI3 w3''(0) = int x3 p3 (statics of the
+    whole arm and of link 3; a2 has no arm about the shoulder)."""
+    L2, L3 = P.L2, P.L3
+    ld = VerticalLoad(p2=(0.8, -1.1), p3=(-0.6, 2.0), a2=(1.5, 0.7), a3=(0.9, -1.3))
+    y = native.load_outputs(vertical_config_struct(P, theta3, Clamped(), elbow, 4), [ld])[:, 0]
+    m1 = lambda c, L: c[0] * L**2 / 2 + c[1] * L**3 / 3   # int_0^L x (c0 + c1 x)
+    m0 = lambda c, L: c[0] * L + c[1] * L**2 / 2          # int_0^L (c0 + c1 x)
+    shoulder = m1(ld.p2, L2) + L2 * math.cos(theta3) * m0(ld.p3, L3) + m1(ld.p3, L3) + L2 * math.sin(theta3) * m0(ld.a3, L3)
+    scale = 3.0 * (L2 + L3) ** 2
+    assert abs(y[VERTICAL_OUTPUT_NAMES.index("shoulder_torque")] - shoulder) <= 1e-12 * scale
+    assert abs(y[VERTICAL_OUTPUT_NAMES.index("elbow_torque")] - m1(ld.p3, L3)) <= 1e-12 * scale
+
+
+def test_straight_arm_under_a_uniform_axial_load_is_the_closed_form(native):
+    """1 N/m along a clamped straight arm: u_tip = int_0^L2 (L - x)/EA2 + int_0^L3 (L3 - x)/EA3, no bending."""
+    ld = VerticalLoad(a2=(1.0, 0.0), a3=(1.0, 0.0))
+    y = native.load_outputs(vertical_config_struct(P, 0.0, Clamped(), Clamped(), 3), [ld])[:, 0]
+    L = P.L2 + P.L3
+    ref = (L * P.L2 - P.L2**2 / 2) / P.EA2 + P.L3**2 / 2 / P.EA3
+    assert y[0] == pytest.approx(ref, rel=1e-12)
+    assert np.all(np.abs(y[[1, 6, 7]]) <= 1e-12 * np.array([ref, L * L, L * L]))
+
+
+@pytest.mark.parametrize("theta3", [0.0, 1.0, -2.2])
+def test_rotation_loads_are_reacted_by_the_springs(native, theta3):
+    """Statics under the rigid-rotation loads (d'Alembert, per rad/s^2): K2 w2'(0) = -I_shoulder (rotation2) and
+    K3 gamma = -I_elbow (rotation3), I from inplane_rigid_inertia's closed forms."""
+    K2, K3 = 150.0, 40.0
+    sh, el = SpringHinge(K=K2), SpringHinge(K=K3)
+    cfg = vertical_config_struct(P, theta3, sh, el, 4)
+    u = native.unit_loads(cfg)
+    y = native.load_outputs(cfg, u[:2])
+    Is, Ie = inplane_rigid_inertia(P, theta3=theta3, shoulder=sh, elbow=el)
+    assert K2 * y[VERTICAL_OUTPUT_NAMES.index("theta2_elastic"), 0] == pytest.approx(-Is, rel=1e-12)
+    assert K3 * y[VERTICAL_OUTPUT_NAMES.index("theta3_elastic"), 1] == pytest.approx(-Ie, rel=1e-12)
+
+
+def test_bad_loads_are_rejected_with_a_message(native):
+    cfg = _bad()
+    v = vertical_load_vector(VerticalLoad(tip_force=(0.0, 1.0)))
+    v[VERTICAL_LOAD_FIELDS.index("a3[1]")] = math.inf
+    with pytest.raises(NativeError, match=r"a3\[1\] = inf is not allowed: it must be a finite number"):
+        native.load_outputs(cfg, [v])
+    with pytest.raises(NativeError, match=r"omega = -1.0 rad/s is not allowed: it must be >= 0"):
+        native.load_outputs(cfg, [VerticalLoad(tau2=1.0)], omega=-1.0)
+    with pytest.raises(NativeError, match=r"omega = 0.0 with K = 0.0 is not allowed: the shoulder and the elbow"):
+        native.load_outputs(_bad(K2=0.0, K3=0.0), [VerticalLoad(tau2=1.0)])
+    w = native.solve(cfg)["omega"]
+    with pytest.raises(NativeError, match=r"is \(numerically\) a natural frequency"):
+        native.load_fields(cfg, [VerticalLoad(tau2=1.0)], "w2", [0.1], omega=float(w[1]))
+    with pytest.raises(NativeError, match=r"load\[0\] = nan is not allowed"):
+        native.generalized_force(cfg, np.full(len(VERTICAL_LOAD_FIELDS), math.nan))

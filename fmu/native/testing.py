@@ -18,6 +18,7 @@ from .build import MODEL_NAME, build_native_fmu
 
 __all__ = ["native_fmu", "native_fmu3", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion",
            "NativeVerticalSolver", "vertical_config_struct", "VERTICAL_FIELDS", "N_VERTICAL_INPUTS", "N_VERTICAL_OUTPUTS",
+           "VERTICAL_LOAD_FIELDS", "vertical_load_vector",
            "c_host",
            "run_c_host", "host_script", "wine_available", "win64_host", "run_wine_host", "windows_path", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
            "N_INPUTS", "N_OUTPUTS"]
@@ -425,6 +426,26 @@ N_VERTICAL_INPUTS, N_VERTICAL_OUTPUTS = 4, 8
 VERTICAL_FIELDS = ("w2", "u2", "w3", "u3")
 
 
+#: The vertical C API's flat load vector (``fv_load``): ``modal.vertical_loads.VerticalLoad``'s fields, pairs split.
+VERTICAL_LOAD_FIELDS = ("p2[0]", "p2[1]", "p3[0]", "p3[1]", "a2[0]", "a2[1]", "a3[0]", "a3[1]", "elbow_force[0]",
+                        "elbow_force[1]", "elbow_moment", "rotor3_moment", "hub2_moment", "tip_force[0]", "tip_force[1]",
+                        "tip_moment", "tau2", "tau3")
+
+
+def vertical_load_vector(load) -> np.ndarray:
+    """A ``modal.vertical_loads.VerticalLoad`` as the C API's flat vector (:data:`VERTICAL_LOAD_FIELDS`); arrays
+    pass through."""
+    from modal.vertical_loads import VerticalLoad
+
+    if isinstance(load, VerticalLoad):
+        return np.array([*load.p2, *load.p3, *load.a2, *load.a3, *load.elbow_force, load.elbow_moment,
+                         load.rotor3_moment, load.hub2_moment, *load.tip_force, load.tip_moment, load.tau2, load.tau3])
+    v = np.asarray(load, dtype=float)
+    if v.shape != (len(VERTICAL_LOAD_FIELDS),):
+        raise ValueError(f"a vertical load vector has shape ({len(VERTICAL_LOAD_FIELDS)},), got {v.shape}")
+    return v
+
+
 class NativeVerticalSolver:
     """ctypes access to the vertical (in-plane) solver's flat C API (``flexarm_vertical.h``) in a native FMU binary."""
 
@@ -438,7 +459,11 @@ class NativeVerticalSolver:
                            ("flexarm_vertical_fields", [vp, i, i, i, vp, vp, vp]),
                            ("flexarm_vertical_products", [vp, vp, vp, vp]),
                            ("flexarm_vertical_cross_products", [vp, vp, vp, vp, vp]),
-                           ("flexarm_vertical_static_outputs", [vp, vp, i, vp, vp, vp])):
+                           ("flexarm_vertical_static_outputs", [vp, vp, i, vp, vp, vp]),
+                           ("flexarm_vertical_unit_loads", [vp, vp, vp]),
+                           ("flexarm_vertical_load_outputs", [vp, vp, ctypes.c_double, i, vp, vp, vp]),
+                           ("flexarm_vertical_load_fields", [vp, ctypes.c_double, i, vp, i, i, i, vp, vp, vp]),
+                           ("flexarm_vertical_generalized_force", [vp, vp, vp, vp])):
             f = getattr(lib, name)
             f.argtypes, f.restype = args, i
 
@@ -510,6 +535,50 @@ class NativeVerticalSolver:
         rc = self.lib.flexarm_vertical_static_outputs(ctypes.byref(cfg), _ptr(g), U.shape[0], _ptr(U), _ptr(y), err)
         self._check(rc, err)
         return y
+
+    def unit_loads(self, cfg: _VConfig) -> np.ndarray:
+        """The C side's ``inplane_unit_loads``, (9, 18): rows in ``UNIT_LOAD_NAMES`` order, columns
+        :data:`VERTICAL_LOAD_FIELDS`."""
+        out = np.zeros((9, len(VERTICAL_LOAD_FIELDS)))
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_vertical_unit_loads(ctypes.byref(cfg), _ptr(out), err), err)
+        return out
+
+    @staticmethod
+    def _loads(loads) -> np.ndarray:
+        return np.ascontiguousarray(np.atleast_2d([vertical_load_vector(ld) for ld in loads]), dtype=float)
+
+    def load_outputs(self, cfg: _VConfig, loads, *, omega: float = 0.0, gauges=None) -> np.ndarray:
+        """Outputs (8, len(loads)) of the exact solutions at ``omega`` (0: statics) under ``VerticalLoad`` objects
+        (or rows of :data:`VERTICAL_LOAD_FIELDS` values)."""
+        L = self._loads(loads)
+        y = np.zeros((N_VERTICAL_OUTPUTS, L.shape[0]))
+        g = gauges_vector(gauges)
+        err = ctypes.create_string_buffer(512)
+        rc = self.lib.flexarm_vertical_load_outputs(ctypes.byref(cfg), _ptr(g), float(omega), L.shape[0], _ptr(L),
+                                                    _ptr(y), err)
+        self._check(rc, err)
+        return y
+
+    def load_fields(self, cfg: _VConfig, loads, which: str, x, derivative: int = 0, *, omega: float = 0.0) -> np.ndarray:
+        """Those solutions' field ``which`` (w2, u2, w3, u3) or a derivative at points, shape (len(loads), len(x))."""
+        L = self._loads(loads)
+        x = np.ascontiguousarray(np.atleast_1d(x), dtype=float)
+        out = np.zeros((L.shape[0], x.size))
+        err = ctypes.create_string_buffer(512)
+        rc = self.lib.flexarm_vertical_load_fields(ctypes.byref(cfg), float(omega), L.shape[0], _ptr(L),
+                                                   VERTICAL_FIELDS.index(which), int(derivative), x.size, _ptr(x),
+                                                   _ptr(out), err)
+        self._check(rc, err)
+        return out
+
+    def generalized_force(self, cfg: _VConfig, load) -> np.ndarray:
+        """Virtual work of a load on each of cfg's modes."""
+        v = np.ascontiguousarray(vertical_load_vector(load), dtype=float)
+        Q = np.zeros(cfg.n_modes)
+        err = ctypes.create_string_buffer(512)
+        self._check(self.lib.flexarm_vertical_generalized_force(ctypes.byref(cfg), _ptr(v), _ptr(Q), err), err)
+        return Q
 
 
 class NativeMotion:

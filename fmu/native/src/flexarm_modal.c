@@ -952,7 +952,7 @@ double fa_poly_val(const double *c, int m, double x)
 }
 
 /* Value at x of the `deriv`-th derivative of the m coefficients c. */
-static double poly_value(const double *c, int m, double x, int deriv)
+double fa_poly_value(const double *c, int m, double x, int deriv)
 {
     double d[FA_POLY2];
     memcpy(d, c, sizeof(double) * m);
@@ -1012,7 +1012,7 @@ double fa_field_value(const fa_fields *f, int k, int which, double x, int deriv)
     if (f->poly) { /* exact forced fields: plus the particular solution (modal.loads.LoadedFieldSet) */
         int m;
         const double *pc = field_poly(f, k, which, &m);
-        if (pc) v += poly_value(pc, m, x, deriv);
+        if (pc) v += fa_poly_value(pc, m, x, deriv);
     }
     return v;
 }
@@ -1109,9 +1109,9 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                 int m;
                 const double *pc = field_poly(f, k, 0, &m);
                 if (pc) {
-                    v0 += poly_value(pc, m, x2, 0);
-                    v1 += poly_value(pc, m, x2, 1);
-                    v2 += poly_value(pc, m, x2, 2);
+                    v0 += fa_poly_value(pc, m, x2, 0);
+                    v1 += fa_poly_value(pc, m, x2, 1);
+                    v2 += fa_poly_value(pc, m, x2, 2);
                 }
             }
             if (q < nq) {
@@ -1132,9 +1132,9 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                 int m;
                 const double *pc = field_poly(f, k, 1, &m);
                 if (pc) {
-                    v0 += poly_value(pc, m, x3, 0);
-                    v1 += poly_value(pc, m, x3, 1);
-                    v2 += poly_value(pc, m, x3, 2);
+                    v0 += fa_poly_value(pc, m, x3, 0);
+                    v1 += fa_poly_value(pc, m, x3, 1);
+                    v2 += fa_poly_value(pc, m, x3, 2);
                 }
             }
             if (q < nq) {
@@ -1152,8 +1152,8 @@ int fa_samples_compute(const fa_fields *f, int nq, fa_samples *s)
                     int m;
                     const double *pc = field_poly(f, k, 2, &m);
                     if (pc) {
-                        v0 += poly_value(pc, m, x2, 0);
-                        v1 += poly_value(pc, m, x2, 1);
+                        v0 += fa_poly_value(pc, m, x2, 0);
+                        v1 += fa_poly_value(pc, m, x2, 1);
                     }
                 }
                 if (q < nq) {
@@ -1603,7 +1603,7 @@ static void static_particular(const fa_config *cfg, const fa_load *ld, double *p
 
 /* Values and derivatives 0..nd-1 of the polynomial c (m coefficients) at x = 0 and x = L, into
    out0[k * stride] and outL[k * stride] (modal.loads._poly_ends). */
-static void poly_ends(const double *c, int m, double L, int nd, double *out0, double *outL, int stride)
+void fa_poly_ends(const double *c, int m, double L, int nd, double *out0, double *outL, int stride)
 {
     double d[FA_POLY2];
     int k;
@@ -1674,10 +1674,10 @@ int fa_static_fields(const fa_config *cfg, const fa_load *loads, int nl, fa_fiel
         memset(B2, 0, sizeof(B2));
         memset(B3, 0, sizeof(B3));
         memset(Tb, 0, sizeof(Tb));
-        poly_ends(poly, FA_POLY2, cfg->p.L2, 4, &B2[0][0][0], &B2[1][0][0], 4);
-        poly_ends(poly + FA_POLY2, FA_POLY3, cfg->p.L3, 4, &B3[0][0][0], &B3[1][0][0], 4);
+        fa_poly_ends(poly, FA_POLY2, cfg->p.L2, 4, &B2[0][0][0], &B2[1][0][0], 4);
+        fa_poly_ends(poly + FA_POLY2, FA_POLY3, cfg->p.L3, 4, &B3[0][0][0], &B3[1][0][0], 4);
         if (cfg->torsion)
-            poly_ends(poly + FA_POLY2 + FA_POLY3, FA_POLYT, cfg->p.L2, 2, &Tb[0][0][0], &Tb[1][0][0], 2);
+            fa_poly_ends(poly + FA_POLY2 + FA_POLY3, FA_POLYT, cfg->p.L2, 2, &Tb[0][0][0], &Tb[1][0][0], 2);
         assemble(cfg, B2, B3, Tb, 0.0, 0.0, Hp);
         point_rhs(cfg, &loads[k], rhs);
         for (i = 0; i < n; i++) {

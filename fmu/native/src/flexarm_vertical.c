@@ -19,6 +19,7 @@
 
 /* an fv_params is FV_N_PARAMS consecutive doubles (the flat API copies it as such) */
 typedef char fv_params_is_flat[sizeof(fv_params) == FV_N_PARAMS * sizeof(double) ? 1 : -1];
+typedef char fv_load_is_flat[sizeof(fv_load) == FV_LOAD_SIZE * sizeof(double) ? 1 : -1];
 
 /* ------------------------------------------------------------------ validation, configuration */
 
@@ -394,6 +395,7 @@ void fv_fields_free(fv_fields *f)
     if (!f) return;
     free(f->omega);
     free(f->ser2);
+    free(f->poly);
     free(f);
 }
 
@@ -409,6 +411,20 @@ static void set_omega(fv_fields *f, int k, double w, double wb)
 }
 
 static double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* Field k's particular polynomial of `which` and its size; NULL if none (or all zero). */
+static const double *field_poly(const fv_fields *f, int k, int which, int *m)
+{
+    static const int off[4] = {0, 2 * FV_POLYW, FV_POLYW, 2 * FV_POLYW + FV_POLYU}; /* w2, u2, w3, u3 */
+    const double *c;
+    int i;
+    if (!f->poly) return NULL;
+    c = f->poly + (size_t)k * FV_NPOLY + off[which];
+    *m = (which == FV_W2 || which == FV_W3) ? FV_POLYW : FV_POLYU;
+    for (i = 0; i < *m; i++)
+        if (c[i] != 0.0) return c;
+    return NULL;
+}
 
 double fv_field_value(const fv_fields *f, int k, int which, double x, int deriv)
 {
@@ -426,6 +442,11 @@ double fv_field_value(const fv_fields *f, int k, int which, double x, int deriv)
         int u2 = which == FV_U2;
         fa_torsion_basis(u2 ? f->kx2[k] : f->kx3[k], clip(x, 0.0, L), deriv + 1, T);
         for (j = 0; j < 2; j++) v += T[deriv][j] * c[(u2 ? IU2 : IU3) + j];
+    }
+    if (f->poly) { /* a loaded field: plus its particular solution (VerticalLoadedFieldSet) */
+        int m;
+        const double *pc = field_poly(f, k, which, &m);
+        if (pc) v += fa_poly_value(pc, m, x, deriv);
     }
     return v;
 }
@@ -489,6 +510,18 @@ int fv_samples_compute(const fv_fields *f, int nq, fv_samples *s)
             fa_torsion_basis(f->kx3[k], x3, 2, T);
             for (d = 0; d < 2; d++)
                 for (j = 0; j < 2; j++) u3[d] += T[d][j] * c[IU3 + j];
+            if (f->poly) {
+                const double *pc;
+                int m;
+                if ((pc = field_poly(f, k, FV_W2, &m)))
+                    for (d = 0; d < 3; d++) w2[d] += fa_poly_value(pc, m, x2, d);
+                if ((pc = field_poly(f, k, FV_W3, &m)))
+                    for (d = 0; d < 3; d++) w3[d] += fa_poly_value(pc, m, x3, d);
+                if ((pc = field_poly(f, k, FV_U2, &m)))
+                    for (d = 0; d < 2; d++) u2[d] += fa_poly_value(pc, m, x2, d);
+                if ((pc = field_poly(f, k, FV_U3, &m)))
+                    for (d = 0; d < 2; d++) u3[d] += fa_poly_value(pc, m, x3, d);
+            }
             if (q < nq) {
                 s->w2[k * nq + q] = w2[0];
                 s->w2xx[k * nq + q] = w2[2];
@@ -710,38 +743,101 @@ fail:
     return -1;
 }
 
-/* ------------------------------------------------------------------ forced fields (modal.vertical._forced) */
+/* ------------------------------------------------------------------ loaded fields (modal.vertical_loads) */
 
-int fv_forced_fields(const fv_config *cfg, double omega, const double *u, int nl, fv_fields **out, char *err)
+/* Polynomial particular solutions of the distributed loads at W = omega^2 (vertical_loads._particular): statics
+   EI w'''' = a + b x gives (a x^4/24 + b x^5/120)/EI, EA u'' = -(a + b x) gives -(a x^2/2 + b x^3/6)/EA; at omega > 0
+   both give -(a + b x)/(rho w^2). */
+static void particular(const fv_config *cfg, double W, const fv_load *ld, double *poly)
 {
-    static const char *names[FV_N_INPUTS] = {"tau2", "tau3", "tip_force_axial", "tip_force_normal"};
-    double H[FV_SIZE * FV_SIZE], r[FV_SIZE], col[FV_SIZE], rhs[FV_SIZE];
+    const fa_params *h = &cfg->p.h;
+    double *w2 = poly, *w3 = poly + FV_POLYW, *u2 = poly + 2 * FV_POLYW, *u3 = u2 + FV_POLYU;
+    memset(poly, 0, sizeof(double) * FV_NPOLY);
+    if (W == 0.0) {
+        w2[4] = ld->p2[0] / (24.0 * cfg->EI2);
+        w2[5] = ld->p2[1] / (120.0 * cfg->EI2);
+        w3[4] = ld->p3[0] / (24.0 * cfg->EI3);
+        w3[5] = ld->p3[1] / (120.0 * cfg->EI3);
+        u2[2] = -ld->a2[0] / (2.0 * cfg->p.EA2);
+        u2[3] = -ld->a2[1] / (6.0 * cfg->p.EA2);
+        u3[2] = -ld->a3[0] / (2.0 * cfg->p.EA3);
+        u3[3] = -ld->a3[1] / (6.0 * cfg->p.EA3);
+    } else {
+        w2[0] = -ld->p2[0] / (h->rho2 * W);
+        w2[1] = -ld->p2[1] / (h->rho2 * W);
+        w3[0] = -ld->p3[0] / (h->rho3 * W);
+        w3[1] = -ld->p3[1] / (h->rho3 * W);
+        u2[0] = -ld->a2[0] / (h->rho2 * W);
+        u2[1] = -ld->a2[1] / (h->rho2 * W);
+        u3[0] = -ld->a3[0] / (h->rho3 * W);
+        u3[1] = -ld->a3[1] / (h->rho3 * W);
+    }
+}
+
+/* Right-hand side of the unequilibrated H v = rhs for the point loads (vertical_loads._point_rhs). */
+static void point_rhs(const fv_config *cfg, const fv_load *ld, double *rhs)
+{
+    double u[FV_N_INPUTS];
+    u[0] = ld->tau2;
+    u[1] = ld->tau3;
+    u[2] = ld->tip_force[0];
+    u[3] = ld->tip_force[1];
+    fv_load_vector(cfg, u, rhs);
+    if (cfg->spring2) rhs[2] -= ld->hub2_moment; /* ... = -(tau2 + M_hub2) */
+    rhs[5] += ld->elbow_force[0];
+    rhs[6] += ld->elbow_force[1];
+    if (cfg->spring3) {
+        rhs[7] += ld->elbow_moment;  /* ... = M_e - tau3 */
+        rhs[8] += ld->rotor3_moment; /* ... = tau3 + M_r3 */
+    } else {
+        rhs[8] += ld->elbow_moment + ld->rotor3_moment;
+    }
+    rhs[10] += ld->tip_moment;
+}
+
+#define SINGULAR_COND 1e13 /* vertical_loads._SINGULAR_COND */
+
+int fv_loaded_fields(const fv_config *cfg, double omega, const fv_load *loads, int nl, fv_fields **out, char *err)
+{
+    static const char *names[FV_LOAD_SIZE] = {"p2[0]", "p2[1]", "p3[0]", "p3[1]", "a2[0]", "a2[1]", "a3[0]", "a3[1]",
+                                              "elbow_force[0]", "elbow_force[1]", "elbow_moment", "rotor3_moment",
+                                              "hub2_moment", "tip_force[0]", "tip_force[1]", "tip_moment", "tau2",
+                                              "tau3"};
+    double H[FV_SIZE * FV_SIZE], A[FV_SIZE * FV_SIZE], V[FV_SIZE * FV_SIZE], sig[FV_SIZE], r[FV_SIZE], col[FV_SIZE];
+    double rhs[FV_SIZE], W = omega * omega;
     int piv[FV_SIZE], i, j, k, s2, s3;
+    char rr[40];
     fv_fields *f;
     *out = NULL;
+    fa_repr(omega, rr);
     if (!isfinite(omega)) {
-        char rr[40];
-        fa_repr(omega, rr);
         fa_format_error(err, "omega = %s is not allowed: it must be a finite number", rr);
         return -1;
     }
-    for (k = 0; k < nl; k++)
-        for (j = 0; j < FV_N_INPUTS; j++)
-            if (!isfinite(u[k * FV_N_INPUTS + j])) {
-                char rr[40];
-                fa_repr(u[k * FV_N_INPUTS + j], rr);
-                fa_format_error(err, "%s = %s is not allowed: it must be a finite number", names[j], rr);
+    if (omega < 0.0) {
+        fa_format_error(err, "omega = %s rad/s is not allowed: it must be >= 0 (0 for statics)", rr);
+        return -1;
+    }
+    for (k = 0; k < nl; k++) {
+        const double *v = (const double *)&loads[k];
+        for (j = 0; j < FV_LOAD_SIZE; j++)
+            if (!isfinite(v[j])) {
+                char rv[40];
+                fa_repr(v[j], rv);
+                fa_format_error(err, "%s = %s is not allowed: it must be a finite number", names[j], rv);
                 return -1;
             }
-    f = fv_fields_new(cfg, nl);
-    if (!f) {
-        fa_format_error(err, "out of memory");
+    }
+    if (omega == 0.0 && cfg->n_rigid) {
+        int f2 = cfg->spring2 && cfg->K2 == 0.0, f3 = cfg->spring3 && cfg->K3 == 0.0;
+        fa_format_error(err, "omega = 0.0 with K = 0.0 is not allowed: %s%s%s is a free hinge (a rigid mode), which "
+                             "has no static equilibrium under load; use K > 0 or a forcing frequency omega > 0",
+                        f2 ? "the shoulder" : "", f2 && f3 ? " and " : "", f3 ? "the elbow" : "");
         return -1;
     }
     fv_series_masks(cfg, omega, &s2, &s3);
-    for (k = 0; k < nl; k++) set_omega(f, k, omega, omega);
-    /* rows, then columns equilibrated; v = solve(Hs / col, rhs / r) / col */
     fv_h_matrix(cfg, omega, s2, s3, 0, H, NULL);
+    /* rows, then columns equilibrated; v = solve(Hs / col, rhs / r) / col */
     for (i = 0; i < FV_SIZE; i++) {
         double m = 0.0;
         for (j = 0; j < FV_SIZE; j++) m = fmax(m, fabs(H[i * FV_SIZE + j]));
@@ -754,21 +850,193 @@ int fv_forced_fields(const fv_config *cfg, double omega, const double *u, int nl
         col[j] = m == 0.0 ? 1.0 : m;
         for (i = 0; i < FV_SIZE; i++) H[i * FV_SIZE + j] /= col[j];
     }
-    if (fa_lu(H, FV_SIZE, piv) == 0) {
-        char rr[40];
-        fa_repr(omega, rr);
-        fa_format_error(err, "omega = %s rad/s is a natural frequency of this configuration: the forced response is "
-                             "unbounded there", rr);
+    memcpy(A, H, sizeof(A));
+    fa_svd_jacobi(A, FV_SIZE, sig, V);
+    if (!(sig[FV_SIZE - 1] > 0.0) || sig[0] / sig[FV_SIZE - 1] > SINGULAR_COND || fa_lu(H, FV_SIZE, piv) == 0) {
+        fa_format_error(err, "omega = %s rad/s is (numerically) a natural frequency of this configuration: the forced "
+                             "response is unbounded there", rr);
+        return -1;
+    }
+    f = fv_fields_new(cfg, nl);
+    if (f) f->poly = (double *)calloc((size_t)nl * FV_NPOLY + 1, sizeof(double));
+    if (!f || !f->poly) {
         fv_fields_free(f);
+        fa_format_error(err, "out of memory");
         return -1;
     }
     for (k = 0; k < nl; k++) {
-        fv_load_vector(cfg, u + (size_t)k * FV_N_INPUTS, rhs);
-        for (i = 0; i < FV_SIZE; i++) rhs[i] /= r[i];
+        double *poly = f->poly + (size_t)k * FV_NPOLY, B2[2][4][4], B3[2][4][4], A2[2][2][2], A3[2][2][2];
+        double Hp[FV_SIZE * FV_SIZE];
+        set_omega(f, k, omega, omega);
+        particular(cfg, W, &loads[k], poly);
+        /* the particular solutions' contribution to every row: the rows assembled from their end values in function
+           slot 0 of each link's bases (every entry of H is linear in them) */
+        memset(B2, 0, sizeof(B2));
+        memset(B3, 0, sizeof(B3));
+        memset(A2, 0, sizeof(A2));
+        memset(A3, 0, sizeof(A3));
+        fa_poly_ends(poly, FV_POLYW, cfg->p.h.L2, 4, &B2[0][0][0], &B2[1][0][0], 4);
+        fa_poly_ends(poly + FV_POLYW, FV_POLYW, cfg->p.h.L3, 4, &B3[0][0][0], &B3[1][0][0], 4);
+        fa_poly_ends(poly + 2 * FV_POLYW, FV_POLYU, cfg->p.h.L2, 2, &A2[0][0][0], &A2[1][0][0], 2);
+        fa_poly_ends(poly + 2 * FV_POLYW + FV_POLYU, FV_POLYU, cfg->p.h.L3, 2, &A3[0][0][0], &A3[1][0][0], 2);
+        assemble(cfg, B2, B3, A2, A3, W, Hp);
+        point_rhs(cfg, &loads[k], rhs);
+        for (i = 0; i < FV_SIZE; i++) {
+            double part = Hp[i * FV_SIZE + IA] + Hp[i * FV_SIZE + IB] + Hp[i * FV_SIZE + IU2] + Hp[i * FV_SIZE + IU3];
+            rhs[i] = (rhs[i] - part) / r[i];
+        }
         fa_lu_solve(H, FV_SIZE, piv, rhs);
         for (j = 0; j < FV_SIZE; j++) f->coef[(size_t)k * FV_SIZE + j] = rhs[j] / col[j];
     }
     *out = f;
+    return 0;
+}
+
+int fv_forced_fields(const fv_config *cfg, double omega, const double *u, int nl, fv_fields **out, char *err)
+{
+    static const char *names[FV_N_INPUTS] = {"tau2", "tau3", "tip_force_axial", "tip_force_normal"};
+    fv_load *ld = (fv_load *)calloc(nl > 0 ? (size_t)nl : 1, sizeof(fv_load));
+    int k, j, rc;
+    *out = NULL;
+    if (!ld) {
+        fa_format_error(err, "out of memory");
+        return -1;
+    }
+    for (k = 0; k < nl; k++) {
+        const double *v = u + (size_t)k * FV_N_INPUTS;
+        for (j = 0; j < FV_N_INPUTS; j++)
+            if (!isfinite(v[j])) {
+                char rr[40];
+                fa_repr(v[j], rr);
+                fa_format_error(err, "%s = %s is not allowed: it must be a finite number", names[j], rr);
+                free(ld);
+                return -1;
+            }
+        ld[k].tau2 = v[0];
+        ld[k].tau3 = v[1];
+        ld[k].tip_force[0] = v[2];
+        ld[k].tip_force[1] = v[3];
+    }
+    rc = fv_loaded_fields(cfg, omega, ld, nl, out, err);
+    free(ld);
+    return rc;
+}
+
+void fv_unit_loads(const fv_config *cfg, fv_load *u)
+{
+    const fv_params *p = &cfg->p;
+    const double c = cfg->c, s = cfg->s, L2 = p->h.L2, L3 = p->h.L3, r2 = p->h.rho2, r3 = p->h.rho3;
+    const double Mc = p->h.Mc, Mt = p->h.Mtip;
+    const double t0 = L2 * c + L3, t1 = -L2 * s; /* the tip's position from the shoulder in link-3 axes */
+    fv_load *ld;
+    memset(u, 0, sizeof(fv_load) * FV_N_UNIT_LOADS);
+    ld = &u[0]; /* rotation2: -M (e_z x P2), couples -Icv, -J3, -J2, -Itipv */
+    ld->p2[0] = -0.0;
+    ld->p2[1] = -r2;
+    ld->p3[0] = -r3 * L2 * c;
+    ld->p3[1] = -r3;
+    ld->a3[0] = -r3 * L2 * s;
+    ld->a3[1] = -0.0;
+    ld->elbow_force[0] = -0.0;
+    ld->elbow_force[1] = -Mc * L2;
+    ld->elbow_moment = -p->Icv;
+    ld->rotor3_moment = -p->J3;
+    ld->hub2_moment = -p->J2;
+    ld->tip_force[0] = Mt * t1;
+    ld->tip_force[1] = -Mt * t0;
+    ld->tip_moment = -p->Itipv;
+    ld = &u[1]; /* rotation3: -M (e_z x P3), couples -J3, -Itipv */
+    ld->p3[0] = -0.0;
+    ld->p3[1] = -r3;
+    ld->rotor3_moment = -p->J3;
+    ld->tip_force[0] = -0.0;
+    ld->tip_force[1] = -Mt * L3;
+    ld->tip_moment = -p->Itipv;
+    ld = &u[2]; /* centripetal2: M P2 */
+    ld->a2[1] = r2;
+    ld->a3[0] = r3 * L2 * c;
+    ld->a3[1] = r3;
+    ld->p3[0] = -r3 * L2 * s;
+    ld->elbow_force[0] = Mc * L2;
+    ld->tip_force[0] = Mt * t0;
+    ld->tip_force[1] = Mt * t1;
+    ld = &u[3]; /* centripetal3: M P3 */
+    ld->a3[1] = r3;
+    ld->tip_force[0] = Mt * L3;
+    ld = &u[4]; /* uniform_e2 */
+    ld->a2[0] = r2;
+    ld->a3[0] = r3 * c;
+    ld->p3[0] = -r3 * s;
+    ld->elbow_force[0] = Mc;
+    ld->tip_force[0] = Mt * c;
+    ld->tip_force[1] = -Mt * s;
+    ld = &u[5]; /* uniform_n2 */
+    ld->p2[0] = r2;
+    ld->a3[0] = r3 * s;
+    ld->p3[0] = r3 * c;
+    ld->elbow_force[1] = Mc;
+    ld->tip_force[0] = Mt * s;
+    ld->tip_force[1] = Mt * c;
+    ld = &u[6]; /* centrifugal_ee: M (P2.e2) e2 */
+    ld->a2[1] = r2;
+    ld->a3[0] = r3 * c * L2;
+    ld->a3[1] = r3 * c * c;
+    ld->p3[0] = -r3 * s * L2;
+    ld->p3[1] = -r3 * s * c;
+    ld->elbow_force[0] = Mc * L2;
+    ld->tip_force[0] = Mt * (L2 + c * L3) * c;
+    ld->tip_force[1] = -Mt * (L2 + c * L3) * s;
+    ld = &u[7]; /* centrifugal_en: M [(P2.e2) n2 + (P2.n2) e2] */
+    ld->p2[1] = r2;
+    ld->a3[0] = r3 * s * L2;
+    ld->a3[1] = 2.0 * r3 * s * c;
+    ld->p3[0] = r3 * c * L2;
+    ld->p3[1] = r3 * (c * c - s * s);
+    ld->elbow_force[1] = Mc * L2;
+    ld->tip_force[0] = Mt * (s * L2 + 2.0 * s * c * L3);
+    ld->tip_force[1] = Mt * (c * L2 + (c * c - s * s) * L3);
+    ld = &u[8]; /* centrifugal_nn: M (P2.n2) n2 */
+    ld->a3[1] = r3 * s * s;
+    ld->p3[1] = r3 * s * c;
+    ld->tip_force[0] = Mt * s * s * L3;
+    ld->tip_force[1] = Mt * s * c * L3;
+}
+
+int fv_generalized_force(const fv_fields *f, const fv_load *ld, double *Q)
+{
+    const fv_config *cfg = &f->cfg;
+    const fa_params *h = &cfg->p.h;
+    int nq = fv_n_quad(f), n = f->n, k, q;
+    fv_samples smp;
+    double *t = (double *)malloc(sizeof(double) * 2 * nq), *w;
+    if (!t) return -1;
+    w = t + nq;
+    fa_gauss_legendre(nq, t, w);
+    if (fv_samples_compute(f, nq, &smp)) {
+        free(t);
+        return -1;
+    }
+    for (k = 0; k < n; k++) {
+        const double *pt = smp.points; /* w3(L3), u3(L3), w2(L2), u2(L2), w2'(L2), w3'(L3), w2'(0), w3'(0) */
+        double sw2 = 0.0, su2 = 0.0, sw3 = 0.0, su3 = 0.0, v;
+        for (q = 0; q < nq; q++) {
+            double u = 0.5 * (t[q] + 1.0), x2 = u * h->L2, x3 = u * h->L3;
+            sw2 += smp.w2[k * nq + q] * (w[q] * (ld->p2[0] + ld->p2[1] * x2));
+            su2 += smp.u2[k * nq + q] * (w[q] * (ld->a2[0] + ld->a2[1] * x2));
+            sw3 += smp.w3[k * nq + q] * (w[q] * (ld->p3[0] + ld->p3[1] * x3));
+            su3 += smp.u3[k * nq + q] * (w[q] * (ld->a3[0] + ld->a3[1] * x3));
+        }
+        v = (0.5 * h->L2) * (sw2 + su2);
+        v += (0.5 * h->L3) * (sw3 + su3);
+        v += ld->elbow_force[0] * pt[3 * n + k] + ld->elbow_force[1] * pt[2 * n + k] + ld->elbow_moment * pt[4 * n + k];
+        v += ld->rotor3_moment * pt[7 * n + k];
+        v += ld->tip_force[0] * pt[1 * n + k] + ld->tip_force[1] * pt[0 * n + k] + ld->tip_moment * pt[5 * n + k];
+        if (cfg->spring2) v += (ld->tau2 + ld->hub2_moment) * pt[6 * n + k];
+        if (cfg->spring3) v += ld->tau3 * (pt[7 * n + k] - pt[4 * n + k]);
+        Q[k] = v;
+    }
+    fv_samples_free(&smp);
+    free(t);
     return 0;
 }
 
@@ -883,14 +1151,10 @@ FA_API int flexarm_vertical_solve(const fv_api_config *a, const double *gauges, 
     return rc;
 }
 
-FA_API int flexarm_vertical_fields(const fv_api_config *a, int which, int deriv, int np, const double *x, double *out,
-                                   char *err)
+static int check_points(const fv_config *cfg, int which, int deriv, int np, const double *x, char *err)
 {
-    fv_config cfg;
-    fv_fields *m;
     double L;
-    int k, i;
-    if (make_config(a, &cfg, err)) return -1;
+    int i;
     if (which < 0 || which > 3) {
         fa_format_error(err, "which = %d is not allowed: it must be 0 (w2), 1 (u2), 2 (w3) or 3 (u3)", which);
         return -1;
@@ -899,7 +1163,7 @@ FA_API int flexarm_vertical_fields(const fv_api_config *a, int which, int deriv,
         fa_format_error(err, "derivative = %d is out of range: it must be an integer in [0, 4]", deriv);
         return -1;
     }
-    L = which < 2 ? cfg.p.h.L2 : cfg.p.h.L3;
+    L = which < 2 ? cfg->p.h.L2 : cfg->p.h.L3;
     for (i = 0; i < np; i++)
         if (!(isfinite(x[i]) && x[i] >= -1e-12 * L && x[i] <= L * (1 + 1e-12))) {
             char r[40];
@@ -908,6 +1172,16 @@ FA_API int flexarm_vertical_fields(const fv_api_config *a, int which, int deriv,
                             which < 2 ? 2 : 3, r, L);
             return -1;
         }
+    return 0;
+}
+
+FA_API int flexarm_vertical_fields(const fv_api_config *a, int which, int deriv, int np, const double *x, double *out,
+                                   char *err)
+{
+    fv_config cfg;
+    fv_fields *m;
+    int k, i;
+    if (make_config(a, &cfg, err) || check_points(&cfg, which, deriv, np, x, err)) return -1;
     if (fv_solve_modes(&cfg, a->n_modes, &m, err)) return -1;
     for (k = 0; k < m->n; k++)
         for (i = 0; i < np; i++) out[k * np + i] = fv_field_value(m, k, which, x[i], deriv);
@@ -961,4 +1235,79 @@ FA_API int flexarm_vertical_static_outputs(const fv_api_config *a, const double 
     fv_output_matrix(s, &g, y);
     fv_fields_free(s);
     return 0;
+}
+
+FA_API int flexarm_vertical_unit_loads(const fv_api_config *a, double *loads, char *err)
+{
+    fv_config cfg;
+    fv_load u[FV_N_UNIT_LOADS];
+    if (make_config(a, &cfg, err)) return -1;
+    fv_unit_loads(&cfg, u);
+    memcpy(loads, u, sizeof(u));
+    return 0;
+}
+
+static fv_load *copy_loads(int nl, const double *loads, char *err)
+{
+    fv_load *ld = (fv_load *)malloc(sizeof(fv_load) * (nl > 0 ? (size_t)nl : 1));
+    if (!ld) fa_format_error(err, "out of memory");
+    else if (nl > 0) memcpy(ld, loads, sizeof(fv_load) * (size_t)nl);
+    return ld;
+}
+
+FA_API int flexarm_vertical_load_outputs(const fv_api_config *a, const double *gauges, double omega, int nl,
+                                         const double *loads, double *y, char *err)
+{
+    fv_config cfg;
+    fv_fields *s;
+    fa_gauges g;
+    fv_load *ld;
+    int rc;
+    if (make_config(a, &cfg, err) || gauges_of(gauges, &cfg, &g, err)) return -1;
+    if (!(ld = copy_loads(nl, loads, err))) return -1;
+    rc = fv_loaded_fields(&cfg, omega, ld, nl, &s, err);
+    free(ld);
+    if (rc) return -1;
+    fv_output_matrix(s, &g, y);
+    fv_fields_free(s);
+    return 0;
+}
+
+FA_API int flexarm_vertical_load_fields(const fv_api_config *a, double omega, int nl, const double *loads, int which,
+                                        int deriv, int np, const double *x, double *out, char *err)
+{
+    fv_config cfg;
+    fv_fields *s;
+    fv_load *ld;
+    int rc, k, i;
+    if (make_config(a, &cfg, err) || check_points(&cfg, which, deriv, np, x, err)) return -1;
+    if (!(ld = copy_loads(nl, loads, err))) return -1;
+    rc = fv_loaded_fields(&cfg, omega, ld, nl, &s, err);
+    free(ld);
+    if (rc) return -1;
+    for (k = 0; k < s->n; k++)
+        for (i = 0; i < np; i++) out[k * np + i] = fv_field_value(s, k, which, x[i], deriv);
+    fv_fields_free(s);
+    return 0;
+}
+
+FA_API int flexarm_vertical_generalized_force(const fv_api_config *a, const double *load, double *Q, char *err)
+{
+    fv_config cfg;
+    fv_fields *m;
+    fv_load ld;
+    int j, rc;
+    memcpy(&ld, load, sizeof(ld));
+    for (j = 0; j < FV_LOAD_SIZE; j++)
+        if (!isfinite(load[j])) {
+            char r[40];
+            fa_repr(load[j], r);
+            fa_format_error(err, "load[%d] = %s is not allowed: it must be a finite number", j, r);
+            return -1;
+        }
+    if (solve(a, &cfg, &m, err)) return -1;
+    rc = fv_generalized_force(m, &ld, Q);
+    if (rc) fa_format_error(err, "out of memory");
+    fv_fields_free(m);
+    return rc ? -1 : 0;
 }

@@ -44,6 +44,24 @@ typedef struct {
     double a2, a3, k2, k3; /* lambda = a2 sqrt(w), mu = a3 sqrt(w), k_i = k_i w */
 } fv_config;
 
+/* Polynomial particular solutions of a loaded field (ascending coefficients): w2, w3 (x^0..x^5), u2, u3 (x^0..x^3). */
+#define FV_POLYW 6
+#define FV_POLYU 4
+#define FV_NPOLY (2 * FV_POLYW + 2 * FV_POLYU)
+
+/* A load on the in-plane subsystem (modal.vertical_loads.VerticalLoad, its fields in order): distributed forces
+   along n_i (p) and e_i (a), value at the root and slope [N/m, N/m^2]; the elbow body's force (F_e2, F_n2) and
+   couple; couples on link 3's root (rotor J3) and on the shoulder hub (J2); the tip body's force (F_axial, F_normal)
+   and couple; the joint torques. */
+typedef struct {
+    double p2[2], p3[2], a2[2], a3[2], elbow_force[2], elbow_moment, rotor3_moment, hub2_moment, tip_force[2],
+        tip_moment, tau2, tau3;
+} fv_load;
+#define FV_LOAD_SIZE 18 /* doubles in an fv_load */
+/* The unit loads of modal.vertical_loads.inplane_unit_loads, in UNIT_LOAD_NAMES order: rotation2, rotation3,
+   centripetal2, centripetal3, uniform_e2, uniform_n2, centrifugal_ee, centrifugal_en, centrifugal_nn. */
+#define FV_N_UNIT_LOADS 9
+
 /* n in-plane fields of one configuration (modes, or static solutions). */
 typedef struct {
     fv_config cfg;
@@ -52,6 +70,7 @@ typedef struct {
     double *lam, *mu, *kx2, *kx3; /* [n] wavenumbers at each field's basis frequency (a cluster's mean) */
     double *coef;                 /* [n * FV_SIZE] */
     unsigned char *ser2, *ser3;   /* [n] series bending basis on links 2, 3 */
+    double *poly;                 /* [n * FV_NPOLY] or NULL: particular solutions added to w2, w3, u2, u3 */
 } fv_fields;
 
 /* Samples for the inner products: values at nq Gauss-Legendre nodes and the end values. */
@@ -85,6 +104,14 @@ void fv_fields_free(fv_fields *f);
 int fv_solve_modes(const fv_config *cfg, int n_modes, fv_fields **out, char *err);
 /* Exact fields at circular frequency omega (0: statics) under nl point loads u [nl x FV_N_INPUTS]. */
 int fv_forced_fields(const fv_config *cfg, double omega, const double *u, int nl, fv_fields **out, char *err);
+/* Exact fields (homogeneous link solutions plus polynomial particular solutions) under nl general loads at omega
+   (0: statics, every spring hinge with K > 0; else not a natural frequency): modal.vertical_loads.
+   vertical_forced_fields. */
+int fv_loaded_fields(const fv_config *cfg, double omega, const fv_load *loads, int nl, fv_fields **out, char *err);
+void fv_unit_loads(const fv_config *cfg, fv_load *loads); /* [FV_N_UNIT_LOADS] */
+/* Virtual work of a load on each field (modal.vertical_loads.vertical_generalized_force); Q [f->n]; -1 out of
+   memory. */
+int fv_generalized_force(const fv_fields *f, const fv_load *ld, double *Q);
 /* derivative `deriv` (0..4) of field `which` (FV_W2, FV_U2, FV_W3, FV_U3) of field k at x (clipped to the link). */
 double fv_field_value(const fv_fields *f, int k, int which, double x, int deriv);
 int fv_n_quad(const fv_fields *f);
@@ -129,6 +156,18 @@ FA_API int flexarm_vertical_cross_products(const fv_api_config *a, const fv_api_
 /* y [8 x nl]: outputs of the exact static deflection under each row of u [nl x 4] (tau2, tau3, F_axial, F_normal). */
 FA_API int flexarm_vertical_static_outputs(const fv_api_config *a, const double *gauges, int nl, const double *u,
                                            double *y, char *err);
+
+/* loads [FV_N_UNIT_LOADS x FV_LOAD_SIZE]: inplane_unit_loads (the joints are checked, the loads do not depend on
+   them). */
+FA_API int flexarm_vertical_unit_loads(const fv_api_config *a, double *loads, char *err);
+/* y [8 x nl]: the outputs of the exact solution at omega (0: statics) under each of nl loads [nl x FV_LOAD_SIZE]. */
+FA_API int flexarm_vertical_load_outputs(const fv_api_config *a, const double *gauges, double omega, int nl,
+                                         const double *loads, double *y, char *err);
+/* out [nl x np]: derivative deriv (0..4) of field which (0 w2, 1 u2, 2 w3, 3 u3) of those solutions at x. */
+FA_API int flexarm_vertical_load_fields(const fv_api_config *a, double omega, int nl, const double *loads, int which,
+                                        int deriv, int np, const double *x, double *out, char *err);
+/* Q [n_modes]: the virtual work of a load [FV_LOAD_SIZE] on each mode. */
+FA_API int flexarm_vertical_generalized_force(const fv_api_config *a, const double *load, double *Q, char *err);
 
 #ifdef __cplusplus
 }
