@@ -153,7 +153,7 @@ def _rigid_torques(p, which, theta3, r, slew):
     c3, s3 = np.cos(r.theta[:, 2]), np.sin(r.theta[:, 2])
     if which == 2:
         c = math.cos(theta3)
-        # vertical.md's I_shoulder with J2 = J3 = 0 (prescribed joints carry no hubs)
+        # the rigid arm's inertia about the shoulder, J2 = J3 = 0 (prescribed joints carry no hubs)
         I_shoulder = (p.rho2 * L2**3 / 3 + p.Mc * L2**2 + p.Icv + p.rho3 * (L2**2 * L3 + c * L2 * L3**2 + L3**3 / 3)
                       + p.Mtip * (L2**2 + 2 * c * L2 * L3 + L3**2) + p.Itipv)
         tau2 = I_shoulder * a
