@@ -75,14 +75,14 @@ class {model}(Fmi2Slave):
 _MODAL_SHIM = '''"""Where the FMU's run-time code finds the analytic model: the copy bundled in this FMU."""
 
 from .modal import ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge, solve_modes, solve_vertical_modes
-from .modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, tip_in_base_frame, tip_in_plane, vertical_inputs
-from .modal.interplane import interplane_coupling
+from .modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_inputs
+from .modal.interplane import inplane_gyroscopic, interplane_coupling
 from .modal.modes import MAX_MODES
 from .modal.response import MAX_DAMPING_RATIO, Gauges, ModalModel, step_matrices
 
 __all__ = ["ArmParameters", "Clamped", "PinnedSpring", "SIN_THETA2_MIN", "solve_modes", "MAX_MODES",
            "MAX_DAMPING_RATIO", "Gauges", "ModalModel", "step_matrices", "SpringHinge", "solve_vertical_modes",
-           "VERTICAL_INPUTS", "VerticalLoadModel", "interplane_coupling", "tip_in_base_frame", "tip_in_plane",
+           "VERTICAL_INPUTS", "VerticalLoadModel", "foreshortening_matrices", "interplane_coupling", "inplane_gyroscopic", "tip_in_base_frame", "tip_in_plane",
            "vertical_inputs"]
 '''
 

@@ -34,6 +34,8 @@ from ._modal import (
     SpringHinge,
     VERTICAL_INPUTS,
     VerticalLoadModel,
+    foreshortening_matrices,
+    inplane_gyroscopic,
     interplane_coupling,
     tip_in_base_frame,
     tip_in_plane,
@@ -57,18 +59,36 @@ VERTICAL_OFFSET_OUT = N_OUTPUTS
 
 
 class _Layout3D(_Layout):
-    """:class:`fmu.engine._Layout` plus the coupling matrix Gamma (n_h x n_v) at the end of the vector."""
+    """:class:`fmu.engine._Layout` plus, at the end of the vector: Gamma (n_h x n_v), the in-plane gyroscopic
+    G2, G3 (n_v x n_v each) and the foreshortening H2, H3 (n_h x n_h), V2, V3 (n_v x n_v)."""
 
     def __init__(self, n_h: int, n_v: int):
         super().__init__(n_h + n_v, N_INPUTS_3D, N_OUTPUTS_3D)
         self.n_h, self.n_v = n_h, n_v
-        self.Gamma = slice(self.size, self.size + n_h * n_v)
-        self.size += n_h * n_v
+        k = self.size
+        self.Gamma = slice(k, k + n_h * n_v)
+        k += n_h * n_v
+        self.G2 = slice(k, k + n_v * n_v)
+        k += n_v * n_v
+        self.G3 = slice(k, k + n_v * n_v)
+        k += n_v * n_v
+        self.H2 = slice(k, k + n_h * n_h)
+        k += n_h * n_h
+        self.H3 = slice(k, k + n_h * n_h)
+        k += n_h * n_h
+        self.V2 = slice(k, k + n_v * n_v)
+        k += n_v * n_v
+        self.V3 = slice(k, k + n_v * n_v)
+        self.size = k + n_v * n_v
 
     def sign_multiplier(self, sigma: np.ndarray) -> np.ndarray:
         m = np.ones(self.size)
         m[:self.Gamma.start] = super().sign_multiplier(sigma)[:self.Gamma.start]
         m[self.Gamma] = np.outer(sigma[:self.n_h], sigma[self.n_h:]).ravel()
+        sv = sigma[self.n_h:]
+        m[self.G2] = m[self.G3] = m[self.V2] = m[self.V3] = np.outer(sv, sv).ravel()
+        sh = sigma[:self.n_h]
+        m[self.H2] = m[self.H3] = np.outer(sh, sh).ravel()
         return m
 
 
@@ -94,7 +114,8 @@ class _PairModes:
 def _vertical_node(params: ArmParameters, theta3: float, shoulder, elbow, n_v: int, gauges: Gauges,
                    static_correction: bool):
     modes = solve_vertical_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_v)
-    return modes, VerticalLoadModel(modes, gauges=gauges, static_correction=static_correction)
+    G2, G3 = inplane_gyroscopic(modes)
+    return modes, VerticalLoadModel(modes, gauges=gauges, static_correction=static_correction), G2, G3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,8 +162,8 @@ class Spec3D:
         h = solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_horizontal,
                         torsion=self.torsion)
         hm = ModalModel(h, gauges=self.gauges, static_correction=self.static_correction)
-        v, vm = _vertical_node(self.params, float(theta3), self.shoulder, self.elbow, self.n_vertical, self.gauges,
-                               self.static_correction)
+        v, vm, G2, G3 = _vertical_node(self.params, float(theta3), self.shoulder, self.elbow, self.n_vertical,
+                                       self.gauges, self.static_correction)
         nh, nv = self.n_horizontal, self.n_vertical
         n = nh + nv
         B = np.zeros((n, N_INPUTS_3D))
@@ -156,7 +177,9 @@ class Spec3D:
         D[N_OUTPUTS:, N_INPUTS:] = vm.D
         eta = np.concatenate([h.eta([self.params.L2])[:, 0], np.zeros(nv)])
         G = interplane_coupling(h, v, theta2=theta2)
-        vec = np.concatenate([h.omega, v.omega, B.ravel(), C.ravel(), D.ravel(), eta, G.ravel()])
+        short = foreshortening_matrices(h, v)
+        vec = np.concatenate([h.omega, v.omega, B.ravel(), C.ravel(), D.ravel(), eta, G.ravel(), G2.ravel(), G3.ravel()]
+                             + [m.ravel() for m in short])
         return _PairModes(h, v), vec
 
 
@@ -196,6 +219,11 @@ class Engine3D(ModalEngine):
         self.D = vec[L.D].reshape(self._no, self._ni)
         self.eta = vec[L.eta]
         self.Gamma = vec[L.Gamma].reshape(self.n_h, self.n_v)
+        self.G2 = vec[L.G2].reshape(self.n_v, self.n_v)
+        self.G3 = vec[L.G3].reshape(self.n_v, self.n_v)
+        nh, nv = self.n_h, self.n_v
+        self.shortening = (vec[L.H2].reshape(nh, nh), vec[L.H3].reshape(nh, nh), vec[L.V2].reshape(nv, nv),
+                           vec[L.V3].reshape(nv, nv))
         self._skew = None
         self._positive = bool(self.omega.min() > 0.0)
         self._M = None
@@ -213,7 +241,8 @@ class Engine3D(ModalEngine):
             self._skew = S
         return S
 
-    def advance(self, dt: float, u, u_feed=None, *, omega1: float = 0.0, alpha1: float = 0.0) -> np.ndarray:
+    def advance(self, dt: float, u, u_feed=None, *, omega1: float = 0.0, alpha1: float = 0.0, w2: float = 0.0,
+                w3: float = 0.0, a2: float = 0.0, a3: float = 0.0) -> np.ndarray:
         """Advance over ``dt`` [s] with the inputs ``u`` (:data:`N_INPUTS_3D`) held; return the outputs.
 
         Parameters
@@ -229,24 +258,32 @@ class Engine3D(ModalEngine):
         omega1, alpha1 : float, optional
             Joint 1's rate and acceleration over the step [rad/s, rad/s^2], for the inter-plane
             coupling (``u`` carries alpha1 separately, as the horizontal rigid-rotation load).
+        w2, w3, a2, a3 : float, optional
+            Joints 2 and 3's rates and accelerations over the step in the vertical subsystem's sense
+            (``w2 = -theta2'``, ``w3 = theta3'``), for the in-plane Coriolis and Euler terms
+            (``modal.interplane.inplane_gyroscopic``).
         """
-        if omega1 == 0.0 and alpha1 == 0.0:
+        if omega1 == 0.0 and alpha1 == 0.0 and w2 == 0.0 and w3 == 0.0 and a2 == 0.0 and a3 == 0.0:
             y = super().advance(dt, u)
         else:
-            y = self._advance_coupled(dt, u, omega1, alpha1)
+            y = self._advance_coupled(dt, u, omega1, alpha1, w2, w3, a2, a3)
         if u_feed is not None:
             y = self.y = y + self.D @ (np.asarray(u_feed, dtype=float) - self._u_of(u))
         return y
 
-    def _advance_coupled(self, dt: float, u, omega1: float, alpha1: float) -> np.ndarray:
-        n = self.n
+    def _advance_coupled(self, dt: float, u, omega1: float, alpha1: float, w2: float, w3: float, a2: float,
+                         a3: float) -> np.ndarray:
+        n, nh = self.n, self.n_h
         uu = np.array(self._u_of(u))
         p00, p01, p10, p11, g0, g1 = _coefficients(self.omega, self.zeta, dt, self._positive)
         S = self.skew
-        # x+ = Phi x + Gam (B u + F (x + x+)/2),  F = [alpha1 S, 2 omega1 S]
+        # x+ = Phi x + Gam (B u + F (x + x+)/2),  F = [alpha1 S + E_a, 2 omega1 S + E_w] (E: in-plane Coriolis/Euler)
         Phi = np.block([[np.diag(p00), np.diag(p01)], [np.diag(p10), np.diag(p11)]])
         Gam = np.concatenate([np.diag(g0), np.diag(g1)], axis=0)  # (2n, n)
         F = np.concatenate([alpha1 * S, (2.0 * omega1) * S], axis=1)  # (n, 2n)
+        if w2 != 0.0 or w3 != 0.0 or a2 != 0.0 or a3 != 0.0:
+            F[nh:, nh:n] -= a2 * self.G2 + (a2 + a3) * self.G3
+            F[nh:, n + nh:] -= 2.0 * (w2 * self.G2 + (w2 + w3) * self.G3)
         half = 0.5 * (Gam @ F)
         lhs = np.eye(2 * n) - half
         rhs = (Phi + half) @ self.x + Gam @ (self.B @ uu)
@@ -260,6 +297,18 @@ class Engine3D(ModalEngine):
             return
         n = self.n
         b = self.B[:, 2] * delta_omega1 + delta_omega1 * (self.skew @ self.x[:n])
+        self._propagate_velocity_jump(b, elapsed)
+
+    def inplane_impulse(self, delta_w2: float, delta_w3: float, elapsed: float = 0.0) -> None:
+        """Rate jumps of joints 2 and 3 (vertical subsystem's sense: ``-Δtheta2'``, ``+Δtheta3'``), ``elapsed`` [s] ago:
+        the impulses of the rotation2/rotation3 loads and of the in-plane Euler force."""
+        if delta_w2 == 0.0 and delta_w3 == 0.0:
+            return
+        n, nh = self.n, self.n_h
+        o = VERTICAL_OFFSET_IN
+        b = self.B[:, o + 4] * delta_w2 + self.B[:, o + 5] * delta_w3
+        qv = self.x[nh:n]
+        b[nh:] -= (delta_w2 * self.G2 + (delta_w2 + delta_w3) * self.G3) @ qv
         self._propagate_velocity_jump(b, elapsed)
 
     def input_impulse(self, column: int, delta: float, elapsed: float = 0.0) -> None:
@@ -414,6 +463,11 @@ class Arm3DStepper:
         equilibrium (not available with a free joint).
     joint_motion : {0, 1}, optional
         0: the joint angles are samples (linear between them); 1: the rates and accelerations are given.
+    second_order : bool, optional
+        Add the links' second-order shortening under bending to the tip displacement (default True;
+        ``modal.arm3d.foreshortening_matrices``): the tip of a bent arm comes closer to the shoulder by
+        a relative amount of order d/L, the leading difference from the geometrically exact arm in
+        the plane. From the modal coordinates (the static correction's share is left out).
     shared : bool, optional
         Use the process-wide grid cache.
 
@@ -427,10 +481,12 @@ class Arm3DStepper:
     """
 
     def __init__(self, spec: Spec3D, theta1: float, theta2: float, theta3: float, *, damping_ratio: float = 0.0,
-                 grid_step: float = math.radians(1.0), g: float = 0.0, joint_motion: int = 0, shared: bool = True):
+                 grid_step: float = math.radians(1.0), g: float = 0.0, joint_motion: int = 0, second_order: bool = True,
+                 shared: bool = True):
         from .engine import Joint1Motion
 
         self.spec = spec
+        self.second_order = bool(second_order)
         self.g = float(g)
         self.joint_motion = int(joint_motion)
         self.engine = Engine3D(spec, theta2, theta3, damping_ratio=damping_ratio, grid_step=grid_step, shared=shared)
@@ -440,6 +496,7 @@ class Arm3DStepper:
         if self.g != 0.0:
             self.engine.equilibrium(self._last_u)
         self._w1 = 0.0
+        self._rates23 = (0.0, 0.0)
         self._refs = (float(theta1), float(theta2), float(theta3))
         self.y = self.engine.outputs(self._last_u)
 
@@ -473,10 +530,8 @@ class Arm3DStepper:
         # rate jumps happened in the model of the last step: apply them before moving
         if l1.impulse != 0.0:
             eng.impulse(l1.impulse, l1.elapsed)
-        if l23.jump2 != 0.0:
-            eng.input_impulse(VERTICAL_OFFSET_IN + 4, -l23.jump2, l23.elapsed)
-        if l23.jump3 != 0.0:
-            eng.input_impulse(VERTICAL_OFFSET_IN + 5, l23.jump3, l23.elapsed)
+        if l23.jump2 != 0.0 or l23.jump3 != 0.0:
+            eng.inplane_impulse(-l23.jump2, l23.jump3, l23.elapsed)
         if theta2 != eng.t2 or theta3 != eng.t3:
             eng.set_configuration(theta2, theta3)
         w1 = self.motion1.rate  # joint 1's rate over the step
@@ -488,11 +543,29 @@ class Arm3DStepper:
         uf[VERTICAL_OFFSET_IN + 5] = l23.alpha3_feedthrough
         same = uf[2] == u[2] and uf[VERTICAL_OFFSET_IN + 4] == u[VERTICAL_OFFSET_IN + 4] \
             and uf[VERTICAL_OFFSET_IN + 5] == u[VERTICAL_OFFSET_IN + 5]
-        self.y = eng.advance(dt, u, None if same else uf, omega1=w1, alpha1=l1.alpha1)
+        self.y = eng.advance(dt, u, None if same else uf, omega1=w1, alpha1=l1.alpha1, w2=-l23.omega2, w3=l23.omega3,
+                             a2=-l23.alpha2, a3=l23.alpha3)
+        self._rates23 = (-l23.omega2, l23.omega3)
         self._last_u = u
         self._w1 = w1
         self._refs = (self.motion1.theta_end, theta2 + self.motion23.rate2 * dt, theta3 + self.motion23.rate3 * dt)
         return self.outputs()
+
+    def _in_plane(self, q: np.ndarray, tip_axial: float, tip_normal: float) -> tuple[float, float]:
+        """The in-plane tip displacement (outward, up) [m], with the links' shortening of modal state q if asked."""
+        eng = self.engine
+        t2, t3 = eng.t2, eng.t3
+        out_r, up = tip_in_plane(t2, t3, tip_axial, tip_normal)
+        if self.second_order:  # the links' shortening under bending, -s2 e2 - s3 e3 (modal.arm3d.foreshortening_matrices)
+            nh = eng.n_h
+            qh, qv = q[:nh], q[nh:eng.n]
+            H2, H3, V2, V3 = eng.shortening
+            s2 = 0.5 * float(qh @ H2 @ qh + qv @ V2 @ qv)
+            s3 = 0.5 * float(qh @ H3 @ qh + qv @ V3 @ qv)
+            b3 = t2 - t3
+            out_r -= s2 * math.sin(t2) + s3 * math.sin(b3)
+            up -= s2 * math.cos(t2) + s3 * math.cos(b3)
+        return out_r, up
 
     def outputs(self) -> dict:
         """The :data:`OUTPUTS_3D` at the current state, as a dict of floats."""
@@ -502,7 +575,7 @@ class Arm3DStepper:
         t2, t3 = eng.t2, eng.t3
         o = VERTICAL_OFFSET_OUT
         horiz = float(y[0])
-        out_r, up = tip_in_plane(t2, t3, float(y[o]), float(y[o + 1]))
+        out_r, up = self._in_plane(eng.x[:eng.n], float(y[o]), float(y[o + 1]))
         tip = tip_in_base_frame(t1, horiz, out_r, up)
         # elastic rates: C q' and C q'' with q'' from the modal equations (the coupling forces included)
         n = eng.n
@@ -511,6 +584,10 @@ class Arm3DStepper:
         acc = eng.B @ self._last_u - (2.0 * eng.zeta) * w * v - w * w * q
         if self._w1 != 0.0:
             acc = acc + 2.0 * self._w1 * (eng.skew @ v)
+        w2, w3 = self._rates23
+        if w2 != 0.0 or w3 != 0.0:
+            nh = eng.n_h
+            acc[nh:] -= 2.0 * (w2 * eng.G2 + (w2 + w3) * eng.G3) @ v[nh:]
         rows = eng.C[[0, o, o + 1]]
         vel_h, vel_a, vel_n = rows @ v
         acc_h, acc_a, acc_n = rows @ acc
@@ -521,9 +598,26 @@ class Arm3DStepper:
             ug = np.zeros(N_INPUTS_3D)
             ug[VERTICAL_OFFSET_IN + 8:VERTICAL_OFFSET_IN + 10] = vg[8:10]
             ys = eng.static_outputs(ug)
-            sag = tip_in_base_frame(t1, 0.0, *tip_in_plane(t2, t3, float(ys[o]), float(ys[o + 1])))
+            sag = tip_in_base_frame(t1, 0.0, *self._in_plane((eng.B @ ug) / eng.omega**2, float(ys[o]), float(ys[o + 1])))
         else:
             sag = (0.0, 0.0, 0.0)
         vals = (*tip, horiz, out_r, up, *vel, *accel, y[2], y[3], y[4], y[o + 4], y[o + 5], y[5],
                 -y[o + 6], y[o + 7], t1 + y[1], t2r - y[o + 2], t3r + y[o + 3], *sag)
         return dict(zip(OUTPUTS_3D, (float(x) for x in vals)))
+
+    def get_state(self) -> dict:
+        """The whole mutable state as plain Python values (JSON-able; floats round-trip exactly)."""
+        return {"engine": self.engine.get_state(), "motion1": self.motion1.get_state(),
+                "motion23": self.motion23.get_state(), "last_u": self._last_u.tolist(), "w1": self._w1,
+                "rates23": list(self._rates23), "refs": list(self._refs), "y": self.y.tolist()}
+
+    def set_state(self, state: dict) -> None:
+        """Restore :meth:`get_state`'s dict (same spec, origin, g and joint_motion)."""
+        self.engine.set_state(state["engine"])
+        self.motion1.set_state(state["motion1"])
+        self.motion23.set_state(state["motion23"])
+        self._last_u = np.array(state["last_u"], dtype=float)
+        self._w1 = float(state["w1"])
+        self._rates23 = tuple(float(r) for r in state["rates23"])
+        self._refs = tuple(float(r) for r in state["refs"])
+        self.y = np.array(state["y"], dtype=float)

@@ -196,6 +196,7 @@ class FlexArm3DBase(FlexArmHorizontalBase):
                       n_horizontal=int(g("n_modes")), n_vertical=int(g("n_modes_vertical")),
                       torsion=bool(g("torsion")), gauges=gauges, static_correction=static)
         self._g = float(g("g")) if gravity else 0.0
+        self._second_order = bool(g("tip_second_order"))
         return spec, float(g("damping_ratio")), float(g("config_grid_step")), int(g("joint_motion"))
 
     def _input_problem(self, vr: int) -> str | None:
@@ -226,7 +227,7 @@ class FlexArm3DBase(FlexArmHorizontalBase):
         t1, t2, t3 = v[i[0]], v[i[1]], v[i[2]]
         try:
             st = Arm3DStepper(self._spec, t1, t2, t3, damping_ratio=self._zeta, grid_step=self._grid_step,
-                              g=self._g, joint_motion=self._motion_mode)
+                              g=self._g, joint_motion=self._motion_mode, second_order=self._second_order)
         except Exception as exc:  # e.g. a configuration or joint set the solver cannot handle
             self.log(f"the model cannot be built at theta2 = {t2!r}, theta3 = {t3!r} rad: {exc}", Fmi2Status.error)
             self._stepper = self._engine = None
@@ -304,15 +305,10 @@ class FlexArm3DBase(FlexArmHorizontalBase):
             "time": self._time,
             "tuned": self._tuned,
             "stepper": None if st is None else {
-                "origin": list(st.engine.origin), "engine": st.engine.get_state(),
-                "motion1": st.motion1.get_state(), "motion23": st.motion23.get_state(),
-                "last_u": st._last_u.tolist(), "w1": st._w1, "refs": list(st._refs), "y": st.y.tolist(),
-                "envelope_warned": self._envelope_warned},
+                "origin": list(st.engine.origin), "state": st.get_state(), "envelope_warned": self._envelope_warned},
         }
 
     def _restore(self, state) -> None:
-        import numpy as np
-
         values = list(state["values"])
         if len(values) != len(self._table):
             raise ValueError(f"the state has {len(values)} values, this FMU {len(self._table)} variables")
@@ -336,18 +332,13 @@ class FlexArm3DBase(FlexArmHorizontalBase):
         origin = (float(ss["origin"][0]), float(ss["origin"][1]))
         st = self._stepper
         if (st is None or st.spec != self._spec or st.engine.origin != origin or st.g != self._g
-                or st.engine.grid_step != self._grid_step or st.joint_motion != self._motion_mode):
+                or st.engine.grid_step != self._grid_step or st.joint_motion != self._motion_mode
+                or st.second_order != self._second_order):
             st = Arm3DStepper(self._spec, 0.0, *origin, damping_ratio=self._zeta, grid_step=self._grid_step,
-                              g=self._g, joint_motion=self._motion_mode)
+                              g=self._g, joint_motion=self._motion_mode, second_order=self._second_order)
         eng = st.engine
         eng.zeta = self._zeta
-        eng.set_state(ss["engine"])
-        st.motion1.set_state(ss["motion1"])
-        st.motion23.set_state(ss["motion23"])
-        st._last_u = np.array(ss["last_u"], dtype=float)
-        st._w1 = float(ss["w1"])
-        st._refs = tuple(float(r) for r in ss["refs"])
-        st.y = np.array(ss["y"], dtype=float)
+        st.set_state(ss["state"])
         self._stepper, self._engine = st, eng
         self._envelope_warned = bool(ss["envelope_warned"])
         self._config_changed()

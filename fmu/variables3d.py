@@ -259,6 +259,10 @@ def variable_table(params=None) -> tuple[Variable, ...]:
                  "static outputs are exact however few modes are kept (not available in a plane with a free joint)"),
         Variable("torsion", "Boolean", "parameter", "fixed", "exact", None, None, None, True,
                  "Model link-2 torsion (false: the paper's Table 3 variant)"),
+        Variable("tip_second_order", "Boolean", "parameter", "fixed", "exact", None, None, None, True,
+                 "Add the links' second-order shortening under bending to the tip displacement and the sag (the "
+                 "leading difference from the geometrically exact arm in the plane, of relative size d/L); false: "
+                 "the linear tip displacement"),
         _real("config_grid_step", "parameter", "rad", math.radians(1.0),
               "Spacing of the configuration grid on which modes are solved when theta2/theta3 move "
               "(bilinear in between; the initial configuration is a node)", 1e-4, 0.1),

@@ -26,11 +26,13 @@ import math
 import numpy as np
 
 from ._validation import check_finite, check_in_range
+from .modes import FieldSet, _gauss
 from .response import Gauges
 from .vertical import VERTICAL_OUTPUT_NAMES, VerticalModeSet
 from .vertical_loads import VerticalLoad, inplane_unit_loads, vertical_forced_fields, vertical_generalized_force
 
-__all__ = ["VERTICAL_INPUTS", "VerticalLoadModel", "vertical_inputs", "tip_in_plane", "tip_in_base_frame"]
+__all__ = ["VERTICAL_INPUTS", "VerticalLoadModel", "vertical_inputs", "tip_in_plane", "tip_in_base_frame",
+           "foreshortening_matrices"]
 
 #: Inputs of :class:`VerticalLoadModel`, in column order (vertical-subsystem signs; module docstring).
 VERTICAL_INPUTS = ("tau2", "tau3", "tip_force_axial", "tip_force_normal", "rotation2", "rotation3",
@@ -173,3 +175,51 @@ def tip_in_base_frame(theta1: float, horizontal: float, outward: float, up: floa
     """
     c1, s1 = math.cos(theta1), math.sin(theta1)
     return outward * c1 - horizontal * s1, outward * s1 + horizontal * c1, up
+
+
+def foreshortening_matrices(horizontal: FieldSet, vertical) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The second-order shortening of each link in modal coordinates: ``(H2, H3, V2, V3)``.
+
+    A bent link's end comes closer to its root by ``1/2 int (y'^2 + w'^2) dx`` along the link's
+    undeformed axis (to second order; the fields' slopes are measured in the undeformed link frame,
+    so link 3's include the rotation of the elbow). The linear model's tip displacement misses it;
+    at a tip deflection d of an arm of length L it is of relative size about d/L along the links,
+    the first-order part of the geometrically exact arm's difference (``fmu.engine3d`` adds it
+    to the 3-D tip outputs). With modal coordinates q_h, q_v the shortenings are
+
+        s2 = (q_h^T H2 q_h + q_v^T V2 q_v) / 2,   s3 = (q_h^T H3 q_h + q_v^T V3 q_v) / 2,
+        H2[j, k] = int y2_j' y2_k' dx2,  V2[j, k] = int w2_j' w2_k' dx2  (and H3, V3 on link 3),
+
+    and the tip moves by ``-s2 e2 - s3 e3``.
+
+    Parameters
+    ----------
+    horizontal : modal.modes.FieldSet
+    vertical : modal.vertical.VerticalFieldSet
+
+    Returns
+    -------
+    H2, H3 : numpy.ndarray, shape (n_h, n_h)
+    V2, V3 : numpy.ndarray, shape (n_v, n_v)
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped, solve_modes, solve_vertical_modes
+    >>> p = ArmParameters.preset()
+    >>> h = solve_modes(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=2)
+    >>> v = solve_vertical_modes(p, theta3=0.0, shoulder=Clamped(), elbow=Clamped(), n_modes=2)
+    >>> H2, H3, V2, V3 = foreshortening_matrices(h, v)
+    >>> bool(np.allclose(V2, H2, rtol=1e-6, atol=1e-12) and np.all(np.linalg.eigvalsh(V3) >= 0))   # same bending at theta3 = 0
+    True
+    """
+    p = horizontal.params
+    nq = max(horizontal._n_quad(), vertical._n_quad())
+    t, wq = _gauss(nq)
+    u = 0.5 * (t + 1.0)
+    x2, x3 = u * p.L2, u * p.L3
+
+    def gram(a, L):
+        return (0.5 * L) * (a * wq) @ a.T
+
+    return (gram(horizontal.phi(x2, derivative=1), p.L2), gram(horizontal.psi(x3, derivative=1), p.L3),
+            gram(vertical.w2(x2, derivative=1), p.L2), gram(vertical.w3(x3, derivative=1), p.L3))

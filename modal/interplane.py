@@ -41,7 +41,7 @@ from ._validation import check_finite, check_in_range
 from .modes import FieldSet, _gauss
 from .vertical import VerticalFieldSet
 
-__all__ = ["outward_components", "interplane_coupling", "CoupledModalModel"]
+__all__ = ["outward_components", "interplane_coupling", "inplane_gyroscopic", "CoupledModalModel"]
 
 
 def outward_components(theta2: float, theta3: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -117,6 +117,51 @@ def interplane_coupling(horizontal: FieldSet, vertical: VerticalFieldSet, *, the
     return G
 
 
+def inplane_gyroscopic(vertical: VerticalFieldSet) -> tuple[np.ndarray, np.ndarray]:
+    """The in-plane Coriolis matrices of the vertical subsystem while joints 2 and 3 turn: ``(G2, G3)``, each (n_v, n_v).
+
+    The in-plane fields are carried by link frames that turn in the plane: link 2 and the elbow body
+    at the joint-2 rate w2, link 3 and the tip at w2 + w3 (counter-clockwise about e_z, the vertical
+    subsystem's sense). In a frame turning at ``w e_z`` the relative motion feels the Coriolis force
+    ``-2 m w e_z x v`` and the Euler force ``-m w' e_z x r``; with ``e_z x (u e + w n) = u n - w e``
+    their modal forces are ``-2 (w2 G2 + (w2 + w3) G3) q' - (a2 G2 + (a2 + a3) G3) q`` with the skew
+
+        G2[j, k] = int rho2 (w2_j u2_k - u2_j w2_k) dx2 + Mc (w2_j u2_k - u2_j w2_k)(L2)
+        G3[j, k] = int rho3 (w3_j u3_k - u3_j w3_k) dx3 + Mtip (w3_j u3_k - u3_j w3_k)(L3)
+
+    (the bodies' rotations are about e_z itself: no gyroscopic couple). They are of order
+    ``2 w / w_n`` of the response of a slewing arm (e.g. 4 % for a 0.05 rad joint-2 slew in 0.4 s),
+    the in-plane counterpart of the inter-plane coupling; out of the plane the horizontal deflection
+    lies along the joints' axis, so joints 2 and 3 have no such term there.
+
+    Parameters
+    ----------
+    vertical : modal.vertical.VerticalFieldSet
+
+    Returns
+    -------
+    G2, G3 : numpy.ndarray, shape (n_v, n_v)
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped, solve_vertical_modes
+    >>> v = solve_vertical_modes(ArmParameters.preset(), theta3=0.7, shoulder=Clamped(), elbow=Clamped(), n_modes=4)
+    >>> G2, G3 = inplane_gyroscopic(v)
+    >>> bool(np.abs(G2 + G2.T).max() < 1e-15 and np.abs(G3).max() > 1e-3)   # skew; link 3's share couples the bending modes
+    True
+    """
+    if not isinstance(vertical, VerticalFieldSet):
+        raise TypeError(f"vertical must be a VerticalFieldSet, got {type(vertical).__name__}")
+    p = vertical.params
+    nq = vertical._n_quad()
+    wq = _gauss(nq)[1]
+    v = vertical._samples(nq)
+    pts = v["points"]  # w3(L3), u3(L3), w2(L2), u2(L2), ...
+    A2 = (0.5 * p.L2 * p.rho2) * (v["w2"] * wq) @ v["u2"].T + p.Mc * np.outer(pts[2], pts[3])
+    A3 = (0.5 * p.L3 * p.rho3) * (v["w3"] * wq) @ v["u3"].T + p.Mtip * np.outer(pts[0], pts[1])
+    return A2 - A2.T, A3 - A3.T
+
+
 class CoupledModalModel:
     """Both subsystems of one configuration, coupled by joint 1's rate: the exact reference.
 
@@ -131,6 +176,9 @@ class CoupledModalModel:
         ``modal.response.ModalModel`` and ``modal.vertical.VerticalModalModel`` (or any pair).
     coupling : array_like, shape (n_h, n_v)
         Gamma (:func:`interplane_coupling`), in the same modes.
+    inplane : tuple of array_like, optional
+        ``(G2, G3)`` of :func:`inplane_gyroscopic` in the vertical modes, for joints 2 and 3 turning
+        (default: none).
     damping_ratio : float, optional
         Modal damping ratio of every mode, 0..10.
 
@@ -150,7 +198,7 @@ class CoupledModalModel:
     True
     """
 
-    def __init__(self, horizontal, vertical, coupling, *, damping_ratio: float = 0.0):
+    def __init__(self, horizontal, vertical, coupling, *, inplane=None, damping_ratio: float = 0.0):
         check_in_range("damping_ratio", damping_ratio, 0.0, 10.0)
         self.horizontal, self.vertical = horizontal, vertical
         self.n_h, self.n_v = len(horizontal.omega), len(vertical.omega)
@@ -177,19 +225,30 @@ class CoupledModalModel:
         S[:self.n_h, self.n_h:] = -G
         S[self.n_h:, :self.n_h] = G.T
         self.skew = S
+        nv = self.n_v
+        if inplane is None:
+            self.G2 = self.G3 = np.zeros((nv, nv))
+        else:
+            self.G2, self.G3 = (np.asarray(g, dtype=float) for g in inplane)
+            if self.G2.shape != (nv, nv) or self.G3.shape != (nv, nv):
+                raise ValueError(f"inplane matrices must have shape ({nv}, {nv})")
 
     @property
     def n_inputs(self) -> int:
         """Number of stacked inputs (horizontal, then vertical)."""
         return self.B.shape[1]
 
-    def state_matrix(self, omega1: float, alpha1: float) -> np.ndarray:
-        """``A`` of ``x' = A x + B_x u`` at joint-1 rate and acceleration (omega1, alpha1), shape (2n, 2n)."""
-        n, w = self.n, self.omega
+    def state_matrix(self, omega1: float, alpha1: float, w2: float = 0.0, w3: float = 0.0, a2: float = 0.0,
+                     a3: float = 0.0) -> np.ndarray:
+        """``A`` of ``x' = A x + B_x u``, shape (2n, 2n), at joint-1 rate and acceleration (omega1, alpha1) and
+        in-plane joint rates and accelerations (w2, w3, a2, a3; the vertical subsystem's counter-clockwise sense)."""
+        n, w, nh = self.n, self.omega, self.n_h
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
         A[n:, :n] = -np.diag(w * w) + alpha1 * self.skew
         A[n:, n:] = -np.diag(2.0 * self.damping_ratio * w) + 2.0 * omega1 * self.skew
+        A[n + nh:, nh:n] -= a2 * self.G2 + (a2 + a3) * self.G3
+        A[n + nh:, n + nh:] -= 2.0 * (w2 * self.G2 + (w2 + w3) * self.G3)
         return A
 
     def energy(self, x: np.ndarray) -> float:
@@ -198,7 +257,8 @@ class CoupledModalModel:
         q, v = x[:self.n], x[self.n:]
         return 0.5 * float(v @ v + (self.omega**2 * q) @ q)
 
-    def simulate(self, t, u, *, omega1=None, alpha1=None, q0=None, qdot0=None) -> tuple[np.ndarray, np.ndarray]:
+    def simulate(self, t, u, *, omega1=None, alpha1=None, w2=None, w3=None, a2=None, a3=None, q0=None,
+                 qdot0=None) -> tuple[np.ndarray, np.ndarray]:
         """Exact response to inputs, omega1 and alpha1 held constant over each interval of a time grid.
 
         Parameters
@@ -209,6 +269,9 @@ class CoupledModalModel:
             Stacked inputs; ``u[k]`` acts over ``[t[k], t[k+1]]``.
         omega1, alpha1 : array_like, shape (N,), optional
             Joint-1 rate [rad/s] and acceleration [rad/s^2] over each interval (default 0).
+        w2, w3, a2, a3 : array_like, shape (N,), optional
+            In-plane joint rates and accelerations over each interval, counter-clockwise about e_z
+            (``w2 = -theta2'``, ``w3 = theta3'``; default 0).
         q0, qdot0 : array_like, shape (n,), optional
             Initial modal state.
 
@@ -227,9 +290,11 @@ class CoupledModalModel:
             raise ValueError("t must be an increasing 1-D array of at least 2 times")
         if u.shape != (N, self.n_inputs):
             raise ValueError(f"u has shape {u.shape}: it must have shape {(N, self.n_inputs)}")
-        w1 = np.zeros(N) if omega1 is None else np.broadcast_to(np.asarray(omega1, dtype=float), (N,))
-        a1 = np.zeros(N) if alpha1 is None else np.broadcast_to(np.asarray(alpha1, dtype=float), (N,))
-        for name, a in (("u", u), ("omega1", w1), ("alpha1", a1)):
+        def series(a):
+            return np.zeros(N) if a is None else np.broadcast_to(np.asarray(a, dtype=float), (N,))
+
+        w1, a1, r2, r3, b2, b3 = (series(a) for a in (omega1, alpha1, w2, w3, a2, a3))
+        for name, a in (("u", u), ("omega1", w1), ("alpha1", a1), ("w2", r2), ("w3", r3), ("a2", b2), ("a3", b3)):
             if not np.all(np.isfinite(a)):
                 raise ValueError(f"{name} contains NaN or inf: every value must be finite")
         n, m = self.n, self.n_inputs
@@ -242,7 +307,7 @@ class CoupledModalModel:
         Bx[n:] = self.B
         aug = np.zeros((2 * n + m, 2 * n + m))
         for k in range(N - 1):
-            aug[:2 * n, :2 * n] = self.state_matrix(w1[k], a1[k])
+            aug[:2 * n, :2 * n] = self.state_matrix(w1[k], a1[k], r2[k], r3[k], b2[k], b3[k])
             aug[:2 * n, 2 * n:] = Bx
             E = expm(aug * (t[k + 1] - t[k]))
             x[k + 1] = E[:2 * n, :2 * n] @ x[k] + E[:2 * n, 2 * n:] @ u[k]

@@ -279,7 +279,7 @@ def test_vertical_outputs_equal_modals_exact_vertical_response(fmu3d, gravity):
     ref, h, v = _vertical_reference(th2, th3, SpringHinge(K=150.0), SpringHinge(K=80.0), PinnedSpring(K1=100.0),
                                     4, 6, zeta, u_v, g)
     sv = {"theta1": th1, "theta2": th2, "theta3": th3, "K2": 150.0, "K3": 80.0, "n_modes": 4,
-          "n_modes_vertical": 6, "damping_ratio": zeta, "gravity": gravity}
+          "n_modes_vertical": 6, "damping_ratio": zeta, "gravity": gravity, "tip_second_order": False}
     names = list(ref) + [f"fv{k}" for k in range(1, 7)] + ["f1", "f4", "fv7"]
     with Slave(fmu3d, sv) as s:
         Y = [s.get(*names)]
@@ -309,7 +309,7 @@ def test_exact_statics_of_the_spring_joints(fmu3d):
     K2, K3, th2, th3 = 150.0, 80.0, 1.1, 0.6
     for name, tau, K, joint in (("tau2", 0.7, K2, "theta2_joint"), ("tau3", -0.3, K3, "theta3_joint")):
         with Slave(fmu3d, {"theta2": th2, "theta3": th3, "K2": K2, "K3": K3, "n_modes_vertical": 2,
-                           "damping_ratio": 1.0, name: tau}) as s:
+                           "damping_ratio": 1.0, "tip_second_order": False, name: tau}) as s:
             for _ in range(3000):
                 s.step(2e-3)
             y = dict(zip(OUT, s.get(*OUT)))
@@ -506,7 +506,8 @@ def test_state_round_trips_are_bit_exact(fmu3d, unzipped3d):
 
 # --- reference files ---------------------------------------------------------------------------------
 REF_START = {"joint1": 1, "K1": 100.0, "joint2": 1, "K2": 200.0, "joint3": 1, "K3": 100.0, "gravity": True,
-             "g": 9.81, "n_modes": 4, "n_modes_vertical": 4, "damping_ratio": 0.02, "static_correction": True}
+             "g": 9.81, "n_modes": 4, "n_modes_vertical": 4, "damping_ratio": 0.02, "static_correction": True,
+             "tip_second_order": False}  # the reference is the linear model (modal alone)
 REF_ANGLES = {"theta1": 0.2, "theta2": 1.2, "theta3": 0.5}
 REF_COLUMNS = ("tip_x", "tip_y", "tip_z", "tip_horizontal", "tip_outward", "tip_vertical", "strain_link2_h",
                "strain_link2_v", "strain_link3_v", "joint1_reaction_torque", "joint2_reaction_torque",
