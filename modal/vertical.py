@@ -42,10 +42,11 @@ import numpy as np
 
 from ._validation import check_finite, check_in_range, check_int_in_range, check_positive
 from .basis import bending_basis, bending_end_values, torsion_basis, torsion_end_values, use_series
-from .frequency import RootFinder, _bending_count, bending_member, dof_matrix, rod_member
+from .frequency import RootFinder, _bending_count, bending_member, dof_matrix, rod_member, wittrick_williams_count
 from .joints import Clamped, PlanarJoint, SpringHinge
 from .modes import MAX_MODES, _build_modeset, _gauss, _LinkFieldSet, _NaturalModes, _roots
 from .parameters import ArmParameters
+from .preloaded import PreloadedBendingMember
 from .response import Gauges, ModalModel
 
 __all__ = [
@@ -59,6 +60,10 @@ __all__ = [
     "check_vertical_configuration",
     "VERTICAL_INPUT_NAMES",
     "VERTICAL_OUTPUT_NAMES",
+    "PreloadedVerticalFrequencyEquation",
+    "PreloadedVerticalFieldSet",
+    "PreloadedVerticalModeSet",
+    "MAX_GRAVITY",
 ]
 
 #: Inputs of :class:`VerticalModalModel`, in column order: joint-2 torque [N m] (motor between
@@ -446,13 +451,19 @@ class VerticalFieldSet(_LinkFieldSet):
         return self._eq.elbow
 
     # --- fields --------------------------------------------------------------------
+    def _bending_values(self, link: int, x: np.ndarray, n_deriv: int) -> np.ndarray:
+        """Link ``link``'s bending basis at points x, derivatives 0..n_deriv-1, shape (n, p, n_deriv, 4)."""
+        p = self.params
+        if link == 2:
+            return bending_basis(self._lam, x, p.L2, self._series2, n_deriv=n_deriv)
+        return bending_basis(self._mu, x, p.L3, self._series3, n_deriv=n_deriv)
+
     def _bending(self, link: int, x, derivative: int) -> np.ndarray:
         p = self.params
-        L, lam, ser, cols = ((p.L2, self._lam, self._series2, self._eq.ia) if link == 2
-                             else (p.L3, self._mu, self._series3, self._eq.ib))
+        L, cols = (p.L2, self._eq.ia) if link == 2 else (p.L3, self._eq.ib)
         check_int_in_range("derivative", derivative, 0, 4)
         xs = self._points(f"x{link}", x, L)
-        B = bending_basis(lam, xs, L, ser, n_deriv=derivative + 1)[:, :, derivative]
+        B = self._bending_values(link, xs, derivative + 1)[:, :, derivative]
         return np.einsum("mpk,mk->mp", B, self._coef[:, cols])
 
     def _axial(self, link: int, x, derivative: int) -> np.ndarray:
@@ -578,14 +589,13 @@ class VerticalFieldSet(_LinkFieldSet):
         u = 0.5 * (t + 1.0)
         x2 = np.concatenate([u * p.L2, [0.0, p.L2]])
         x3 = np.concatenate([u * p.L3, [0.0, p.L3]])
-        w2 = np.einsum("mpdk,mk->mdp", bending_basis(self._lam, x2, p.L2, self._series2, n_deriv=3),
-                       self._coef[:, eq.ia])
-        w3 = np.einsum("mpdk,mk->mdp", bending_basis(self._mu, x3, p.L3, self._series3, n_deriv=3),
-                       self._coef[:, eq.ib])
+        w2 = np.einsum("mpdk,mk->mdp", self._bending_values(2, x2, 3), self._coef[:, eq.ia])
+        w3 = np.einsum("mpdk,mk->mdp", self._bending_values(3, x3, 3), self._coef[:, eq.ib])
         u2 = np.einsum("mpdk,mk->mdp", torsion_basis(self._k2, x2, n_deriv=2), self._coef[:, eq.iu2])
         u3 = np.einsum("mpdk,mk->mdp", torsion_basis(self._k3, x3, n_deriv=2), self._coef[:, eq.iu3])
         q = slice(0, n_quad)
-        s = {"w2": w2[:, 0, q], "w2xx": w2[:, 2, q], "w3": w3[:, 0, q], "w3xx": w3[:, 2, q],
+        s = {"w2": w2[:, 0, q], "w2x": w2[:, 1, q], "w2xx": w2[:, 2, q], "w3": w3[:, 0, q], "w3x": w3[:, 1, q],
+             "w3xx": w3[:, 2, q],
              "u2": u2[:, 0, q], "u2x": u2[:, 1, q], "u3": u3[:, 0, q], "u3x": u3[:, 1, q],
              "points": np.stack([w3[:, 0, -1], u3[:, 0, -1], w2[:, 0, -1], u2[:, 0, -1], w2[:, 1, -1],
                                  w3[:, 1, -1], w2[:, 1, -2], w3[:, 1, -2]])}
@@ -676,6 +686,207 @@ class VerticalModeSet(_NaturalModes, VerticalFieldSet):
         return self.tip_displacement
 
 
+#: Gravity accepted by :func:`solve_vertical_modes` [m/s^2], 0 (off) .. this value.
+MAX_GRAVITY = 100.0
+
+
+def _link_preloads(params: ArmParameters, gravity: float, theta2: float, theta3: float):
+    """(N0, N1) of links 2 and 3, ``N(x) = N0 + N1 x`` [N, N/m], tension positive (docs/model.md 10.9).
+
+    ``N2(x) = -g cos(theta2) [rho2 (L2 - x) + Mc + rho3 L3 + Mtip]``,
+    ``N3(x) = -g cos(theta2 - theta3) [rho3 (L3 - x) + Mtip]`` (theta2 from the upward vertical).
+    """
+    p, g = params, float(gravity)
+    c2, c23 = math.cos(theta2), math.cos(theta2 - theta3)
+    n2 = (-g * c2 * (p.rho2 * p.L2 + p.Mc + p.rho3 * p.L3 + p.Mtip), g * c2 * p.rho2)
+    n3 = (-g * c23 * (p.rho3 * p.L3 + p.Mtip), g * c23 * p.rho3)
+    return n2, n3
+
+
+class PreloadedVerticalFrequencyEquation(VerticalFrequencyEquation):
+    """The in-plane frequency equation with gravity's axial preload (geometric stiffness) in both links.
+
+    The links are :class:`modal.preloaded.PreloadedBendingMember` beam-columns carrying the axial
+    forces N2(x), N3(x) of docs/model.md 10.9; every shear of :class:`VerticalFrequencyEquation`'s
+    rows becomes ``EI w''' - N w'`` (the elbow balances V6, V7 and the tip row V12), and the
+    Wittrick-Williams count uses the members' exact dynamic stiffness and clamped-clamped counts.
+    The axial rows and the inner product are unchanged; the stiffness product gains
+    ``int N w_i' w_j'``. The configuration is the undeformed one: the static sag is not in it.
+
+    Parameters
+    ----------
+    params : ArmParameters
+    theta3 : float
+        Relative elbow angle [rad], in [-pi, pi].
+    shoulder, elbow : Clamped or SpringHinge
+    gravity : float
+        Gravitational acceleration [m/s^2], 0 < gravity <= :data:`MAX_GRAVITY`.
+    theta2 : float
+        Link 2's angle from the upward vertical [rad], in [0, pi] (0: standing, pi: hanging).
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a bad argument, or a preload beyond :data:`modal.preloaded.PRELOAD_LIMIT`.
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped
+    >>> eq = PreloadedVerticalFrequencyEquation(ArmParameters.preset(), 0.0, Clamped(), Clamped(), gravity=9.81,
+    ...                                         theta2=0.0)
+    >>> [round(n, 3) for n in eq.N2 + eq.N3]      # -9.81 x the weight beyond: root, end of link 2, of link 3 [N]
+    [-21.405, -19.161, -3.661, -2.845]
+    """
+
+    def __init__(self, params: ArmParameters, theta3: float, shoulder: PlanarJoint, elbow: PlanarJoint, *,
+                 gravity: float, theta2: float):
+        check_vertical_configuration(params, theta3, shoulder, elbow)
+        check_in_range("gravity", gravity, 0.0, MAX_GRAVITY, unit="m/s^2")
+        if not float(gravity) > 0.0:
+            raise ValueError(f"gravity = {gravity!r} m/s^2 is not allowed here: it must be > 0 "
+                             "(without gravity use VerticalFrequencyEquation)")
+        check_in_range("theta2", theta2, 0.0, math.pi, unit="rad")
+        self.gravity, self.theta2 = float(gravity), float(theta2)
+        (a2, b2), (a3, b3) = _link_preloads(params, gravity, theta2, theta3)
+        EI2, EI3 = params.in_plane_rigidities()
+        members = []
+        for i, (EI, rho, L, N0, N1) in ((2, (EI2, params.rho2, params.L2, a2, b2)),
+                                        (3, (EI3, params.rho3, params.L3, a3, b3))):
+            try:
+                members.append(PreloadedBendingMember(EI, rho, L, N0=N0, N1=N1))
+            except ValueError as err:
+                raise ValueError(f"gravity = {float(gravity)!r} m/s^2 at theta2 = {float(theta2)!r} rad is too "
+                                 f"large for link {i}: {err}") from None
+        self.member2, self.member3 = members
+        #: axial forces at the root and the end of links 2 and 3 [N], tension positive
+        self.N2 = (a2, a2 + b2 * params.L2)
+        self.N3 = (a3, a3 + b3 * params.L3)
+        super().__init__(params, theta3, shoulder, elbow)
+
+    @property
+    def n_rigid(self) -> int:
+        """0: with gravity a free hinge's rigid mode becomes a pendulum (an unstable one is refused)."""
+        return 0
+
+    def _end_values(self, omega, series2, series3):
+        _, _, k2, k3 = self.wavenumbers(omega)
+        p = self.params
+        return (self.member2.end_values(omega, series2), self.member3.end_values(omega, series3),
+                _rod_end_values(k2, p.L2), _rod_end_values(k3, p.L3))
+
+    def _assemble(self, B2, B3, A2, A3, w2) -> np.ndarray:
+        """The rows of :meth:`VerticalFrequencyEquation._assemble` with the shears ``EI w''' - N w'``."""
+        H = super()._assemble(B2, B3, A2, A3, w2)
+        c, s = self.c, self.s
+        Q2, P3, Q3 = B2[:, 1], B3[:, 0], B3[:, 1]
+        ia, ib = self.ia, self.ib
+        n2L, n30, n3L = self.N2[1], self.N3[0], self.N3[1]
+        H[:, 5, ib] += s * n30 * P3[:, 1]       # e2: -s (EI3 w3'''(0) - N3(0) w3'(0))
+        H[:, 6, ia] += n2L * Q2[:, 1]           # n2: -(EI2 w2'''(L2) - N2(L2) w2'(L2))
+        H[:, 6, ib] += -c * n30 * P3[:, 1]      #     + c (EI3 w3'''(0) - N3(0) w3'(0))
+        H[:, 11, ib] += -n3L * Q3[:, 1]         # tip: EI3 w3'''(L3) - N3(L3) w3'(L3) + w^2 Mtip w3(L3)
+        return H
+
+    def _frame_stiffness(self, omega: np.ndarray, K2: np.ndarray, K3: np.ndarray) -> np.ndarray:
+        p = self.params
+        _, _, k2, k3 = self.wavenumbers(omega)
+        K = self._T2b.T @ K2 @ self._T2b
+        K += self._T3b.T @ K3 @ self._T3b
+        K += self._T2a.T @ rod_member(_rod_end_values(k2, p.L2), p.EA2) @ self._T2a
+        K += self._T3a.T @ rod_member(_rod_end_values(k3, p.L3), p.EA3) @ self._T3a
+        K += self._lumped_stiff[None] - (omega**2)[:, None, None] * self._lumped_mass[None]
+        return 0.5 * (K + K.transpose(0, 2, 1))
+
+    def dynamic_stiffness(self, omega: np.ndarray) -> np.ndarray:
+        """Exact dynamic stiffness of the preloaded planar frame on :attr:`dofs`, shape (m, nd, nd)."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        return self._frame_stiffness(omega, self.member2.dynamic_stiffness(omega)[0],
+                                     self.member3.dynamic_stiffness(omega)[0])
+
+    def count(self, omega: np.ndarray) -> np.ndarray:
+        """Wittrick-Williams count with the preloaded members: natural frequencies strictly below omega.
+
+        ``J = J0 + s{K}``: J0 sums the bending members' clamped-clamped counts (each by the
+        Wittrick-Williams theorem on the member's own exact segments,
+        :class:`modal.preloaded.PreloadedBendingMember`) and the rods' ``floor(k L / pi)``. A
+        destabilizing preload's modes with omega^2 <= 0 are counted too (J counts the eigenvalues
+        omega_j^2 below omega^2).
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        (K2, j2), (K3, j3) = self.member2.dynamic_stiffness(omega), self.member3.dynamic_stiffness(omega)
+        _, _, k2, k3 = self.wavenumbers(omega)
+        p = self.params
+        j0 = j2 + j3 + np.floor(k2 * p.L2 / np.pi).astype(int) + np.floor(k3 * p.L3 / np.pi).astype(int)
+        first = [self._frame_stiffness(omega, K2, K3)]
+        return wittrick_williams_count(lambda w, rows: first.pop() if first else self.dynamic_stiffness(w),
+                                       omega, j0)
+
+    def unstable_count(self) -> int:
+        """Modes with omega^2 <= 0 (counted below 1e-6 of the frequency scale): 0 for a stable configuration."""
+        return int(self.count(np.array([1e-6 * self.frequency_scale()]))[0])
+
+
+class _PreloadedFields:
+    """Mixed into the field and mode sets of :class:`PreloadedVerticalFrequencyEquation`: the members'
+    bases instead of :mod:`modal.basis`, and the geometric stiffness in the stiffness product."""
+
+    def _bending_values(self, link: int, x: np.ndarray, n_deriv: int) -> np.ndarray:
+        eq = self._eq
+        if link == 2:
+            return eq.member2.basis(self._basis_omega, x, self._series2, n_deriv)
+        return eq.member3.basis(self._basis_omega, x, self._series3, n_deriv)
+
+    def stiffness_product(self, other=None) -> np.ndarray:
+        """The strain-energy inner product with the preload: :meth:`VerticalFieldSet.stiffness_product`
+        plus ``int N2 w2i' w2j' + int N3 w3i' w3j'``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (len(self), len(other))
+        """
+        other = self if other is None else other
+        K = super().stiffness_product(other)
+        p, eq = self.params, self._eq
+        wq, a, b = self._quadrature(other)
+        u = 0.5 * (_gauss(wq.size)[0] + 1.0)
+        K += (0.5 * p.L2) * (a["w2x"] * (wq * eq.member2.N(u * p.L2))) @ b["w2x"].T
+        K += (0.5 * p.L3) * (a["w3x"] * (wq * eq.member3.N(u * p.L3))) @ b["w3x"].T
+        return K
+
+    @property
+    def gravity(self) -> float:
+        """Gravitational acceleration of the preload [m/s^2]."""
+        return self._eq.gravity
+
+    @property
+    def theta2(self) -> float:
+        """Link 2's angle from the upward vertical [rad]."""
+        return self._eq.theta2
+
+
+class PreloadedVerticalFieldSet(_PreloadedFields, VerticalFieldSet):
+    """In-plane fields of a configuration with gravity's preload (:class:`PreloadedVerticalFrequencyEquation`)."""
+
+
+class PreloadedVerticalModeSet(_PreloadedFields, VerticalModeSet):
+    """The in-plane system modes with gravity's preload; a :class:`VerticalModeSet` in every other respect.
+
+    Orthonormal in the unchanged mass inner product; :attr:`stiffness_matrix` includes
+    ``int N w_i' w_j'`` and is ``diag(omega**2)`` to round-off.
+    """
+
+    def __repr__(self) -> str:
+        """The configuration (angles in rad), the gravity [m/s^2] and the frequencies [Hz]."""
+        hz = ", ".join(f"{float(f):.6g}" for f in self.frequencies_hz)
+        return (f"PreloadedVerticalModeSet(shoulder={self.shoulder!r}, elbow={self.elbow!r}, "
+                f"theta2={self.theta2:.6g}, theta3={self.theta3:.6g}, gravity={self.gravity:.6g}, "
+                f"n_modes={self.n_modes}, frequencies_hz=[{hz}])")
+
+
+PreloadedVerticalFrequencyEquation.field_set_class = PreloadedVerticalFieldSet
+PreloadedVerticalFrequencyEquation.mode_set_class = PreloadedVerticalModeSet
+
+
 def solve_vertical_modes(
     params: ArmParameters,
     *,
@@ -684,13 +895,17 @@ def solve_vertical_modes(
     elbow: PlanarJoint,
     n_modes: int = 4,
     guess: np.ndarray | None = None,
+    gravity: float = 0.0,
+    theta2: float | None = None,
 ) -> VerticalModeSet:
     """The ``n_modes`` lowest in-plane (vertical) system modes of the arm at one elbow angle.
 
     The parallel of :func:`modal.solve_modes` for the vertical subsystem. No root is missed (the
     Wittrick-Williams count on the planar frame's exact dynamic stiffness), near-double roots
     are separated as in the horizontal solver, and the shapes are mass-normalized with the
-    in-plane inner product. Without gravity theta2 does not enter.
+    in-plane inner product. Without gravity theta2 does not enter; with ``gravity > 0`` the links
+    carry their weight's axial preload (its geometric stiffness, docs/model.md 10.9), which depends
+    on theta2.
 
     Parameters
     ----------
@@ -707,34 +922,76 @@ def solve_vertical_modes(
     guess : array_like, optional
         Circular frequencies of a nearby configuration [rad/s] to seed the brackets (checked by
         the count; the cold search is used where a check fails).
+    gravity : float, optional
+        Gravitational acceleration [m/s^2], 0 .. 100. Default 0: no gravity, theta2 not used and
+        the model exactly as without this option. Above 0: the axial preload of each link (the
+        weights of the link beyond x and of the bodies it carries, along the link) adds the
+        geometric stiffness ``int N w'^2``; the modes are those about the undeformed
+        configuration (the static sag is not in them).
+    theta2 : float, optional
+        Link 2's angle from the upward vertical [rad], 0..pi (0: link 2 standing, pi: hanging);
+        required when ``gravity > 0``. Link 3 is at ``theta2 - theta3`` from the vertical.
 
     Returns
     -------
     VerticalModeSet
+        With gravity a :class:`PreloadedVerticalModeSet` (its ``stiffness_matrix`` includes the
+        geometric stiffness).
 
     Raises
     ------
     ValueError, TypeError
-        For a bad argument, naming it, its value and the accepted range.
+        For a bad argument, naming it, its value and the accepted range; with gravity, also for a
+        configuration that gravity makes statically unstable (e.g. a soft shoulder holding the arm
+        upright: the preload's stiffness -10.5 N m/rad beats K2 below about 10.5 N m/rad).
 
     Examples
     --------
     >>> import math
-    >>> from modal import ArmParameters, Clamped
+    >>> from modal import ArmParameters, Clamped, SpringHinge
     >>> m = solve_vertical_modes(ArmParameters.preset(), theta3=math.radians(90), shoulder=Clamped(),
     ...                          elbow=Clamped(), n_modes=4)
     >>> [round(float(f), 5) for f in m.frequencies_hz]     # docs/model.md's reference table
     [1.99866, 3.86732, 34.05611, 60.16915]
     >>> bool(np.allclose(m.mass_matrix, np.eye(4), atol=1e-9))
     True
+    >>> g = solve_vertical_modes(ArmParameters.preset(), theta3=math.radians(90), shoulder=SpringHinge(K=100.0),
+    ...                          elbow=Clamped(), n_modes=2, gravity=9.81, theta2=0.0)
+    >>> s = solve_vertical_modes(ArmParameters.preset(), theta3=math.radians(90), shoulder=SpringHinge(K=100.0),
+    ...                          elbow=Clamped(), n_modes=2)
+    >>> round(100 * float(g.frequencies_hz[0] / s.frequencies_hz[0] - 1), 2)   # link 2 standing: f1 falls by 9 %
+    -9.27
     """
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
+    if theta2 is not None:
+        check_in_range("theta2", theta2, 0.0, math.pi, unit="rad")
+    check_in_range("gravity", gravity, 0.0, MAX_GRAVITY, unit="m/s^2")
+    if gravity > 0.0:
+        return _solve_preloaded(params, theta3, shoulder, elbow, int(n_modes), guess, gravity, theta2)
     eq = VerticalFrequencyEquation(params, theta3, shoulder, elbow)
     if eq.n_rigid > n_modes:
         raise ValueError(f"n_modes = {n_modes!r} is out of range: both hinges are free (K = 0), so the first "
                          f"{eq.n_rigid} modes are rigid; ask for at least {eq.n_rigid}")
     omega = _roots(eq, int(n_modes), eq.n_rigid, guess)
     return _build_modeset(eq, omega, cls=VerticalModeSet, sign_rows=(0, 1, 2, 6))
+
+
+def _solve_preloaded(params, theta3, shoulder, elbow, n_modes, guess, gravity, theta2) -> PreloadedVerticalModeSet:
+    """:func:`solve_vertical_modes` with gravity's preload."""
+    if theta2 is None:
+        raise ValueError(f"theta2 is required with gravity = {float(gravity)!r} m/s^2: link 2's angle from the "
+                         "upward vertical [rad], in [0, pi] (the preload depends on it)")
+    eq = PreloadedVerticalFrequencyEquation(params, theta3, shoulder, elbow, gravity=gravity, theta2=theta2)
+    unstable = eq.unstable_count()
+    if unstable:
+        raise ValueError(
+            f"gravity = {float(gravity)!r} m/s^2 at theta2 = {float(theta2)!r} rad, theta3 = {float(theta3)!r} rad "
+            f"with shoulder={shoulder!r}, elbow={elbow!r} is statically unstable: the preload's geometric "
+            f"stiffness leaves {unstable} mode(s) with omega^2 <= 0 (a spring hinge too soft to hold up what "
+            "stands above it); stiffen the hinge, or choose angles at which the links hang (link 2 at theta2, "
+            "link 3 at theta2 - theta3 from the upward vertical)")
+    omega = _roots(eq, n_modes, 0, guess)
+    return _build_modeset(eq, omega, cls=PreloadedVerticalModeSet, sign_rows=(0, 1, 2, 6))
 
 
 def _forced(eq: VerticalFrequencyEquation, omega: float, rhs: np.ndarray) -> VerticalFieldSet:
@@ -747,7 +1004,8 @@ def _forced(eq: VerticalFrequencyEquation, omega: float, rhs: np.ndarray) -> Ver
     col = _column_scales(Hs[None])[0, 0]
     v = np.linalg.solve(Hs / col[None, :], rhs / r[:, None]) / col[:, None]
     n = rhs.shape[1]
-    return VerticalFieldSet(eq, np.full(n, float(omega)), v.T, np.repeat(s2, n), np.repeat(s3, n))
+    cls = getattr(eq, "field_set_class", VerticalFieldSet)
+    return cls(eq, np.full(n, float(omega)), v.T, np.repeat(s2, n), np.repeat(s3, n))
 
 
 def _check_loads(eq: VerticalFrequencyEquation, tau2, tau3, fa, fn) -> np.ndarray:

@@ -231,3 +231,303 @@ def test_member_rejects_bad_input():
     with pytest.raises(ValueError, match=r"max\|N\| L\^2 / EI = 2.5"):
         PreloadedBendingMember(1.0, 1.0, 1.0, N0=-2.5)
     assert PRELOAD_LIMIT == 2.0
+
+
+# ---------------------------------------------------------------------------------------- the frame
+import dataclasses  # noqa: E402
+
+from modal import ArmParameters, Clamped, SpringHinge, solve_vertical_modes  # noqa: E402
+from modal.vertical import PreloadedVerticalFrequencyEquation, PreloadedVerticalModeSet  # noqa: E402
+
+P = ArmParameters.preset("paper")
+G = 9.81
+C = Clamped()
+
+
+def _frame_pencil(p, theta2, theta3, shoulder, elbow, g, n=30):
+    """Independent planar frame: Chebyshev collocation of EI w'''' - (N w')' = rho w^2 w and EA u'' = -rho w^2 u
+    on both links (n + 1 points each), the 12 conditions of docs/model.md section 10 with every shear
+    EI w''' - N w' replacing rows; returns the pencil (A, B) with A v = w^2 B v."""
+    EI2, EI3 = p.in_plane_rigidities()
+    c, s = math.cos(theta3), math.sin(theta3)
+    c2, c23 = math.cos(theta2), math.cos(theta2 - theta3)
+    N2 = lambda x: -g * c2 * (p.rho2 * (p.L2 - x) + p.Mc + p.rho3 * p.L3 + p.Mtip)  # noqa: E731
+    N3 = lambda x: -g * c23 * (p.rho3 * (p.L3 - x) + p.Mtip)  # noqa: E731
+    dN2, dN3 = g * c2 * p.rho2, g * c23 * p.rho3
+    x2, D2 = _cheb_on(p.L2, n)
+    x3, D3 = _cheb_on(p.L3, n)
+    m = n + 1
+    iw2, iw3, iu2, iu3 = (slice(k * m, (k + 1) * m) for k in range(4))
+    size = 4 * m
+    A, B = np.zeros((size, size)), np.zeros((size, size))
+    rows = []
+    for sl, x, D, EI, rho, N, dN in ((iw2, x2, D2, EI2, p.rho2, N2, dN2), (iw3, x3, D3, EI3, p.rho3, N3, dN3)):
+        Op = EI * np.linalg.matrix_power(D, 4) - N(x)[:, None] * (D @ D) - dN * D
+        for k in range(2, n - 1):
+            a, b = np.zeros(size), np.zeros(size)
+            a[sl], b[sl.start + k] = Op[k], rho
+            rows.append((a, b))
+    for sl, D, EA, rho in ((iu2, D2, p.EA2, p.rho2), (iu3, D3, p.EA3, p.rho3)):
+        Op = EA * (D @ D)
+        for k in range(1, n):
+            a, b = np.zeros(size), np.zeros(size)
+            a[sl], b[sl.start + k] = Op[k], -rho
+            rows.append((a, b))
+
+    def ev(sl, D, end, d):
+        """Row vector of the d-th derivative of the field in slice sl at end 0 (root) or -1 (tip)."""
+        v = np.zeros(size)
+        v[sl] = np.linalg.matrix_power(D, d)[end] if d else np.eye(m)[end]
+        return v
+
+    w2 = lambda e, d: ev(iw2, D2, e, d)  # noqa: E731
+    w3 = lambda e, d: ev(iw3, D3, e, d)  # noqa: E731
+    u2 = lambda e, d: ev(iu2, D2, e, d)  # noqa: E731
+    u3 = lambda e, d: ev(iu3, D3, e, d)  # noqa: E731
+    z = np.zeros(size)
+    shear3_0 = EI3 * w3(0, 3) - N3(0.0) * w3(0, 1)
+    bc = [(w2(0, 0), z), (u2(0, 0), z)]
+    if isinstance(shoulder, SpringHinge):
+        bc.append((EI2 * w2(0, 2) - shoulder.K * w2(0, 1), -p.J2 * w2(0, 1)))
+    else:
+        bc.append((w2(0, 1), z))
+    bc += [(u3(0, 0) - c * u2(-1, 0) - s * w2(-1, 0), z),
+           (w3(0, 0) + s * u2(-1, 0) - c * w2(-1, 0), z),
+           (p.EA2 * u2(-1, 1) - c * p.EA3 * u3(0, 1) - s * shear3_0, p.Mc * u2(-1, 0)),
+           (-(EI2 * w2(-1, 3) - N2(p.L2) * w2(-1, 1)) - s * p.EA3 * u3(0, 1) + c * shear3_0, p.Mc * w2(-1, 0))]
+    if isinstance(elbow, SpringHinge):
+        gam = w3(0, 1) - w2(-1, 1)
+        bc += [(EI2 * w2(-1, 2) - elbow.K * gam, p.Icv * w2(-1, 1)),
+               (-EI3 * w3(0, 2) + elbow.K * gam, p.J3 * w3(0, 1))]
+    else:
+        bc += [(w3(0, 1) - w2(-1, 1), z), (EI2 * w2(-1, 2) - EI3 * w3(0, 2), (p.Icv + p.J3) * w2(-1, 1))]
+    bc += [(p.EA3 * u3(-1, 1), p.Mtip * u3(-1, 0)), (EI3 * w3(-1, 2), p.Itipv * w3(-1, 1)),
+           (EI3 * w3(-1, 3) - N3(p.L3) * w3(-1, 1), -p.Mtip * w3(-1, 0))]
+    rows += bc
+    A = np.array([r[0] for r in rows]); B = np.array([r[1] for r in rows])
+    assert A.shape == (size, size)
+    return A, B
+
+
+def _equilibrated_pencil(*args, w_ref=2 * math.pi * 10.0, **kw):
+    """The pencil scaled by positive constant row and column factors (the axial rows carry EA ~ 1e7 beside
+    bending terms ~ 10): eigenvalues and det's sign changes are kept, round-off falls to ~1e-8 on f1."""
+    A, B = _frame_pencil(*args, **kw)
+    for _ in range(3):
+        r = np.abs(A).max(axis=1) + w_ref**2 * np.abs(B).max(axis=1)
+        A, B = A / r[:, None], B / r[:, None]
+        c = np.abs(A).max(axis=0) + w_ref**2 * np.abs(B).max(axis=0)
+        A, B = A / c[None, :], B / c[None, :]
+    return A, B
+
+
+def _frame_frequencies(*args, n=20, **kw):
+    """The pencil's finite positive real eigenvalues as frequencies [Hz], ascending (n = 20 per field: the
+    first six frequencies steady to 1e-8 from n = 16 to 36 without gravity)."""
+    A, B = _equilibrated_pencil(*args, n=n, **kw)
+    ev = scipy.linalg.eigvals(A, B)
+    ev = ev[np.isfinite(ev) & (np.abs(ev.imag) < 1e-8 * np.abs(ev.real))].real
+    return np.sqrt(np.sort(ev[ev > 0])) / (2 * math.pi)
+
+
+def test_frame_collocation_reproduces_the_reference_table_without_gravity():
+    """The witness itself: without gravity it gives docs/model.md's reference table (clamped/clamped, 90 deg)."""
+    f = _frame_frequencies(P, 0.0, math.radians(90), C, C, 0.0)[:4]
+    np.testing.assert_allclose(f, [1.99866, 3.86732, 34.05611, 60.16915], rtol=0, atol=0.5e-5)
+
+
+S100 = SpringHinge(K=100.0)
+
+
+def _solve(p=P, *, theta2, theta3, shoulder, elbow, n_modes=6, gravity=G):
+    return solve_vertical_modes(p, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_modes,
+                                gravity=gravity, theta2=theta2)
+
+
+@pytest.mark.parametrize("theta2", [0.0, math.pi], ids=["standing", "hanging"])
+@pytest.mark.parametrize("joints", [(C, C), (C, S100), (S100, C), (SpringHinge(K=0.0), C)],
+                         ids=["clamped-clamped", "clamped-spring", "spring-clamped", "free-clamped"])
+def test_vertical_column_against_collocation(theta2, joints):
+    """theta3 = 0, link 2 standing (theta2 = 0) or hanging (pi): the exact preloaded solver against the
+    independent Chebyshev collocation of the beam-column frame with the same end bodies, first six
+    frequencies to 1e-6 (a free shoulder only hanging: standing it is unstable, which is refused)."""
+    sh, el = joints
+    if isinstance(sh, SpringHinge) and sh.K == 0.0 and theta2 == 0.0:
+        with pytest.raises(ValueError, match="statically unstable"):
+            _solve(theta2=theta2, theta3=0.0, shoulder=sh, elbow=el)
+        return
+    f = _solve(theta2=theta2, theta3=0.0, shoulder=sh, elbow=el).frequencies_hz
+    ref = _frame_frequencies(P, theta2, 0.0, sh, el, G)[:6]
+    np.testing.assert_allclose(f, ref, rtol=1e-6)
+    off = solve_vertical_modes(P, theta3=0.0, shoulder=sh, elbow=el, n_modes=6).frequencies_hz
+    # standing softens, hanging stiffens: f1 moves by more than 1 %
+    assert (f[0] < 0.99 * off[0]) if theta2 == 0.0 else (f[0] > 1.01 * off[0] or off[0] == 0.0)
+
+
+# the spec's gravity table (docs/model.md 10.9): theta2 = 0, theta3 = 90 deg, K = 100, g = 9.81, shifts in %
+SPEC_TABLE = {
+    "clamped/clamped": ((C, C), [-3.67, -0.93, -0.33, -0.03, -0.22]),
+    "spring/clamped": ((S100, C), [-9.27, -0.58, -0.44, -0.31, -0.03]),
+    "clamped/spring": ((C, S100), [-3.26, -1.33, -0.34, -0.03, -0.23]),
+    "spring/spring": ((S100, S100), [-9.06, -0.78, -0.46, -0.32, -0.03]),
+}
+
+
+@pytest.mark.parametrize("row", sorted(SPEC_TABLE))
+def test_spec_gravity_table_to_its_printed_precision(row):
+    """The K_G rows of the gravity table, each entry to its printed 0.01 percentage point."""
+    (sh, el), ref = SPEC_TABLE[row]
+    th3 = math.radians(90)
+    g = _solve(theta2=0.0, theta3=th3, shoulder=sh, elbow=el, n_modes=5).frequencies_hz
+    off = solve_vertical_modes(P, theta3=th3, shoulder=sh, elbow=el, n_modes=5).frequencies_hz
+    shift = 100.0 * (g / off - 1.0)
+    np.testing.assert_allclose(shift, ref, rtol=0, atol=0.005 + 1e-4)
+
+
+def _kg_first_order(p, theta2, theta3, shoulder, elbow, n_modes, g=1.0):
+    """Gravity-off omega and the spec's first-order d(w_j^2) = sum_i int N_i (w_ij')^2 of its mass-normalized modes."""
+    m = solve_vertical_modes(p, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_modes)
+    t, wq = np.polynomial.legendre.leggauss(160)
+    u = 0.5 * (t + 1.0)
+    eq = PreloadedVerticalFrequencyEquation(p, theta3, shoulder, elbow, gravity=g, theta2=theta2)
+    d2 = 0.5 * p.L2 * ((m.w2(u * p.L2, derivative=1) ** 2 * eq.member2.N(u * p.L2)) @ wq)
+    d3 = 0.5 * p.L3 * ((m.w3(u * p.L3, derivative=1) ** 2 * eq.member3.N(u * p.L3)) @ wq)
+    return m.omega, d2 + d3
+
+
+def test_first_order_formula_of_the_spec():
+    """First order, f1 moves by -3.52 % (clamped/clamped) and -8.73 % (spring/clamped) at the table's point."""
+    for (sh, el), ref in (((C, C), -3.52), ((S100, C), -8.73)):
+        w, d = _kg_first_order(P, 0.0, math.radians(90), sh, el, 1, g=G)
+        assert abs(100 * 0.5 * d[0] / w[0] ** 2 - ref) < 0.005 + 1e-4
+
+
+@pytest.mark.parametrize("joints", [(C, C), (S100, S100), (C, SpringHinge(K=20.0))])
+def test_small_gravity_shift_is_the_first_order_formula(joints):
+    """The exact shift of w_j^2 over d(w_j^2) = sum int N (w_j')^2: ratio -> 1 linearly in g (its deviation
+    falls tenfold from g/100 to g/1000), modes 1..8, link 3 at an angle so that both links are loaded."""
+    sh, el = joints
+    th2, th3 = 0.3, math.radians(50)
+    w0, d = _kg_first_order(P, th2, th3, sh, el, 8)
+    dev = []
+    for g in (G / 100, G / 1000):
+        w = _solve(theta2=th2, theta3=th3, shoulder=sh, elbow=el, n_modes=8, gravity=g).omega
+        ratio = (w**2 - w0**2) / (g * d)
+        dev.append(np.abs(ratio - 1.0))
+    assert np.all(dev[0] < 2e-2) and np.all(dev[1] < 2e-3)
+    big = dev[0] > 1e-5
+    np.testing.assert_allclose(dev[0][big] / dev[1][big], 10.0, rtol=0.05)
+
+
+def test_hanging_flips_the_sign():
+    """theta2 -> pi - theta2 with theta3 fixed reverses both links' preloads: the shifts change sign and are
+    opposite to first order (their sum is second order: below 4 % of their size)."""
+    for sh, el in ((C, C), (S100, S100)):
+        th3 = math.radians(40)
+        off = solve_vertical_modes(P, theta3=th3, shoulder=sh, elbow=el, n_modes=6).omega ** 2
+        up = _solve(theta2=0.2, theta3=th3, shoulder=sh, elbow=el).omega ** 2 - off
+        down = _solve(theta2=math.pi - 0.2, theta3=th3, shoulder=sh, elbow=el).omega ** 2 - off
+        # pi - theta2 flips cos(theta2); link 3's angle is theta2 - theta3, so flip theta3 too for an exact mirror
+        down_m = _solve(theta2=math.pi - 0.2, theta3=-th3, shoulder=sh, elbow=el).omega ** 2 - off
+        assert np.all(np.sign(up) == -np.sign(down_m))
+        assert np.all(np.abs(up + down_m) < 0.04 * np.abs(up))
+        assert np.sign(up[0]) == -np.sign(down[0])
+
+
+def test_gravity_to_zero_is_continuous():
+    """gravity -> 0 joins the gravity-off model: at g = 1e-12 m/s^2 (a physical shift of ~4e-15) frequencies to
+    1e-12 and shapes to 1e-9, though above lambda L = 2.5 the bases are computed quite differently."""
+    for sh, el, th3 in ((C, C, 0.7), (S100, SpringHinge(K=300.0), -2.0)):
+        off = solve_vertical_modes(P, theta3=th3, shoulder=sh, elbow=el, n_modes=12)
+        g = _solve(theta2=0.4, theta3=th3, shoulder=sh, elbow=el, n_modes=12, gravity=1e-12)
+        np.testing.assert_allclose(g.omega, off.omega, rtol=1e-12)
+        x = np.linspace(0.0, P.L2, 9)
+        for f in ("w2", "w3", "u3"):
+            a, b = getattr(g, f)(x), getattr(off, f)(x)
+            assert np.abs(a - b).max() < 1e-9 * np.abs(b).max()
+        assert isinstance(g, PreloadedVerticalModeSet) and type(off).__name__ == "VerticalModeSet"
+
+
+ORTHO_CASES = [(0.0, 0.0, C, C, 0.0), (0.0, math.radians(90), S100, S100, 0.005), (1.1, -2.5, C, S100, 0.005),
+               (math.pi, 0.4, SpringHinge(K=0.0), SpringHinge(K=0.0), 0.0), (2.0, 1.0, SpringHinge(K=2000.0),
+                                                                          SpringHinge(K=5.0), 0.005)]
+
+
+@pytest.mark.parametrize("case", ORTHO_CASES)
+def test_orthogonality_in_mass_and_stiffness_up_to_30_modes(case):
+    """<i, j> = delta_ij and [i, j] + int N w_i' w_j' = w_i^2 delta_ij (relative) to 1e-9, 30 modes."""
+    th2, th3, sh, el, J3 = case
+    m = _solve(dataclasses.replace(P, J3=J3), theta2=th2, theta3=th3, shoulder=sh, elbow=el, n_modes=30)
+    assert np.all(np.diff(m.omega) > 0) and m.omega[0] > 0
+    assert np.abs(m.mass_matrix - np.eye(30)).max() < 1e-9
+    w = m.omega
+    assert np.abs(m.stiffness_matrix / np.outer(w, w) - np.eye(30)).max() < 1e-9
+
+
+def test_without_the_geometric_stiffness_the_stiffness_form_fails():
+    """The check has teeth: the gravity modes in the gravity-off stiffness form are off-diagonal by >1e-3."""
+    m = _solve(theta2=0.0, theta3=math.radians(90), shoulder=S100, elbow=C, n_modes=5)
+    from modal.vertical import VerticalFieldSet
+    K = VerticalFieldSet.stiffness_product(m)
+    w = m.omega
+    assert np.abs(K / np.outer(w, w) - np.eye(5)).max() > 1e-3
+
+
+WW_CASES = [  # (theta2, theta3 [deg], shoulder, elbow, J3, g)
+    (0.0, 90.0, S100, S100, 0.0, G), (0.0, 0.0, C, C, 0.0, G), (math.pi, 0.0, C, S100, 0.005, G),
+    (0.5, -120.0, SpringHinge(K=40.0), C, 0.0, G), (1.2, 35.0, C, SpringHinge(K=15.0), 0.005, G),
+    (2.6, 170.0, SpringHinge(K=500.0), SpringHinge(K=50.0), 0.005, G), (0.0, 60.0, SpringHinge(K=2000.0), S100, 0.0, G),
+    (1.9, -60.0, S100, SpringHinge(K=2000.0), 0.005, G), (0.3, 150.0, SpringHinge(K=300.0), C, 0.0, 30.0),
+    (3.0, -10.0, SpringHinge(K=0.0), SpringHinge(K=5.0), 0.0, G), (math.pi / 2, 90.0, C, C, 0.005, 60.0),
+    (0.8, -10.0, SpringHinge(K=60.0), SpringHinge(K=8.0), 0.005, 25.0),
+]
+
+
+@pytest.mark.parametrize("case", WW_CASES)
+def test_count_and_roots_against_an_independent_determinant_scan(case):
+    """Never a root missed: the solver's first eight roots are exactly the sign changes of the independent
+    collocation determinant det(A - w^2 B) on 1500 points (bisected: to 1e-6), and its Wittrick-Williams count
+    equals the number of collocation eigenvalues below every point of that grid."""
+    th2, th3_deg, sh, el, J3, g = case
+    p = dataclasses.replace(P, J3=J3)
+    th3 = math.radians(th3_deg)
+    m = _solve(p, theta2=th2, theta3=th3, shoulder=sh, elbow=el, n_modes=9, gravity=g)
+    A, B = _equilibrated_pencil(p, th2, th3, sh, el, g, n=20)
+    f = m.frequencies_hz
+    w = 2 * math.pi * np.geomspace(0.02 * f[0], 0.5 * (f[7] + f[8]), 1500)   # through root 8, short of root 9
+    sign = np.array([np.linalg.slogdet(A - x * x * B)[0] for x in w])
+    ch = np.flatnonzero(sign[1:] != sign[:-1])
+
+    def det(x):
+        sg, ld = np.linalg.slogdet(A - x * x * B)
+        return sg * math.exp(ld - ref_ld)
+
+    roots = []
+    for i in ch:
+        ref_ld = np.linalg.slogdet(A - w[i] ** 2 * B)[1]
+        from scipy.optimize import brentq
+        roots.append(brentq(det, w[i], w[i + 1], xtol=1e-13 * w[i], rtol=1e-14))
+    roots = np.array(roots)
+    assert roots.size == 8
+    np.testing.assert_allclose(roots, m.omega[:8], rtol=1e-6)
+    ev = 2 * math.pi * _frame_frequencies(p, th2, th3, sh, el, g)
+    J = m.equation.count(w)
+    np.testing.assert_array_equal(J, np.searchsorted(ev, w))
+
+
+def test_solver_rejects_bad_gravity_input():
+    kw = dict(theta3=0.0, shoulder=C, elbow=C)
+    with pytest.raises(ValueError, match="theta2 is required"):
+        solve_vertical_modes(P, gravity=G, **kw)
+    with pytest.raises(ValueError, match="gravity = -1.0"):
+        solve_vertical_modes(P, gravity=-1.0, theta2=0.0, **kw)
+    with pytest.raises(ValueError, match="gravity = 150.0"):
+        solve_vertical_modes(P, gravity=150.0, theta2=0.0, **kw)
+    with pytest.raises(ValueError, match="theta2 = 4.0"):
+        solve_vertical_modes(P, gravity=G, theta2=4.0, **kw)
+    with pytest.raises(ValueError, match="too large for link 2"):
+        solve_vertical_modes(P, gravity=100.0, theta2=0.0, **kw)
+    with pytest.raises(ValueError, match="statically unstable"):   # -10.5 N m/rad beats K2 = 5 standing
+        solve_vertical_modes(P, gravity=G, theta2=0.0, theta3=0.0, shoulder=SpringHinge(K=5.0), elbow=C)
+    # gravity off: theta2 not needed, and the result is the plain VerticalModeSet
+    assert type(solve_vertical_modes(P, n_modes=2, **kw)).__name__ == "VerticalModeSet"
