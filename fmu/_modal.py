@@ -7,7 +7,7 @@
 
 from modal import ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge, solve_modes, solve_vertical_modes
 from modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_inputs
-from modal.interplane import inplane_gyroscopic, interplane_coupling
+from modal.interplane import centrifugal_stiffness, inplane_gyroscopic, interplane_coupling, interplane_frame_coupling
 from modal.modes import MAX_MODES
 from modal.response import MAX_DAMPING_RATIO, Gauges, ModalModel, step_matrices
 
@@ -27,6 +27,8 @@ __all__ = [
     "VERTICAL_INPUTS",
     "VerticalLoadModel",
     "interplane_coupling",
+    "interplane_frame_coupling",
+    "centrifugal_stiffness",
     "foreshortening_matrices",
     "inplane_gyroscopic",
     "tip_in_base_frame",

@@ -13,8 +13,11 @@ turning, the forces ``Q_h = -Gamma (alpha1 q_v + 2 omega1 q_v')`` and
 ``Q_v = Gamma^T (alpha1 q_h + 2 omega1 q_h')`` are held over each step at the mean of the state at
 its start and end (an implicit trapezoid around the exact modal step: second order in the step,
 and, the coupling being skew, free of artificial energy at constant omega1); a rate jump of joint
-1 (sampled theta1) adds the impulse of the alpha1 part. Without joint-1 motion the two planes step
-exactly and independently.
+1 (sampled theta1) adds the impulse of the alpha1 part. The same step carries the in-plane Coriolis and
+Euler terms of joints 2 and 3 (``modal.interplane.inplane_gyroscopic``), the link frames' turn in the
+inter-plane Coriolis force (``modal.interplane.interplane_frame_coupling``) and joint 1's centrifugal
+softening and tension (``modal.interplane.centrifugal_stiffness``). Without joint motion the two
+planes step exactly and independently.
 """
 
 from __future__ import annotations
@@ -34,9 +37,11 @@ from ._modal import (
     SpringHinge,
     VERTICAL_INPUTS,
     VerticalLoadModel,
+    centrifugal_stiffness,
     foreshortening_matrices,
     inplane_gyroscopic,
     interplane_coupling,
+    interplane_frame_coupling,
     tip_in_base_frame,
     tip_in_plane,
     vertical_inputs,
@@ -60,7 +65,8 @@ VERTICAL_OFFSET_OUT = N_OUTPUTS
 
 class _Layout3D(_Layout):
     """:class:`fmu.engine._Layout` plus, at the end of the vector: Gamma (n_h x n_v), the in-plane gyroscopic
-    G2, G3 (n_v x n_v each) and the foreshortening H2, H3 (n_h x n_h), V2, V3 (n_v x n_v)."""
+    G2, G3 (n_v x n_v each), the foreshortening H2, H3 (n_h x n_h), V2, V3 (n_v x n_v) and the centrifugal
+    stiffness C_h (n_h x n_h), C_v (n_v x n_v)."""
 
     def __init__(self, n_h: int, n_v: int):
         super().__init__(n_h + n_v, N_INPUTS_3D, N_OUTPUTS_3D)
@@ -79,16 +85,24 @@ class _Layout3D(_Layout):
         self.V2 = slice(k, k + n_v * n_v)
         k += n_v * n_v
         self.V3 = slice(k, k + n_v * n_v)
-        self.size = k + n_v * n_v
+        k += n_v * n_v
+        self.Ch = slice(k, k + n_h * n_h)
+        k += n_h * n_h
+        self.Cv = slice(k, k + n_v * n_v)
+        k += n_v * n_v
+        self.F2 = slice(k, k + n_h * n_v)
+        k += n_h * n_v
+        self.F3 = slice(k, k + n_h * n_v)
+        self.size = k + n_h * n_v
 
     def sign_multiplier(self, sigma: np.ndarray) -> np.ndarray:
         m = np.ones(self.size)
         m[:self.Gamma.start] = super().sign_multiplier(sigma)[:self.Gamma.start]
-        m[self.Gamma] = np.outer(sigma[:self.n_h], sigma[self.n_h:]).ravel()
+        m[self.Gamma] = m[self.F2] = m[self.F3] = np.outer(sigma[:self.n_h], sigma[self.n_h:]).ravel()
         sv = sigma[self.n_h:]
-        m[self.G2] = m[self.G3] = m[self.V2] = m[self.V3] = np.outer(sv, sv).ravel()
+        m[self.G2] = m[self.G3] = m[self.V2] = m[self.V3] = m[self.Cv] = np.outer(sv, sv).ravel()
         sh = sigma[:self.n_h]
-        m[self.H2] = m[self.H3] = np.outer(sh, sh).ravel()
+        m[self.H2] = m[self.H3] = m[self.Ch] = np.outer(sh, sh).ravel()
         return m
 
 
@@ -178,8 +192,10 @@ class Spec3D:
         eta = np.concatenate([h.eta([self.params.L2])[:, 0], np.zeros(nv)])
         G = interplane_coupling(h, v, theta2=theta2)
         short = foreshortening_matrices(h, v)
+        cent = centrifugal_stiffness(h, v, theta2=theta2)
+        frame = interplane_frame_coupling(h, v, theta2=theta2)
         vec = np.concatenate([h.omega, v.omega, B.ravel(), C.ravel(), D.ravel(), eta, G.ravel(), G2.ravel(), G3.ravel()]
-                             + [m.ravel() for m in short])
+                             + [m.ravel() for m in short] + [m.ravel() for m in cent] + [m.ravel() for m in frame])
         return _PairModes(h, v), vec
 
 
@@ -224,6 +240,8 @@ class Engine3D(ModalEngine):
         nh, nv = self.n_h, self.n_v
         self.shortening = (vec[L.H2].reshape(nh, nh), vec[L.H3].reshape(nh, nh), vec[L.V2].reshape(nv, nv),
                            vec[L.V3].reshape(nv, nv))
+        self.centrifugal = (vec[L.Ch].reshape(nh, nh), vec[L.Cv].reshape(nv, nv))
+        self.frame = (vec[L.F2].reshape(nh, nv), vec[L.F3].reshape(nh, nv))
         self._skew = None
         self._positive = bool(self.omega.min() > 0.0)
         self._M = None
@@ -281,9 +299,17 @@ class Engine3D(ModalEngine):
         Phi = np.block([[np.diag(p00), np.diag(p01)], [np.diag(p10), np.diag(p11)]])
         Gam = np.concatenate([np.diag(g0), np.diag(g1)], axis=0)  # (2n, n)
         F = np.concatenate([alpha1 * S, (2.0 * omega1) * S], axis=1)  # (n, 2n)
+        if omega1 != 0.0:  # centrifugal softening and tension, +omega1^2 C q
+            w1s = omega1 * omega1
+            Ch, Cv = self.centrifugal
+            F[:nh, :nh] += w1s * Ch
+            F[nh:, nh:n] += w1s * Cv
         if w2 != 0.0 or w3 != 0.0 or a2 != 0.0 or a3 != 0.0:
             F[nh:, nh:n] -= a2 * self.G2 + (a2 + a3) * self.G3
             F[nh:, n + nh:] -= 2.0 * (w2 * self.G2 + (w2 + w3) * self.G3)
+            if omega1 != 0.0:  # the link frames' turn in the outward velocity of the inter-plane Coriolis force
+                F2, F3 = self.frame
+                F[:nh, nh:n] -= 2.0 * omega1 * (w2 * F2 + (w2 + w3) * F3)
         half = 0.5 * (Gam @ F)
         lhs = np.eye(2 * n) - half
         rhs = (Phi + half) @ self.x + Gam @ (self.B @ uu)
@@ -584,10 +610,17 @@ class Arm3DStepper:
         acc = eng.B @ self._last_u - (2.0 * eng.zeta) * w * v - w * w * q
         if self._w1 != 0.0:
             acc = acc + 2.0 * self._w1 * (eng.skew @ v)
+            Ch, Cv = eng.centrifugal
+            nh = eng.n_h
+            acc[:nh] += self._w1**2 * (Ch @ q[:nh])
+            acc[nh:] += self._w1**2 * (Cv @ q[nh:])
         w2, w3 = self._rates23
         if w2 != 0.0 or w3 != 0.0:
             nh = eng.n_h
             acc[nh:] -= 2.0 * (w2 * eng.G2 + (w2 + w3) * eng.G3) @ v[nh:]
+            if self._w1 != 0.0:
+                F2, F3 = eng.frame
+                acc[:nh] -= 2.0 * self._w1 * (w2 * F2 + (w2 + w3) * F3) @ q[nh:]
         rows = eng.C[[0, o, o + 1]]
         vel_h, vel_a, vel_n = rows @ v
         acc_h, acc_a, acc_n = rows @ acc

@@ -41,7 +41,8 @@ from ._validation import check_finite, check_in_range
 from .modes import FieldSet, _gauss
 from .vertical import VerticalFieldSet
 
-__all__ = ["outward_components", "interplane_coupling", "inplane_gyroscopic", "CoupledModalModel"]
+__all__ = ["outward_components", "interplane_coupling", "interplane_frame_coupling", "inplane_gyroscopic",
+           "centrifugal_stiffness", "CoupledModalModel"]
 
 
 def outward_components(theta2: float, theta3: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -117,6 +118,61 @@ def interplane_coupling(horizontal: FieldSet, vertical: VerticalFieldSet, *, the
     return G
 
 
+def interplane_frame_coupling(horizontal: FieldSet, vertical: VerticalFieldSet, *,
+                              theta2: float) -> tuple[np.ndarray, np.ndarray]:
+    """The inter-plane Coriolis term of the link frames' in-plane rotation: ``(Gamma2', Gamma3')``, each (n_h, n_v).
+
+    The in-plane fields are measured in link frames that turn in the plane (link 2 and the elbow at the
+    joint-2 rate w2, link 3 and the tip at w2 + w3, counter-clockwise about e_z), so the outward
+    velocity in :func:`interplane_coupling`'s Coriolis force ``-2 m omega1 X_e'`` has, beside the
+    fields' own rate, the part ``w r . (e_z x v)`` of the frame's turn. On the horizontal modes that is
+
+        Q_h = -2 omega1 (w2 Gamma2' + (w2 + w3) Gamma3') q_v,
+        Gamma_i'[j, k] = int rho_i y_j (u_k (r.n_i) - w_k (r.e_i)) dx_i  (+ Mc at the elbow for link 2, Mtip for link 3),
+
+    (``e_z x (u e + w n) = u n - w e``). Lagrange's equations give no counterpart on the vertical modes
+    (the frame's turn cancels between the two terms of ``m omega1 (X y' - X' y)``). It is as large as
+    the Coriolis term itself when the elbow turns about as fast as the in-plane vibration's amplitude
+    times its frequency (joint 1 at 1 rad/s with theta3 moving 60 deg in 1 s).
+
+    Parameters
+    ----------
+    horizontal : modal.modes.FieldSet
+    vertical : modal.vertical.VerticalFieldSet
+        At the same theta3.
+    theta2 : float
+        Shoulder angle from the upward vertical [rad].
+
+    Returns
+    -------
+    Gamma2, Gamma3 : numpy.ndarray, shape (n_h, n_v)
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped, solve_modes, solve_vertical_modes
+    >>> p = ArmParameters.preset()
+    >>> h = solve_modes(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=2)
+    >>> v = solve_vertical_modes(p, theta3=0.0, shoulder=Clamped(), elbow=Clamped(), n_modes=2)
+    >>> g2, g3 = interplane_frame_coupling(h, v, theta2=math.pi / 2)
+    >>> bool(np.abs(g2).max() > 1e-3)   # a horizontal link: the turning frame moves its bending w outwards
+    True
+    """
+    if vertical.theta3 != horizontal.theta3 or vertical.params != horizontal.params:
+        raise ValueError("horizontal and vertical must belong to one arm at one theta3")
+    check_finite("theta2", theta2)
+    p = horizontal.params
+    (r2e, r2n), (r3e, r3n) = outward_components(float(theta2), horizontal.theta3)
+    nq = max(horizontal._n_quad(), vertical._n_quad())
+    wq = _gauss(nq)[1]
+    h, v = horizontal._samples(nq), vertical._samples(nq)
+    t2 = r2n * v["u2"] - r2e * v["w2"]  # r . (e_z x v2)
+    t3 = r3n * v["u3"] - r3e * v["w3"]
+    hp, vp = h["points"], v["points"]
+    G2 = (0.5 * p.L2 * p.rho2) * (h["y2"] * wq) @ t2.T + p.Mc * np.outer(hp[0], r2n * vp[3] - r2e * vp[2])
+    G3 = (0.5 * p.L3 * p.rho3) * (h["y3"] * wq) @ t3.T + p.Mtip * np.outer(hp[2], r3n * vp[1] - r3e * vp[0])
+    return G2, G3
+
+
 def inplane_gyroscopic(vertical: VerticalFieldSet) -> tuple[np.ndarray, np.ndarray]:
     """The in-plane Coriolis matrices of the vertical subsystem while joints 2 and 3 turn: ``(G2, G3)``, each (n_v, n_v).
 
@@ -162,6 +218,88 @@ def inplane_gyroscopic(vertical: VerticalFieldSet) -> tuple[np.ndarray, np.ndarr
     return A2 - A2.T, A3 - A3.T
 
 
+def centrifugal_stiffness(horizontal: FieldSet, vertical: VerticalFieldSet, *, theta2: float) -> tuple[np.ndarray, np.ndarray]:
+    """The centrifugal softening and tension of joint 1's rotation on both subsystems, per unit omega1^2: ``(C_h, C_v)``.
+
+    Turning at omega1 about the vertical through the shoulder, every deflected point feels the
+    centrifugal force ``m omega1^2 d_perp`` of its displacement's horizontal part (softening), and
+    the links carry the tension of the rigid arm's centrifugal forces, ``N_i(x) omega1^2`` with
+    ``N2(x) = sin(theta2) S2(x)``, ``N3(x) = sin(beta3) S3(x)`` (S the first moment about the axis of
+    the masses outboard of x, beta3 = theta2 - theta3), which stiffens bending (geometric stiffness
+    ``int N w_j' w_k'``). In modal coordinates the force is ``+omega1^2 C q`` with
+
+        C_h = int m y_j y_k (+ Mc, Mtip at the ends) - int N (y_j' y_k'),
+        C_v = int m (v_j . r)(v_k . r) (+ Mc, Mtip) - int N (w_j' w_k'),
+
+    r the outward horizontal. Both are of relative size ``omega1^2 / w_n^2`` (about 1 % of the
+    first modes at 1 rad/s on the default arm) and shift frequencies, which over a few periods shifts
+    the phase of a vibration that a turning joint 1 sets off. Left out: the bodies' rotary
+    inertias' centrifugal couples and the in-plane moment of the centrifugal loads acting on the
+    out-of-plane bending and torsion.
+
+    Parameters
+    ----------
+    horizontal : modal.modes.FieldSet
+    vertical : modal.vertical.VerticalFieldSet
+        At the same theta3 as ``horizontal``.
+    theta2 : float
+        Shoulder angle from the upward vertical [rad].
+
+    Returns
+    -------
+    C_h : numpy.ndarray, shape (n_h, n_h)
+    C_v : numpy.ndarray, shape (n_v, n_v)
+        Symmetric [kg per unit modal coordinate squared].
+
+    Examples
+    --------
+    >>> from modal import ArmParameters, Clamped, solve_modes, solve_vertical_modes
+    >>> p = ArmParameters.preset()
+    >>> h = solve_modes(p, theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=2)
+    >>> v = solve_vertical_modes(p, theta3=0.0, shoulder=Clamped(), elbow=Clamped(), n_modes=2)
+    >>> Ch, Cv = centrifugal_stiffness(h, v, theta2=math.pi / 2)
+    >>> bool(Cv[0, 0] < Ch[0, 0] < 0.0)   # horizontal arm: tension stiffens both; the sideways bending also softens
+    True
+    """
+    if vertical.theta3 != horizontal.theta3 or vertical.params != horizontal.params:
+        raise ValueError("horizontal and vertical must belong to one arm at one theta3")
+    check_finite("theta2", theta2)
+    p = horizontal.params
+    th2, b3 = float(theta2), float(theta2) - horizontal.theta3
+    s2, sb = math.sin(th2), math.sin(b3)
+    (r2e, r2n), (r3e, r3n) = outward_components(th2, horizontal.theta3)
+    nq = max(horizontal._n_quad(), vertical._n_quad())
+    t, wq = _gauss(nq)
+    u = 0.5 * (t + 1.0)
+    x2, x3 = u * p.L2, u * p.L3
+    X_tip = p.L2 * s2 + p.L3 * sb
+    S3 = p.rho3 * (p.L2 * s2 * (p.L3 - x3) + sb * (p.L3**2 - x3**2) / 2) + p.Mtip * X_tip
+    S3_root = p.rho3 * (p.L2 * s2 * p.L3 + sb * p.L3**2 / 2) + p.Mtip * X_tip
+    S2 = p.rho2 * s2 * (p.L2**2 - x2**2) / 2 + p.Mc * p.L2 * s2 + S3_root
+    N2, N3 = s2 * S2, sb * S3
+    h, v = horizontal._samples(nq), vertical._samples(nq)
+    w2 = 0.5 * p.L2 * wq
+    w3 = 0.5 * p.L3 * wq
+
+    def form(a, b, weight):
+        return (a * weight) @ b.T
+
+    y2d, y3d = horizontal.phi(x2, derivative=1), horizontal.psi(x3, derivative=1)
+    hp = h["points"]
+    Ch = p.rho2 * form(h["y2"], h["y2"], w2) + p.rho3 * form(h["y3"], h["y3"], w3)
+    Ch += p.Mc * np.outer(hp[0], hp[0]) + p.Mtip * np.outer(hp[2], hp[2])
+    Ch -= form(y2d, y2d, w2 * N2) + form(y3d, y3d, w3 * N3)
+    o2 = r2e * v["u2"] + r2n * v["w2"]
+    o3 = r3e * v["u3"] + r3n * v["w3"]
+    vp = v["points"]
+    oc = r2e * vp[3] + r2n * vp[2]
+    ot = r3e * vp[1] + r3n * vp[0]
+    w2d, w3d = vertical.w2(x2, derivative=1), vertical.w3(x3, derivative=1)
+    Cv = p.rho2 * form(o2, o2, w2) + p.rho3 * form(o3, o3, w3) + p.Mc * np.outer(oc, oc) + p.Mtip * np.outer(ot, ot)
+    Cv -= form(w2d, w2d, w2 * N2) + form(w3d, w3d, w3 * N3)
+    return 0.5 * (Ch + Ch.T), 0.5 * (Cv + Cv.T)
+
+
 class CoupledModalModel:
     """Both subsystems of one configuration, coupled by joint 1's rate: the exact reference.
 
@@ -179,6 +317,10 @@ class CoupledModalModel:
     inplane : tuple of array_like, optional
         ``(G2, G3)`` of :func:`inplane_gyroscopic` in the vertical modes, for joints 2 and 3 turning
         (default: none).
+    centrifugal : tuple of array_like, optional
+        ``(C_h, C_v)`` of :func:`centrifugal_stiffness` (default: none).
+    frame : tuple of array_like, optional
+        ``(Gamma2', Gamma3')`` of :func:`interplane_frame_coupling` (default: none).
     damping_ratio : float, optional
         Modal damping ratio of every mode, 0..10.
 
@@ -198,7 +340,8 @@ class CoupledModalModel:
     True
     """
 
-    def __init__(self, horizontal, vertical, coupling, *, inplane=None, damping_ratio: float = 0.0):
+    def __init__(self, horizontal, vertical, coupling, *, inplane=None, centrifugal=None, frame=None,
+                 damping_ratio: float = 0.0):
         check_in_range("damping_ratio", damping_ratio, 0.0, 10.0)
         self.horizontal, self.vertical = horizontal, vertical
         self.n_h, self.n_v = len(horizontal.omega), len(vertical.omega)
@@ -232,6 +375,17 @@ class CoupledModalModel:
             self.G2, self.G3 = (np.asarray(g, dtype=float) for g in inplane)
             if self.G2.shape != (nv, nv) or self.G3.shape != (nv, nv):
                 raise ValueError(f"inplane matrices must have shape ({nv}, {nv})")
+        if frame is None:
+            self.frame2 = self.frame3 = np.zeros((self.n_h, nv))
+        else:
+            self.frame2, self.frame3 = (np.asarray(g, dtype=float) for g in frame)
+        self.centrifugal = np.zeros((n, n))
+        if centrifugal is not None:
+            Ch, Cv = (np.asarray(c, dtype=float) for c in centrifugal)
+            if Ch.shape != (self.n_h, self.n_h) or Cv.shape != (nv, nv):
+                raise ValueError(f"centrifugal matrices must have shapes ({self.n_h}, {self.n_h}) and ({nv}, {nv})")
+            self.centrifugal[:self.n_h, :self.n_h] = Ch
+            self.centrifugal[self.n_h:, self.n_h:] = Cv
 
     @property
     def n_inputs(self) -> int:
@@ -245,9 +399,10 @@ class CoupledModalModel:
         n, w, nh = self.n, self.omega, self.n_h
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
-        A[n:, :n] = -np.diag(w * w) + alpha1 * self.skew
+        A[n:, :n] = -np.diag(w * w) + alpha1 * self.skew + (omega1 * omega1) * self.centrifugal
         A[n:, n:] = -np.diag(2.0 * self.damping_ratio * w) + 2.0 * omega1 * self.skew
         A[n + nh:, nh:n] -= a2 * self.G2 + (a2 + a3) * self.G3
+        A[n:n + nh, nh:n] -= 2.0 * omega1 * (w2 * self.frame2 + (w2 + w3) * self.frame3)
         A[n + nh:, n + nh:] -= 2.0 * (w2 * self.G2 + (w2 + w3) * self.G3)
         return A
 

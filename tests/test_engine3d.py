@@ -9,7 +9,8 @@ from fmu.engine3d import (N_INPUTS_3D, OUTPUTS_3D, VERTICAL_OFFSET_IN, VERTICAL_
                           Spec3D)
 from modal import ArmParameters, Clamped, PinnedSpring, SpringHinge, solve_modes, solve_vertical_modes
 from modal.arm3d import VerticalLoadModel, vertical_inputs
-from modal.interplane import CoupledModalModel, interplane_coupling
+from modal.interplane import (CoupledModalModel, centrifugal_stiffness, inplane_gyroscopic, interplane_coupling,
+                              interplane_frame_coupling)
 from modal.response import ModalModel
 
 P = ArmParameters.preset()
@@ -24,7 +25,9 @@ def reference(spec, theta2, theta3, zeta):
     v = solve_vertical_modes(spec.params, theta3=theta3, shoulder=spec.shoulder, elbow=spec.elbow,
                              n_modes=spec.n_vertical)
     return CoupledModalModel(ModalModel(h, gauges=spec.gauges), VerticalLoadModel(v, gauges=spec.gauges),
-                             interplane_coupling(h, v, theta2=theta2), damping_ratio=zeta)
+                             interplane_coupling(h, v, theta2=theta2), inplane=inplane_gyroscopic(v),
+                             centrifugal=centrifugal_stiffness(h, v, theta2=theta2),
+                             frame=interplane_frame_coupling(h, v, theta2=theta2), damping_ratio=zeta)
 
 
 def run_engine(eng, dt, u, omega1=None, alpha1=None):
@@ -77,22 +80,30 @@ def test_coupled_steps_converge_at_second_order_to_the_exact_reference(theta2, t
     assert 3.0 < errs[0] / errs[1] < 5.0  # second order
 
 
+def jacobi_integral(eng, omega1):
+    """The energy in the turning frame, conserved at constant omega1: the modal energy minus the centrifugal potential."""
+    nh, n = eng.n_h, eng.n
+    Ch, Cv = eng.centrifugal
+    q = eng.x[:n]
+    return eng.energy() - 0.5 * omega1**2 * float(q[:nh] @ Ch @ q[:nh] + q[nh:] @ Cv @ q[nh:])
+
+
 def test_coupled_steps_keep_energy_at_constant_rate():
-    # the gyroscopic coupling does no work: the exact system keeps its energy. The trapezoid around the exact
-    # modal step changes it at second order in the step (measured 1.9e-6, 4.8e-7, 1.2e-7 over 2 s at 2, 1,
-    # 0.5 ms), while it carries energy between the planes
+    # the gyroscopic coupling does no work: at constant omega1 the exact system keeps its Jacobi integral. The
+    # trapezoid around the exact modal step changes it at second order in the step (measured 1.9e-6, 4.8e-7,
+    # 1.2e-7 over 2 s at 2, 1, 0.5 ms without the centrifugal terms), while it carries energy between the planes
     spec = Spec3D(P, PinnedSpring(K1=100.0), SpringHinge(K=100.0), Clamped(), n_horizontal=4, n_vertical=4)
     drift = []
     for dt in (1e-3, 5e-4):
         eng = Engine3D(spec, 1.2, 0.9, shared=False)
         eng.x[eng.n_h] = 1e-3  # the first vertical mode displaced
-        e0 = eng.energy()
+        e0 = jacobi_integral(eng, 1.0)
         u = np.zeros(N_INPUTS_3D)
         moved = 0.0
         for _ in range(int(round(2.0 / dt))):
             eng.advance(dt, u, omega1=1.0)
             moved = max(moved, float(np.abs(eng.x[:eng.n_h]).max()))
-        drift.append(abs(eng.energy() - e0) / e0)
+        drift.append(abs(jacobi_integral(eng, 1.0) - e0) / e0)
         assert moved > 1e-6  # the horizontal plane was set moving
     assert drift[0] < 1e-6
     assert 3.0 < drift[0] / drift[1] < 5.0
