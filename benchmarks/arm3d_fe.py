@@ -72,9 +72,9 @@ def cases() -> dict[str, Case]:
     }
 
 
-def run_fe(case: Case, *, elements_per_link: int = 32, options=None):
+def run_fe(case: Case, *, elements_per_link: int = 32, options=None, step: float = STEP):
     return simulate_arm3d(P, theta2=case.theta2, theta3=case.theta3, joint1=case.joint1, joint2=case.joint2,
-                          joint3=case.joint3, gravity=case.gravity, t_end=case.t_end, step=STEP,
+                          joint3=case.joint3, gravity=case.gravity, t_end=case.t_end, step=step,
                           elements_per_link=elements_per_link, options=options)
 
 
