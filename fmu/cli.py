@@ -210,4 +210,7 @@ def demo(out_dir="out") -> int:
               f"final joint angle {r['theta1_joint'][-1]:.5f} rad")
     png2 = _plot_slew(runs, amplitude, duration, out / "fmu_slew.png")
     print(f"  wrote {png2}")
-    return 1 if problems else 0
+    from .demo3d import demo3d
+
+    status3 = demo3d(out)  # the 3-D arm: FlexArm3D, a coordinated move of all three joints
+    return 1 if problems or status3 else 0

@@ -35,3 +35,8 @@ def test_demo_simulates_the_default_arm_and_writes_a_png(tmp_path, capsys):
     line = next(ln for ln in text.splitlines() if ln.strip().startswith("clamped"))
     peak = float(line.split("peak elastic tip deflection")[1].split("mm")[0])
     assert peak > 1.0  # a 0.05 rad slew of this soft arm bends the tip by centimetres, never 0
+    move = tmp_path / "arm3d_move.png"  # the 3-D part: FlexArm3D, a coordinated 3-joint move under gravity
+    assert move.is_file() and move.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "FlexArm3D.fmu (fmpy validation: 0 problem(s))" in text
+    sag = float(text.split("gravity sag at the start: tip")[1].split("mm")[0])
+    assert -200.0 < sag < -50.0  # this soft arm droops by about a tenth of its length under its own weight
