@@ -14,7 +14,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``build-fmu``."""
     parser.add_argument("-o", "--out", default="out", help="folder for the FMU (default: out)")
     parser.add_argument("--native", action="store_true",
-                        help="build FlexArmHorizontalNative.fmu instead: compiled C, no Python at run time")
+                        help="build FlexArmHorizontalNative.fmu (with --model 3d: FlexArm3DNative.fmu) instead: "
+                             "compiled C, no Python at run time")
     parser.add_argument("--fmi", type=int, choices=(2, 3), default=2,
                         help="with --native: FMI version, 2 (FlexArmHorizontalNative.fmu, default) or 3 "
                              "(FlexArmHorizontalNative3.fmu, FMI 3.0 co-simulation)")
@@ -26,14 +27,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     """``build-fmu``: build the FMU into ``args.out`` and validate it with fmpy; 0 on success."""
     model = getattr(args, "model", "horizontal")
-    if model == "3d" and getattr(args, "native", False):
-        print("--model 3d has no native build: FlexArm3D is a pythonfmu FMU (FMI 2.0); drop --native",
-              file=sys.stderr)
+    if model == "3d" and getattr(args, "native", False) and getattr(args, "fmi", 2) != 2:
+        print("--model 3d --native is FMI 2.0 only (FlexArm3DNative.fmu): drop --fmi 3", file=sys.stderr)
         return 2
     if getattr(args, "native", False):
         from .native.build import build_and_validate
 
-        return int(build_and_validate(args.out, getattr(args, "fmi", 2)))
+        return int(build_and_validate(args.out, getattr(args, "fmi", 2), model))
     if getattr(args, "fmi", 2) != 2:
         print("--fmi 3 needs --native: the pythonfmu FMU is FMI 2.0 only", file=sys.stderr)
         return 2

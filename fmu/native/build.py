@@ -1,5 +1,6 @@
-"""Build FlexArmHorizontalNative.fmu: the FMU's C sources, a model description and a header generated
-from fmu.variables' table, compiled with gcc through fmpy's CMake helper; no Python inside the FMU.
+"""Build FlexArmHorizontalNative.fmu (and FlexArm3DNative.fmu): the FMU's C sources, a model description and a
+header generated from fmu.variables' (fmu.variables3d's) table, compiled with gcc through fmpy's CMake helper; no
+Python inside the FMU.
 
 The FMU ships its sources (``sources/``: the C files, the FMI 2.0 headers, the generated
 ``flexarm_model.h`` and a ``CMakeLists.txt``), so it can be compiled for another platform:
@@ -20,6 +21,7 @@ from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, tostring
 
 from .. import variables as _vars
+from .. import variables3d as _v3
 
 __all__ = [
     "MODEL_NAME",
@@ -29,6 +31,11 @@ __all__ = [
     "C_SOURCES3",
     "model_description3",
     "build_description3",
+    "MODEL_NAME_3D",
+    "FMU_FILENAME_3D",
+    "C_SOURCES_3D",
+    "model_header_3d",
+    "model_description_3d",
     "C_SOURCES",
     "build_native_fmu",
     "build_and_validate",
@@ -54,6 +61,14 @@ FMU_FILENAME3 = f"{MODEL_NAME3}.fmu"
 C_SOURCES = ("fmi2_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c")
 #: The FMI 3.0 variant's translation units: fmi3_flexarm.c includes fmi2_flexarm.c (entry points renamed).
 C_SOURCES3 = ("fmi3_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c")
+#: Model name and model identifier of the native 3-D FMU (FlexArm3D's C port, FMI 2.0).
+MODEL_NAME_3D = f"{_v3.MODEL_NAME}Native"
+#: File name of the native 3-D FMU.
+FMU_FILENAME_3D = f"{MODEL_NAME_3D}.fmu"
+#: The 3-D FMU's translation units (fmi2_flexarm3d.c and flexarm_engine3d.c on the horizontal and vertical solvers and
+#: the generic engine).
+C_SOURCES_3D = ("fmi2_flexarm3d.c", "flexarm_engine3d.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c",
+                "flexarm_vertical.c")
 #: A C++ unit with no code, listed in ``SourceFiles`` after the C sources (not in ``C_SOURCES``): importers that
 #: build the FMU from its model description (``fmpy compile``: fmpy's CMakeLists takes no link options and
 #: links no libm) then link with the C++ driver, which links libm, so the library depends on libm itself.
@@ -66,6 +81,8 @@ _LINK_SOURCE_TEXT = """\
 """
 #: Headers of this package shipped with the sources.
 C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h", "flexarm_linalg.h", "flexarm_vertical.h")
+#: Headers of the 3-D FMU.
+C_HEADERS_3D = C_HEADERS + ("flexarm_engine3d.h",)
 #: The FMI 2.0 headers, copied from fmpy's c-code folder (2-clause BSD, Modelica Association).
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: The FMI 3.0 headers (the FMI 3.0 variant needs both sets).
@@ -76,6 +93,12 @@ IMPLEMENTED = frozenset(
     + ("joint", "K1", "n_modes", "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear",
        "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step", "energy",
        "joint1_motion"))
+#: Variable names that fmi2_flexarm3d.c implements; the 3-D table must have exactly these.
+IMPLEMENTED_3D = frozenset(
+    _v3.INPUTS + _v3.OUTPUTS + _v3.ARM_PARAMETER_FIELDS
+    + ("joint1", "K1", "joint2", "K2", "joint3", "K3", "joint_motion", "gravity", "g", "n_modes", "n_modes_vertical",
+       "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear", "gauge_r2_shear",
+       "static_correction", "torsion", "tip_second_order", "config_grid_step", "energy"))
 #: The seven modal outputs (modal.response.OUTPUT_NAMES), which the C code writes as one consecutive block.
 MODAL_OUTPUTS = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "shear_strain_link2",
                  "joint1_reaction_torque", "tip_deflection_elastic")
@@ -167,8 +190,38 @@ def _c_string(s: str | None) -> str:
 def model_header(table, guid: str, model_name: str = MODEL_NAME) -> str:
     """Text of ``flexarm_model.h``: the GUID, the variable table and one ``FA_VR_<name>`` per variable."""
     _check_table(table)
+    return _header_text(table, guid, model_name, "fmu/variables.py", _vars.OUTPUTS[-1],
+                        f"#define FA_N_FREQS {_vars.MAX_MODES} /* outputs f1..f{_vars.MAX_MODES}, consecutive */")
+
+
+def _check_table_3d(table) -> None:
+    names = [v.name for v in table]
+    if len(set(names)) != len(names):
+        raise ValueError("the variable table has duplicate names")
+    if set(names) != IMPLEMENTED_3D:
+        missing, extra = sorted(IMPLEMENTED_3D - set(names)), sorted(set(names) - IMPLEMENTED_3D)
+        raise ValueError(f"the variable table (fmu/variables3d.py) no longer matches the native 3-D FMU's C code: "
+                         f"missing {missing}, new {extra}; update fmu/native/src/fmi2_flexarm3d.c and IMPLEMENTED_3D")
+    idx = {n: k for k, n in enumerate(names)}
+    outs = [idx[n] for n in _v3.OUTPUTS]
+    if outs != list(range(outs[0], outs[0] + len(outs))) or names[outs[0]] != "tip_x":
+        raise ValueError("the outputs must have consecutive value references from tip_x (OUTPUTS_3D, f1.., fv..)")
+    inputs = [idx[n] for n in _v3.INPUTS]
+    if inputs != list(range(len(inputs))):
+        raise ValueError("the inputs must come first, in fmu.variables3d.INPUTS' order")
+
+
+def model_header_3d(table, guid: str) -> str:
+    """Text of the 3-D FMU's ``flexarm_model.h`` (from :func:`fmu.variables3d.variable_table`)."""
+    _check_table_3d(table)
+    return _header_text(table, guid, MODEL_NAME_3D, "fmu/variables3d.py", _v3.OUTPUTS[-1],
+                        f"#define FA_N_FREQS {2 * _v3.MAX_MODES} /* outputs f1..f{_v3.MAX_MODES}, "
+                        f"fv1..fv{_v3.MAX_MODES}, consecutive */")
+
+
+def _header_text(table, guid: str, model_name: str, source: str, last_output: str, freqs: str) -> str:
     lines = [
-        "/* Generated by fmu/native/build.py from fmu/variables.py: this build's GUID and variable table. Do not edit. */",
+        f"/* Generated by fmu/native/build.py from {source}: this build's GUID and variable table. Do not edit. */",
         "#ifndef FLEXARM_MODEL_H",
         "#define FLEXARM_MODEL_H",
         "",
@@ -197,8 +250,8 @@ def model_header(table, guid: str, model_name: str = MODEL_NAME) -> str:
     ]
     for k, v in enumerate(table):
         lines.append(f"#define FA_VR_{v.name} {k}")
-    lines.append(f"#define FA_VR_LAST_OUTPUT FA_VR_{_vars.OUTPUTS[-1]}")
-    lines.append(f"#define FA_N_FREQS {_vars.MAX_MODES} /* outputs f1..f{_vars.MAX_MODES}, consecutive */")
+    lines.append(f"#define FA_VR_LAST_OUTPUT FA_VR_{last_output}")
+    lines.append(freqs)
     lines += ["", "static const fa_variable FA_VARIABLES[FA_N_VARS] = {"]
     for v in table:
         if v.start is None:
@@ -226,14 +279,28 @@ def _fmt_start(v) -> str:
 def model_description(table, guid: str) -> bytes:
     """``modelDescription.xml`` of the native FMU, with units, bounds and initial unknowns from the table."""
     _check_table(table)
+    return _description(table, guid, MODEL_NAME,
+                        "Horizontal (out-of-plane) bending-torsion vibration of a two-link flexible arm: exact "
+                        "system modes, exact modal steps, static correction, modes following theta2/theta3 "
+                        "(native C, no Python at run time)", C_SOURCES, True)
+
+
+def model_description_3d(table, guid: str) -> bytes:
+    """``modelDescription.xml`` of the native 3-D FMU (FMI 2.0), from :func:`fmu.variables3d.variable_table`."""
+    _check_table_3d(table)
+    return _description(table, guid, MODEL_NAME_3D,
+                        "3-D vibration of a two-link flexible arm: horizontal (bending-torsion) and vertical "
+                        "(in-plane) exact system modes, coupled by joint 1's rotation; three joints, joint motion, "
+                        "gravity (native C, no Python at run time)", C_SOURCES_3D, False)
+
+
+def _description(table, guid: str, model_name: str, description: str, sources, interpolate: bool) -> bytes:
     now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
     root = Element("fmiModelDescription", {
         "fmiVersion": "2.0",
-        "modelName": MODEL_NAME,
+        "modelName": model_name,
         "guid": guid,
-        "description": ("Horizontal (out-of-plane) bending-torsion vibration of a two-link flexible arm: exact "
-                        "system modes, exact modal steps, static correction, modes following theta2/theta3 "
-                        "(native C, no Python at run time)"),
+        "description": description,
         "author": "flexarm",
         "version": "0.1.0",
         "license": "MIT",
@@ -243,10 +310,11 @@ def model_description(table, guid: str) -> bytes:
         "numberOfEventIndicators": "0",
     })
     cs = SubElement(root, "CoSimulation", {
-        "modelIdentifier": MODEL_NAME,
+        "modelIdentifier": model_name,
         "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "true",
-        "canInterpolateInputs": "true",  # fmi2SetRealInputDerivatives on theta1 (rate, acceleration)
+        # the horizontal FMU: fmi2SetRealInputDerivatives on theta1 (rate, acceleration)
+        "canInterpolateInputs": "true" if interpolate else "false",
         "maxOutputDerivativeOrder": "0",
         "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
@@ -256,7 +324,7 @@ def model_description(table, guid: str) -> bytes:
         "providesDirectionalDerivative": "false",
     })
     files = SubElement(cs, "SourceFiles")
-    for name in C_SOURCES + (LINK_SOURCE,):
+    for name in tuple(sources) + (LINK_SOURCE,):
         SubElement(files, "File", name=name)
     cats = SubElement(root, "LogCategories")
     for name, desc in (("logStatusWarning", "Log messages with fmi2Warning status."),
@@ -393,7 +461,7 @@ def _indent(elem, level: int = 0) -> None:
 
 
 def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | None = None,
-                     fmi_version: int = 2) -> Path:
+                     fmi_version: int = 2, model: str = "horizontal") -> Path:
     """Write the FMU's folder tree (model description and ``sources/``) into ``unzipdir``, without binaries.
 
     Parameters
@@ -406,6 +474,8 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
         The build's GUID (FMI 3.0: instantiation token; default: a new one).
     fmi_version : {2, 3}
         FMI 2.0 (``FlexArmHorizontalNative``) or the FMI 3.0 variant (``FlexArmHorizontalNative3``).
+    model : {"horizontal", "3d"}
+        ``"3d"``: ``FlexArm3DNative`` (FMI 2.0 only), from :mod:`fmu.variables3d`'s table.
 
     Returns
     -------
@@ -416,6 +486,13 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
     guid = guid or "{" + str(uuid.uuid4()) + "}"
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version = {fmi_version!r} is not supported: it must be 2 or 3")
+    if model not in ("horizontal", "3d"):
+        raise ValueError(f"model = {model!r} is not supported: it must be 'horizontal' or '3d'")
+    if model == "3d":
+        if fmi_version != 2:
+            raise ValueError(f"fmi_version = {fmi_version!r} is not supported with model = '3d': FlexArm3DNative is "
+                             "FMI 2.0 only")
+        return _stage_3d(root, params, guid)
     table = _vars.variable_table(params)
     src = root / "sources"
     src.mkdir(parents=True, exist_ok=True)
@@ -446,6 +523,35 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
         (root / "modelDescription.xml").write_bytes(model_description(table, guid))
     (src / "README.txt").write_text(readme, encoding="utf-8")
     return root
+
+
+def _stage_3d(root: Path, params, guid: str) -> Path:
+    table = _v3.variable_table(params)
+    src = root / "sources"
+    src.mkdir(parents=True, exist_ok=True)
+    for name in C_SOURCES_3D + C_HEADERS_3D:
+        shutil.copy2(source_dir() / name, src / name)
+    for name in FMI_HEADERS:
+        shutil.copy2(_fmpy_c_code() / name, src / name)
+    (src / "flexarm_model.h").write_text(model_header_3d(table, guid), encoding="utf-8")
+    (src / LINK_SOURCE).write_text(_LINK_SOURCE_TEXT, encoding="utf-8")
+    cmake = _CMAKELISTS.format(sources=" ".join(C_SOURCES_3D)).replace(MODEL_NAME, MODEL_NAME_3D)
+    (src / "CMakeLists.txt").write_text(cmake, encoding="utf-8")
+    readme = (_README.replace(MODEL_NAME, MODEL_NAME_3D).replace("sources/*.c", " ".join(f"sources/{n}" for n in
+                                                                                           C_SOURCES_3D)))
+    (src / "README.txt").write_text(readme, encoding="utf-8")
+    (root / "modelDescription.xml").write_bytes(model_description_3d(table, guid))
+    return root
+
+
+def _staged_model(unzipdir: Path) -> tuple[str, tuple[str, ...], bool]:
+    """(model identifier, C sources, FMI 3.0?) of a staged FMU folder."""
+    src = unzipdir / "sources"
+    if (src / "fmi2_flexarm3d.c").is_file():
+        return MODEL_NAME_3D, C_SOURCES_3D, False
+    if (src / "buildDescription.xml").is_file():
+        return MODEL_NAME3, C_SOURCES3, True
+    return MODEL_NAME, C_SOURCES, False
 
 
 def compile_binary(unzipdir: str | os.PathLike, *, build_dir: str | os.PathLike | None = None,
@@ -481,9 +587,8 @@ def compile_binary(unzipdir: str | os.PathLike, *, build_dir: str | os.PathLike 
             if proc.returncode != 0:
                 raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
     suffix = {"linux": ".so", "darwin": ".dylib", "windows": ".dll"}[fmpy.system]
-    three = (unzipdir / "sources" / "buildDescription.xml").is_file()
-    lib = (unzipdir / "binaries" / (fmpy.platform_tuple if three else fmpy.platform)
-           / f"{MODEL_NAME3 if three else MODEL_NAME}{suffix}")
+    name, _, three = _staged_model(unzipdir)
+    lib = unzipdir / "binaries" / (fmpy.platform_tuple if three else fmpy.platform) / f"{name}{suffix}"
     if not lib.is_file():
         raise RuntimeError(f"the build reported success but {lib} is missing")
     return lib
@@ -514,12 +619,11 @@ def compile_win64(unzipdir: str | os.PathLike, *, timeout: float = 300.0) -> Pat
         raise RuntimeError(f"{MINGW_CC} not found: install Debian's gcc-mingw-w64-x86-64 to build the win64 binary")
     unzipdir = Path(unzipdir)
     src = unzipdir / "sources"
-    three = (src / "buildDescription.xml").is_file()
-    out = (unzipdir / "binaries" / ("x86_64-windows" if three else "win64")
-           / f"{MODEL_NAME3 if three else MODEL_NAME}.dll")
+    name, sources, three = _staged_model(unzipdir)
+    out = unzipdir / "binaries" / ("x86_64-windows" if three else "win64") / f"{name}.dll"
     out.parent.mkdir(parents=True, exist_ok=True)
     cmd = [cc, "-O2", "-std=c99", "-shared", "-static-libgcc", "-D__USE_MINGW_ANSI_STDIO=1", "-I", str(src),
-           *[str(src / n) for n in (C_SOURCES3 if three else C_SOURCES)], "-o", str(out), "-Wl,--no-insert-timestamp"]
+           *[str(src / n) for n in sources], "-o", str(out), "-Wl,--no-insert-timestamp"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0 or not out.is_file():
         raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
@@ -543,7 +647,7 @@ def _zip(unzipdir: Path, fmu: Path) -> None:
 
 
 def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: str | None = None,
-                     win64: bool | None = None, fmi_version: int = 2) -> Path:
+                     win64: bool | None = None, fmi_version: int = 2, model: str = "horizontal") -> Path:
     """Build ``FlexArmHorizontalNative.fmu`` into ``out_dir``: compiled C, no Python at run time.
 
     Parameters
@@ -561,6 +665,8 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
     fmi_version : {2, 3}
         2: ``FlexArmHorizontalNative.fmu`` (FMI 2.0); 3: ``FlexArmHorizontalNative3.fmu`` (FMI 3.0, binaries in
         ``x86_64-linux`` / ``x86_64-windows``).
+    model : {"horizontal", "3d"}
+        ``"3d"``: ``FlexArm3DNative.fmu`` (FMI 2.0; the C port of the pythonfmu FlexArm3D).
 
     Returns
     -------
@@ -577,22 +683,27 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="flexarm_native_fmu_") as tmp:
-        unzipdir = stage_native_fmu(Path(tmp) / "fmu", params=params, guid=guid, fmi_version=fmi_version)
+        unzipdir = stage_native_fmu(Path(tmp) / "fmu", params=params, guid=guid, fmi_version=fmi_version,
+                                    model=model)
         compile_binary(unzipdir)
         if win64 or (win64 is None and cross_compiler() is not None):
             compile_win64(unzipdir)
-        fmu = out / (FMU_FILENAME3 if fmi_version == 3 else FMU_FILENAME)
+        if model == "3d":
+            fmu = out / FMU_FILENAME_3D
+        else:
+            fmu = out / (FMU_FILENAME3 if fmi_version == 3 else FMU_FILENAME)
         _zip(unzipdir, fmu)
     return fmu
 
 
-def build_and_validate(out_dir: str | os.PathLike = "out", fmi_version: int = 2) -> int:
-    """What ``flexarm build-fmu --native [--fmi 3]`` does: build, validate with fmpy, print; 0 on success."""
+def build_and_validate(out_dir: str | os.PathLike = "out", fmi_version: int = 2, model: str = "horizontal") -> int:
+    """What ``flexarm build-fmu --native [--fmi 3] [--model 3d]`` does: build, validate with fmpy, print; 0 on
+    success."""
     import sys
 
     from fmpy.validation import validate_fmu
 
-    path = build_native_fmu(out_dir, fmi_version=fmi_version)
+    path = build_native_fmu(out_dir, fmi_version=fmi_version, model=model)
     problems = validate_fmu(str(path))
     print(f"built {path} (binaries: {', '.join(fmu_platforms(path))}; sources/ for any other platform)")
     if cross_compiler() is None:

@@ -16,7 +16,7 @@ import numpy as np
 
 from .build import MODEL_NAME, build_native_fmu
 
-__all__ = ["native_fmu", "native_fmu3", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion",
+__all__ = ["native_fmu", "native_fmu3", "native_fmu3d", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion",
            "NativeVerticalSolver", "vertical_config_struct", "VERTICAL_FIELDS", "N_VERTICAL_INPUTS", "N_VERTICAL_OUTPUTS",
            "VERTICAL_LOAD_FIELDS", "vertical_load_vector",
            "c_host",
@@ -51,6 +51,14 @@ def native_fmu3() -> Path:
     path = _CACHE.get("fmu3")
     if path is None:
         path = _CACHE["fmu3"] = build_native_fmu(_tmp() / "fmu3", fmi_version=3)
+    return path
+
+
+def native_fmu3d() -> Path:
+    """Path of a ``FlexArm3DNative.fmu`` (the native 3-D FMU, FMI 2.0) built once per process (removed at exit)."""
+    path = _CACHE.get("fmu3d")
+    if path is None:
+        path = _CACHE["fmu3d"] = build_native_fmu(_tmp() / "fmu3d", model="3d")
     return path
 
 
@@ -724,17 +732,20 @@ def _wine_env() -> dict:
             "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree,mshtml=", "DISPLAY": ""}
 
 
-def run_wine_host(commands: list[str], *, library: str | Path | None = None, timeout: float = 300.0) -> dict:
+def run_wine_host(commands: list[str], *, library: str | Path | None = None, timeout: float = 300.0,
+                  unzipdir: str | Path | None = None) -> dict:
     """:func:`run_c_host` with the Windows host and the FMU's win64 DLL, under wine (headless).
 
+    ``unzipdir``: another extracted FMU (its GUID and resources; ``library`` then names its DLL).
     Returns the same dict (``libpython`` False means no python DLL in the Windows process).
     """
     tmp = Path(tempfile.mkdtemp(dir=_tmp()))
     script, out = tmp / "script.txt", tmp / "out.txt"
     script.write_text("\n".join(commands) + "\n", encoding="utf-8")
-    lib = native_unzipdir() / "binaries" / "win64" / f"{MODEL_NAME}.dll" if library is None else Path(library)
-    uri = (native_unzipdir() / "resources").as_uri()
-    proc = subprocess.run(["wine", str(win64_host()), windows_path(lib), _guid(native_unzipdir()), uri,
+    udir = native_unzipdir() if unzipdir is None else Path(unzipdir)
+    lib = udir / "binaries" / "win64" / f"{MODEL_NAME}.dll" if library is None else Path(library)
+    uri = (udir / "resources").as_uri()
+    proc = subprocess.run(["wine", str(win64_host()), windows_path(lib), _guid(udir), uri,
                            windows_path(script), windows_path(out)], capture_output=True, text=True,
                           timeout=timeout, env=_wine_env())
     res = _parse_host_output(out)
@@ -766,7 +777,7 @@ def _guid(unzipdir: Path) -> str:
 
 
 def run_c_host(commands: list[str], *, library: str | Path | None = None, guid: str | None = None,
-               timeout: float = 120.0) -> dict:
+               timeout: float = 120.0, unzipdir: str | Path | None = None) -> dict:
     """Run the C host on a command script (see ``host/fmu_host.c``).
 
     Returns
@@ -779,9 +790,10 @@ def run_c_host(commands: list[str], *, library: str | Path | None = None, guid: 
     tmp = Path(tempfile.mkdtemp(dir=_tmp()))
     script, out = tmp / "script.txt", tmp / "out.txt"
     script.write_text("\n".join(commands) + "\n", encoding="utf-8")
+    udir = native_unzipdir() if unzipdir is None else Path(unzipdir)
     lib = native_library() if library is None else Path(library)
-    guid = _guid(native_unzipdir()) if guid is None else guid
-    uri = (native_unzipdir() / "resources").as_uri()
+    guid = _guid(udir) if guid is None else guid
+    uri = (udir / "resources").as_uri()
     proc = subprocess.run([str(c_host()), str(lib), guid, uri, str(script), str(out)], capture_output=True,
                           text=True, timeout=timeout, env={"PATH": "/usr/bin:/bin"})
     rows, status, bench, libpython = [], [], [], None

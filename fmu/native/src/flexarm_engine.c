@@ -14,7 +14,7 @@
 
 struct fa_node {
     int i, j;
-    fa_fields *modes;
+    void *modes;
     double *vec;
     fa_node *next;
 };
@@ -113,7 +113,7 @@ static void grid_clear(fa_grid *g)
         fa_cell *c = g->cells[b];
         while (nd) {
             fa_node *nx = nd->next;
-            fa_fields_free(nd->modes);
+            g->model.ops->free_modes(nd->modes);
             free(nd->vec);
             free(nd);
             nd = nx;
@@ -129,19 +129,22 @@ static void grid_clear(fa_grid *g)
     g->nnodes = g->ncells = 0;
 }
 
-static fa_grid *grid_new(const fa_spec *spec, double t2, double t3, double step)
+static fa_grid *grid_new(const fa_spec *spec, const fa_model *model, double t2, double t3, double step)
 {
     fa_grid *g = (fa_grid *)calloc(1, sizeof(fa_grid));
     if (!g) return NULL;
     g->spec = *spec;
+    g->model = *model;
     g->origin[0] = t2;
     g->origin[1] = t3;
     g->step = step;
     fa_theta2_limits(spec->pinned, &g->lim2[0], &g->lim2[1]);
     g->lim3[0] = -M_PI;
     g->lim3[1] = M_PI;
-    g->n = spec->n_modes;
-    g->vsize = FA_VEC_SIZE(g->n);
+    g->n = model->n;
+    g->vsize = model->vsize;
+    g->ni = model->ni;
+    g->no = model->no;
     g->nodes = (fa_node **)calloc(NBUCKETS, sizeof(fa_node *));
     g->cells = (fa_cell **)calloc(NBUCKETS, sizeof(fa_cell *));
     if (!g->nodes || !g->cells) {
@@ -176,27 +179,15 @@ static fa_node *grid_node(fa_grid *g, int i, int j)
 {
     unsigned b = hash2(i, j) % NBUCKETS;
     fa_node *nd;
-    fa_config cfg;
-    const fa_spec *s = &g->spec;
-    int n = g->n;
     for (nd = g->nodes[b]; nd; nd = nd->next)
         if (nd->i == i && nd->j == j) return nd;
-    if (fa_config_init(&cfg, &s->p, coord2(g, i), coord3(g, j), s->pinned, s->K1, s->root_twist, s->torsion, g->err))
-        return NULL;
     nd = (fa_node *)calloc(1, sizeof(fa_node));
     if (!nd) goto oom;
     nd->i = i;
     nd->j = j;
     nd->vec = (double *)calloc(g->vsize, sizeof(double));
     if (!nd->vec) goto oom;
-    if (fa_solve_modes(&cfg, n, &nd->modes, g->err)) goto fail;
-    {
-        double *v = nd->vec;
-        memcpy(v, nd->modes->omega, sizeof(double) * n);
-        if (fa_modal_model(nd->modes, &s->g, s->static_correction, v + FA_VEC_B(n), v + FA_VEC_C(n), v + FA_VEC_D(n),
-                           v + FA_VEC_ETA(n), g->err))
-            goto fail;
-    }
+    if (g->model.ops->solve(g->model.ctx, coord2(g, i), coord3(g, j), &nd->modes, nd->vec, g->err)) goto fail;
     g->solves++;
     nd->next = g->nodes[b];
     g->nodes[b] = nd;
@@ -206,12 +197,47 @@ oom:
     fa_format_error(g->err, "out of memory while solving the modes at a configuration node");
 fail:
     if (nd) {
-        fa_fields_free(nd->modes);
+        if (nd->modes) g->model.ops->free_modes(nd->modes);
         free(nd->vec);
         free(nd);
     }
     return NULL;
 }
+
+/* The horizontal model (fmu.engine.ModelSpec): [omega | B (n x 5) | C (7 x n) | D (7 x 5) | eta(L2)]. */
+static int horizontal_solve(void *ctx, double theta2, double theta3, void **modes, double *v, char *err)
+{
+    const fa_spec *s = (const fa_spec *)ctx;
+    fa_config cfg;
+    fa_fields *m = NULL;
+    int n = s->n_modes;
+    *modes = NULL;
+    if (fa_config_init(&cfg, &s->p, theta2, theta3, s->pinned, s->K1, s->root_twist, s->torsion, err)) return -1;
+    if (fa_solve_modes(&cfg, n, &m, err)) return -1;
+    *modes = m;
+    memcpy(v, m->omega, sizeof(double) * n);
+    return fa_modal_model(m, &s->g, s->static_correction, v + FA_VEC_B(n), v + FA_VEC_C(n), v + FA_VEC_D(n),
+                          v + FA_VEC_ETA(n), err);
+}
+
+static void horizontal_free(void *modes) { fa_fields_free((fa_fields *)modes); }
+
+static int horizontal_inner(const void *a, const void *b, double *P)
+{
+    return fa_inner_product((const fa_fields *)a, (const fa_fields *)b, P);
+}
+
+static void horizontal_sign(void *ctx, double *v, const double *s)
+{
+    int n = ((const fa_spec *)ctx)->n_modes, q, r;
+    for (q = 0; q < n; q++) {
+        for (r = 0; r < FA_N_INPUTS; r++) v[FA_VEC_B(n) + FA_N_INPUTS * q + r] *= s[q];
+        for (r = 0; r < FA_N_OUTPUTS; r++) v[FA_VEC_C(n) + r * n + q] *= s[q];
+        v[FA_VEC_ETA(n) + q] *= s[q];
+    }
+}
+
+static const fa_model_ops HORIZONTAL_OPS = {horizontal_solve, horizontal_free, horizontal_inner, horizontal_sign};
 
 static fa_cell *grid_cell(fa_grid *g, int i, int j)
 {
@@ -285,7 +311,7 @@ static const double *cell_edge(fa_grid *g, fa_cell *c, int e)
         if (!na) return NULL;
         nb = grid_node(g, bi, bj);
         if (!nb) return NULL;
-        if (fa_inner_product(nb->modes, na->modes, c->P[e])) {
+        if (g->model.ops->inner(nb->modes, na->modes, c->P[e])) {
             fa_format_error(g->err, "out of memory in an edge inner product");
             return NULL;
         }
@@ -376,7 +402,7 @@ static const double *cell_sigma(fa_grid *g, fa_cell *c, int k)
 static const double *cell_corner(fa_grid *g, fa_cell *c, int k)
 {
     if (!c->have_V[k]) {
-        int i, j, n = g->n, q, r;
+        int i, j;
         fa_node *nd;
         double *v = c->V[k];
         cell_key(c, k, &i, &j);
@@ -386,11 +412,7 @@ static const double *cell_corner(fa_grid *g, fa_cell *c, int k)
         if (k != 0) {
             const double *s = cell_sigma(g, c, k);
             if (!s) return NULL;
-            for (q = 0; q < n; q++) {
-                for (r = 0; r < FA_N_INPUTS; r++) v[FA_VEC_B(n) + FA_N_INPUTS * q + r] *= s[q];
-                for (r = 0; r < FA_N_OUTPUTS; r++) v[FA_VEC_C(n) + r * n + q] *= s[q];
-                v[FA_VEC_ETA(n) + q] *= s[q];
-            }
+            g->model.ops->sign(g->model.ctx, v, s);
         }
         c->have_V[k] = 1;
     }
@@ -432,7 +454,8 @@ static const double *cell_G3(fa_grid *g, fa_cell *c, int r)
             if (!va) return NULL;
             vb = cell_corner(g, c, b);
             if (!vb) return NULL;
-            for (i = 0; i < n; i++) eta[i] = 0.5 * (va[FA_VEC_ETA(n) + i] + vb[FA_VEC_ETA(n) + i]);
+            int oe = n + (g->ni + g->no) * n + g->ni * g->no; /* eta in every model's vector */
+            for (i = 0; i < n; i++) eta[i] = 0.5 * (va[oe + i] + vb[oe + i]);
             f = 0.5 * jc * sin(c->x3[0] + c->x3[1]);
             for (i = 0; i < n; i++)
                 for (j = 0; j < n; j++) G[i * n + j] = G[i * n + j] - f * (eta[i] * eta[j]);
@@ -557,8 +580,21 @@ static void engine_set_model(fa_engine *e, const double *vec)
 
 fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, double zeta, double grid_step, char *err)
 {
+    fa_model model;
+    model.ops = &HORIZONTAL_OPS;
+    model.ctx = NULL; /* the grid's own copy of the spec (set in fa_engine_new_model) */
+    model.n = spec->n_modes;
+    model.ni = FA_N_INPUTS;
+    model.no = FA_N_OUTPUTS;
+    model.vsize = FA_VEC_SIZE(spec->n_modes);
+    return fa_engine_new_model(spec, &model, theta2, theta3, zeta, grid_step, err);
+}
+
+fa_engine *fa_engine_new_model(const fa_spec *spec, const fa_model *model, double theta2, double theta3, double zeta,
+                               double grid_step, char *err)
+{
     fa_engine *e = (fa_engine *)calloc(1, sizeof(fa_engine));
-    int n = spec->n_modes, vs = FA_VEC_SIZE(n);
+    int n = model->n, vs = model->vsize, ni = model->ni, no = model->no;
     fa_cell *c;
     if (!e) goto oom;
     if (n < 1 || n > FA_MAX_MODES) {
@@ -566,22 +602,30 @@ fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, doub
         free(e);
         return NULL;
     }
+    if (ni > 32 || no > FA_ENGINE_MAX_OUTPUTS) {
+        fa_format_error(err, "the model has %d inputs and %d outputs: at most 32 and %d", ni, no, FA_ENGINE_MAX_OUTPUTS);
+        free(e);
+        return NULL;
+    }
     e->n = n;
+    e->ni = ni;
+    e->no = no;
     e->zeta = zeta;
     e->origin[0] = theta2;
     e->origin[1] = theta3;
     e->grid_step = grid_step;
-    e->grid = grid_new(spec, theta2, theta3, grid_step);
+    e->grid = grid_new(spec, model, theta2, theta3, grid_step);
+    if (e->grid && model->ops == &HORIZONTAL_OPS) e->grid->model.ctx = &e->grid->spec;
     e->x = (double *)calloc((size_t)2 * n + vs + 6 * n + 2 * vs + (size_t)n * n, sizeof(double));
     if (!e->grid || !e->x) goto oom;
     e->vec = e->x + 2 * n;
     e->coef = e->vec + vs;
     e->work = e->coef + 6 * n;
     e->omega = e->vec;
-    e->B = e->vec + FA_VEC_B(n);
-    e->C = e->vec + FA_VEC_C(n);
-    e->D = e->vec + FA_VEC_D(n);
-    e->eta = e->vec + FA_VEC_ETA(n);
+    e->B = e->vec + n;
+    e->C = e->B + ni * n;
+    e->D = e->C + no * n;
+    e->eta = e->D + no * ni;
     e->t2 = theta2;
     e->t3 = theta3;
     e->ci = e->cj = 0;
@@ -591,7 +635,7 @@ fa_engine *fa_engine_new(const fa_spec *spec, double theta2, double theta3, doub
     if (cell_values(e->grid, c, e->s[0], e->s[1], e->work)) goto fail;
     engine_set_model(e, e->work);
     {
-        double u[FA_N_INPUTS] = {0.0};
+        double u[32] = {0.0};
         fa_engine_outputs(e, u, e->y);
     }
     return e;
@@ -633,7 +677,7 @@ fa_engine *fa_engine_retune(fa_engine *e, const fa_spec *spec, char *err)
     P = (double *)malloc(sizeof(double) * (size_t)n * (size_t)(n + 1));
     if (!P) goto oom;
     S = P + (size_t)n * n;
-    if (fa_inner_product(old, nd->modes, P)) goto oom; /* <old_k, corner_j> */
+    if (fa_inner_product(old, (const fa_fields *)nd->modes, P)) goto oom; /* <old_k, corner_j> */
     for (i = 0; i < n; i++) S[i] = P[i * n + i] * sig[i] < 0.0 ? -1.0 : 1.0;
     ne = fa_engine_new(spec, e->t2, e->t3, e->zeta, e->grid_step, err);
     if (!ne) goto done;
@@ -644,7 +688,7 @@ fa_engine *fa_engine_retune(fa_engine *e, const fa_spec *spec, char *err)
         ne = NULL;
         goto done;
     }
-    if (fa_inner_product(nn->modes, old, P)) goto oom; /* <new_j, old_i> */
+    if (fa_inner_product((const fa_fields *)nn->modes, old, P)) goto oom; /* <new_j, old_i> */
     for (j = 0; j < n; j++) {
         double q = 0.0, v = 0.0;
         for (i = 0; i < n; i++) {
@@ -836,7 +880,7 @@ static void engine_build_step(fa_engine *e, double dt)
 
 const double *fa_engine_advance(fa_engine *e, double dt, const double *u, int has_ft, double alpha1_ft)
 {
-    int n = e->n, k, r, c;
+    int n = e->n, k, r, c, ni = e->ni, no = e->no;
     double *q = e->x, *v = e->x + n;
     const double *p00, *p01, *p10, *p11, *g0, *g1, *B = e->B, *C = e->C, *D = e->D;
     if (!e->have_M || fabs(dt - e->dt) > 1e-9 * e->dt) engine_build_step(e, dt);
@@ -847,23 +891,23 @@ const double *fa_engine_advance(fa_engine *e, double dt, const double *u, int ha
     g0 = p11 + n;
     g1 = g0 + n;
     for (k = 0; k < n; k++) {
-        const double *Bk = B + FA_N_INPUTS * k;
+        const double *Bk = B + ni * k;
         double Q = Bk[0] * u[0], qn, vn;
-        for (c = 1; c < FA_N_INPUTS; c++) Q += Bk[c] * u[c];
+        for (c = 1; c < ni; c++) Q += Bk[c] * u[c];
         qn = p00[k] * q[k] + p01[k] * v[k] + g0[k] * Q;
         vn = p10[k] * q[k] + p11[k] * v[k] + g1[k] * Q;
         q[k] = qn;
         v[k] = vn;
     }
-    for (r = 0; r < FA_N_OUTPUTS; r++) {
-        const double *Cr = C + r * n, *Dr = D + FA_N_INPUTS * r;
+    for (r = 0; r < no; r++) {
+        const double *Cr = C + r * n, *Dr = D + ni * r;
         double s = Dr[0] * u[0];
-        for (c = 1; c < FA_N_INPUTS; c++) s += Dr[c] * u[c];
+        for (c = 1; c < ni; c++) s += Dr[c] * u[c];
         for (k = 0; k < n; k++) s += Cr[k] * q[k];
         e->y[r] = s;
     }
     if (has_ft && alpha1_ft != u[FA_ALPHA1]) /* the static correction of the alpha1 load at another acceleration */
-        for (r = 0; r < FA_N_OUTPUTS; r++) e->y[r] = e->y[r] + D[FA_N_INPUTS * r + FA_ALPHA1] * (alpha1_ft - u[FA_ALPHA1]);
+        for (r = 0; r < no; r++) e->y[r] = e->y[r] + D[ni * r + FA_ALPHA1] * (alpha1_ft - u[FA_ALPHA1]);
     return e->y;
 }
 
@@ -874,7 +918,7 @@ void fa_engine_impulse(fa_engine *e, double delta_omega1, double elapsed)
     double tmp[6 * FA_MAX_MODES];
     if (delta_omega1 == 0.0) return;
     if (elapsed == 0.0) {
-        for (k = 0; k < n; k++) e->x[n + k] += e->B[FA_N_INPUTS * k + FA_ALPHA1] * delta_omega1;
+        for (k = 0; k < n; k++) e->x[n + k] += e->B[e->ni * k + FA_ALPHA1] * delta_omega1;
         return;
     }
     if (e->have_M && fabs(elapsed - e->dt) <= 1e-9 * e->dt) {
@@ -887,7 +931,7 @@ void fa_engine_impulse(fa_engine *e, double delta_omega1, double elapsed)
         p11 = tmp + 3 * n;
     }
     for (k = 0; k < n; k++) {
-        double b = e->B[FA_N_INPUTS * k + FA_ALPHA1] * delta_omega1;
+        double b = e->B[e->ni * k + FA_ALPHA1] * delta_omega1;
         e->x[k] += p01[k] * b;
         e->x[n + k] += p11[k] * b;
     }
@@ -895,12 +939,12 @@ void fa_engine_impulse(fa_engine *e, double delta_omega1, double elapsed)
 
 void fa_engine_outputs(const fa_engine *e, const double *u, double *y)
 {
-    int n = e->n, r, k, c;
-    for (r = 0; r < FA_N_OUTPUTS; r++) {
+    int n = e->n, r, k, c, ni = e->ni;
+    for (r = 0; r < e->no; r++) {
         double s = 0.0, d;
         for (k = 0; k < n; k++) s += e->C[r * n + k] * e->x[k];
-        d = e->D[FA_N_INPUTS * r] * u[0];
-        for (c = 1; c < FA_N_INPUTS; c++) d += e->D[FA_N_INPUTS * r + c] * u[c];
+        d = e->D[ni * r] * u[0];
+        for (c = 1; c < ni; c++) d += e->D[ni * r + c] * u[c];
         y[r] = s + d;
     }
 }
@@ -919,7 +963,7 @@ void fa_engine_tip_rates(const fa_engine *e, const double *u, double *velocity, 
     double vel = 0.0, acc = 0.0;
     for (k = 0; k < n; k++) {
         double q = e->x[k], v = e->x[n + k], w = e->omega[k], f = 0.0;
-        for (i = 0; i < FA_N_INPUTS; i++) f += e->B[FA_N_INPUTS * k + i] * u[i];
+        for (i = 0; i < e->ni; i++) f += e->B[e->ni * k + i] * u[i];
         vel += e->C[k] * v;
         acc += e->C[k] * (f - (2.0 * e->zeta) * w * v - w * w * q);
     }
@@ -950,7 +994,7 @@ int fa_engine_set_state(fa_engine *e, const double *x, const double *y, double t
     cell_weights(c, t2, t3, s);
     if (cell_values(e->grid, c, s[0], s[1], e->work)) goto fail;
     memcpy(e->x, x, sizeof(double) * 2 * e->n);
-    memcpy(e->y, y, sizeof(double) * FA_ENGINE_N_OUTPUTS);
+    memcpy(e->y, y, sizeof(double) * e->no);
     e->t2 = t2;
     e->t3 = t3;
     e->ci = ci;
