@@ -6,7 +6,7 @@
 """
 
 from modal import ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge, solve_modes, solve_vertical_modes
-from modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_inputs
+from modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_input_values, vertical_inputs
 from modal.interplane import centrifugal_stiffness, inplane_gyroscopic, interplane_coupling, interplane_frame_coupling
 from modal.modes import MAX_MODES
 from modal.response import MAX_DAMPING_RATIO, Gauges, ModalModel, step_matrices
@@ -34,4 +34,5 @@ __all__ = [
     "tip_in_base_frame",
     "tip_in_plane",
     "vertical_inputs",
+    "vertical_input_values",
 ]

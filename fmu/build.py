@@ -75,7 +75,7 @@ class {model}(Fmi2Slave):
 _MODAL_SHIM = '''"""Where the FMU's run-time code finds the analytic model: the copy bundled in this FMU."""
 
 from .modal import ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge, solve_modes, solve_vertical_modes
-from .modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_inputs
+from .modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_input_values, vertical_inputs
 from .modal.interplane import centrifugal_stiffness, inplane_gyroscopic, interplane_coupling, interplane_frame_coupling
 from .modal.modes import MAX_MODES
 from .modal.response import MAX_DAMPING_RATIO, Gauges, ModalModel, step_matrices
@@ -83,7 +83,7 @@ from .modal.response import MAX_DAMPING_RATIO, Gauges, ModalModel, step_matrices
 __all__ = ["ArmParameters", "Clamped", "PinnedSpring", "SIN_THETA2_MIN", "solve_modes", "MAX_MODES",
            "MAX_DAMPING_RATIO", "Gauges", "ModalModel", "step_matrices", "SpringHinge", "solve_vertical_modes",
            "VERTICAL_INPUTS", "VerticalLoadModel", "foreshortening_matrices", "interplane_coupling", "inplane_gyroscopic", "centrifugal_stiffness", "interplane_frame_coupling", "tip_in_base_frame", "tip_in_plane",
-           "vertical_inputs"]
+           "vertical_inputs", "vertical_input_values"]
 '''
 
 

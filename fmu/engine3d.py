@@ -44,7 +44,7 @@ from ._modal import (
     interplane_frame_coupling,
     tip_in_base_frame,
     tip_in_plane,
-    vertical_inputs,
+    vertical_input_values,
     solve_modes,
     solve_vertical_modes,
 )
@@ -243,6 +243,8 @@ class Engine3D(ModalEngine):
         self.centrifugal = (vec[L.Ch].reshape(nh, nh), vec[L.Cv].reshape(nv, nv))
         self.frame = (vec[L.F2].reshape(nh, nv), vec[L.F3].reshape(nh, nv))
         self._skew = None
+        self._coef_key = None
+        self._sag_key = None
         self._positive = bool(self.omega.min() > 0.0)
         self._M = None
         self._moved = True
@@ -293,12 +295,17 @@ class Engine3D(ModalEngine):
                          a3: float) -> np.ndarray:
         n, nh = self.n, self.n_h
         uu = np.array(self._u_of(u))
-        p00, p01, p10, p11, g0, g1 = _coefficients(self.omega, self.zeta, dt, self._positive)
+        key = (dt, self.zeta)
+        if self._coef_key != key:
+            self._coef = _coefficients(self.omega, self.zeta, dt, self._positive)
+            self._coef_key = key
+        p00, p01, p10, p11, g0, g1 = self._coef
         S = self.skew
-        # x+ = Phi x + Gam (B u + F (x + x+)/2),  F = [alpha1 S + E_a, 2 omega1 S + E_w] (E: in-plane Coriolis/Euler)
-        Phi = np.block([[np.diag(p00), np.diag(p01)], [np.diag(p10), np.diag(p11)]])
-        Gam = np.concatenate([np.diag(g0), np.diag(g1)], axis=0)  # (2n, n)
-        F = np.concatenate([alpha1 * S, (2.0 * omega1) * S], axis=1)  # (n, 2n)
+        # x+ = Phi x + Gam (B u + F (x + x+)/2),  F = [alpha1 S + E_a, 2 omega1 S + E_w] (E: in-plane Coriolis/Euler),
+        # Phi and Gam diagonal per block: applied elementwise
+        F = np.empty((n, 2 * n))
+        np.multiply(S, alpha1, out=F[:, :n])
+        np.multiply(S, 2.0 * omega1, out=F[:, n:])
         if omega1 != 0.0:  # centrifugal softening and tension, +omega1^2 C q
             w1s = omega1 * omega1
             Ch, Cv = self.centrifugal
@@ -310,10 +317,16 @@ class Engine3D(ModalEngine):
             if omega1 != 0.0:  # the link frames' turn in the outward velocity of the inter-plane Coriolis force
                 F2, F3 = self.frame
                 F[:nh, nh:n] -= 2.0 * omega1 * (w2 * F2 + (w2 + w3) * F3)
-        half = 0.5 * (Gam @ F)
-        lhs = np.eye(2 * n) - half
-        rhs = (Phi + half) @ self.x + Gam @ (self.B @ uu)
-        self.x = np.linalg.solve(lhs, rhs)
+        x = self.x
+        q, v = x[:n], x[n:]
+        half = np.empty((2 * n, 2 * n))
+        np.multiply(F, (0.5 * g0)[:, None], out=half[:n])
+        np.multiply(F, (0.5 * g1)[:, None], out=half[n:])
+        Q = self.B @ uu
+        rhs = np.concatenate([p00 * q + p01 * v + g0 * Q, p10 * q + p11 * v + g1 * Q]) + half @ x
+        half *= -1.0
+        half.flat[::2 * n + 1] += 1.0
+        self.x = np.linalg.solve(half, rhs)
         self.y = self.C @ self.x[:n] + self.D @ uu
         return self.y
 
@@ -536,9 +549,8 @@ class Arm3DStepper:
         b3 = theta2 - theta3
         sb, cb = math.sin(b3), math.cos(b3)
         f_ax, f_no = f_r * sb + fz * cb, -f_r * cb + fz * sb
-        v = vertical_inputs(theta2=theta2, tau2=tau2, tau3=tau3, tip_force_axial=f_ax, tip_force_normal=f_no,
-                            alpha2=alpha2, alpha3=alpha3, omega2=omega2, omega3=omega3, omega1=omega1, g=self.g)
-        u = np.concatenate([[tau1, f_h, h_loads[0], h_loads[1], h_loads[2]], v])
+        v = vertical_input_values(theta2, tau2, tau3, f_ax, f_no, alpha2, alpha3, omega2, omega3, omega1, self.g)
+        u = np.array([tau1, f_h, h_loads[0], h_loads[1], h_loads[2]] + v)
         return u, v
 
     def step(self, dt: float, *, theta1: float, theta2: float, theta3: float, tau1: float = 0.0, tau2: float = 0.0,
@@ -622,21 +634,27 @@ class Arm3DStepper:
                 F2, F3 = eng.frame
                 acc[:nh] -= 2.0 * self._w1 * (w2 * F2 + (w2 + w3) * F3) @ q[nh:]
         rows = eng.C[[0, o, o + 1]]
-        vel_h, vel_a, vel_n = rows @ v
-        acc_h, acc_a, acc_n = rows @ acc
+        vel_h, vel_a, vel_n = (rows @ v).tolist()
+        acc_h, acc_a, acc_n = (rows @ acc).tolist()
         vel = tip_in_base_frame(t1, vel_h, *tip_in_plane(t2, t3, vel_a, vel_n))
         accel = tip_in_base_frame(t1, acc_h, *tip_in_plane(t2, t3, acc_a, acc_n))
         if self.g != 0.0:
-            _, vg = self._inputs(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), t1, t2, t3, 0.0, 0.0, 0.0)
-            ug = np.zeros(N_INPUTS_3D)
-            ug[VERTICAL_OFFSET_IN + 8:VERTICAL_OFFSET_IN + 10] = vg[8:10]
-            ys = eng.static_outputs(ug)
-            sag = tip_in_base_frame(t1, 0.0, *self._in_plane((eng.B @ ug) / eng.omega**2, float(ys[o]), float(ys[o + 1])))
+            key = (t1, t2, t3)
+            if eng._sag_key != key:  # the sag changes only with the configuration (and the model)
+                ug = np.zeros(N_INPUTS_3D)
+                ug[VERTICAL_OFFSET_IN + 8] = -self.g * math.cos(t2)
+                ug[VERTICAL_OFFSET_IN + 9] = -self.g * math.sin(t2)
+                ys = eng.static_outputs(ug)
+                eng._sag = tip_in_base_frame(t1, 0.0, *self._in_plane((eng.B @ ug) / eng.omega**2, float(ys[o]),
+                                                                      float(ys[o + 1])))
+                eng._sag_key = key
+            sag = eng._sag
         else:
             sag = (0.0, 0.0, 0.0)
-        vals = (*tip, horiz, out_r, up, *vel, *accel, y[2], y[3], y[4], y[o + 4], y[o + 5], y[5],
-                -y[o + 6], y[o + 7], t1 + y[1], t2r - y[o + 2], t3r + y[o + 3], *sag)
-        return dict(zip(OUTPUTS_3D, (float(x) for x in vals)))
+        yl = y.tolist()
+        vals = (*tip, horiz, out_r, up, *vel, *accel, yl[2], yl[3], yl[4], yl[o + 4], yl[o + 5], yl[5],
+                -yl[o + 6], yl[o + 7], t1 + yl[1], t2r - yl[o + 2], t3r + yl[o + 3], *sag)
+        return dict(zip(OUTPUTS_3D, vals))
 
     def get_state(self) -> dict:
         """The whole mutable state as plain Python values (JSON-able; floats round-trip exactly)."""

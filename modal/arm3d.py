@@ -31,7 +31,8 @@ from .response import Gauges
 from .vertical import VERTICAL_OUTPUT_NAMES, VerticalModeSet
 from .vertical_loads import VerticalLoad, inplane_unit_loads, vertical_forced_fields, vertical_generalized_force
 
-__all__ = ["VERTICAL_INPUTS", "VerticalLoadModel", "vertical_inputs", "tip_in_plane", "tip_in_base_frame",
+__all__ = ["VERTICAL_INPUTS", "VerticalLoadModel", "vertical_inputs", "vertical_input_values", "tip_in_plane",
+           "tip_in_base_frame",
            "foreshortening_matrices"]
 
 #: Inputs of :class:`VerticalLoadModel`, in column order (vertical-subsystem signs; module docstring).
@@ -143,11 +144,19 @@ def vertical_inputs(*, theta2: float, tau2: float = 0.0, tau3: float = 0.0, tip_
                     ("tip_force_normal", tip_force_normal), ("alpha2", alpha2), ("alpha3", alpha3),
                     ("omega2", omega2), ("omega3", omega3), ("omega1", omega1), ("g", g)):
         check_finite(name, x)
+    return np.array(vertical_input_values(theta2, tau2, tau3, tip_force_axial, tip_force_normal, alpha2, alpha3,
+                                          omega2, omega3, omega1, g))
+
+
+def vertical_input_values(theta2, tau2, tau3, tip_force_axial, tip_force_normal, alpha2, alpha3, omega2, omega3,
+                          omega1, g) -> list[float]:
+    """:func:`vertical_inputs` without the checks, positional, as a list (the FMU's per-step path, whose inputs
+    are checked when they are set)."""
     s2, c2 = math.sin(theta2), math.cos(theta2)
     w2, w3 = -omega2, omega3
     w1s = omega1 * omega1
-    return np.array([-tau2, tau3, tip_force_axial, tip_force_normal, -alpha2, alpha3, w2 * w2, 2.0 * w2 * w3 + w3 * w3,
-                     -g * c2, -g * s2, w1s * s2 * s2, -w1s * s2 * c2, w1s * c2 * c2])
+    return [-tau2, tau3, tip_force_axial, tip_force_normal, -alpha2, alpha3, w2 * w2, 2.0 * w2 * w3 + w3 * w3,
+            -g * c2, -g * s2, w1s * s2 * s2, -w1s * s2 * c2, w1s * c2 * c2]
 
 
 def tip_in_plane(theta2: float, theta3: float, tip_axial: float, tip_normal: float) -> tuple[float, float]:

@@ -107,8 +107,7 @@ def test_build_fmu_command_builds_flexarm3d(tmp_path, capsys):
     assert cli.run(parser.parse_args(["-o", str(tmp_path), "--model", "3d"])) == 0
     fmu = tmp_path / "FlexArm3D.fmu"
     assert fmu.is_file() and validate_fmu(str(fmu)) == [] and str(fmu) in capsys.readouterr().out
-    assert cli.run(parser.parse_args(["-o", str(tmp_path), "--model", "3d", "--native"])) == 2
-    assert "no native build" in capsys.readouterr().err
+    # (--model 3d --native: tests/test_native_fmu3d.py)
     assert parser.parse_args([]).model == "horizontal"
     with pytest.raises(SystemExit):
         parser.parse_args(["--model", "2d"])
