@@ -245,6 +245,7 @@ class Engine3D(ModalEngine):
         self._skew = None
         self._coef_key = None
         self._sag_key = None
+        self._short_full = None
         self._positive = bool(self.omega.min() > 0.0)
         self._M = None
         self._moved = True
@@ -319,14 +320,16 @@ class Engine3D(ModalEngine):
                 F[:nh, nh:n] -= 2.0 * omega1 * (w2 * F2 + (w2 + w3) * F3)
         x = self.x
         q, v = x[:n], x[n:]
-        half = np.empty((2 * n, 2 * n))
-        np.multiply(F, (0.5 * g0)[:, None], out=half[:n])
-        np.multiply(F, (0.5 * g1)[:, None], out=half[n:])
         Q = self.B @ uu
-        rhs = np.concatenate([p00 * q + p01 * v + g0 * Q, p10 * q + p11 * v + g1 * Q]) + half @ x
-        half *= -1.0
-        half.flat[::2 * n + 1] += 1.0
-        self.x = np.linalg.solve(half, rhs)
+        base = np.concatenate([p00 * q + p01 * v + g0 * Q, p10 * q + p11 * v + g1 * Q])
+        g = np.concatenate([g0, g1])
+        # the trapezoid's fixed point, iterated from the explicit step: each iteration gains a factor ~ dt |F| / 2
+        f = F @ x
+        xn = base + g * np.concatenate([f, f])
+        for _ in range(2):
+            f = 0.5 * (F @ (x + xn))
+            xn = base + g * np.concatenate([f, f])
+        self.x = xn
         self.y = self.C @ self.x[:n] + self.D @ uu
         return self.y
 
@@ -595,11 +598,14 @@ class Arm3DStepper:
         t2, t3 = eng.t2, eng.t3
         out_r, up = tip_in_plane(t2, t3, tip_axial, tip_normal)
         if self.second_order:  # the links' shortening under bending, -s2 e2 - s3 e3 (modal.arm3d.foreshortening_matrices)
-            nh = eng.n_h
-            qh, qv = q[:nh], q[nh:eng.n]
-            H2, H3, V2, V3 = eng.shortening
-            s2 = 0.5 * float(qh @ H2 @ qh + qv @ V2 @ qv)
-            s3 = 0.5 * float(qh @ H3 @ qh + qv @ V3 @ qv)
+            S = eng._short_full
+            if S is None:  # block-diagonal forms of both planes, once per model
+                nh, n = eng.n_h, eng.n
+                H2, H3, V2, V3 = eng.shortening
+                S = np.zeros((2, n, n))
+                S[0, :nh, :nh], S[0, nh:, nh:], S[1, :nh, :nh], S[1, nh:, nh:] = H2, V2, H3, V3
+                eng._short_full = S
+            s2, s3 = (0.5 * ((S @ q) @ q)).tolist()
             b3 = t2 - t3
             out_r -= s2 * math.sin(t2) + s3 * math.sin(b3)
             up -= s2 * math.cos(t2) + s3 * math.cos(b3)
@@ -639,16 +645,15 @@ class Arm3DStepper:
         vel = tip_in_base_frame(t1, vel_h, *tip_in_plane(t2, t3, vel_a, vel_n))
         accel = tip_in_base_frame(t1, acc_h, *tip_in_plane(t2, t3, acc_a, acc_n))
         if self.g != 0.0:
-            key = (t1, t2, t3)
-            if eng._sag_key != key:  # the sag changes only with the configuration (and the model)
+            key = (t2, t3)
+            if eng._sag_key != key:  # the sag (in the arm's plane) changes only with the configuration and model
                 ug = np.zeros(N_INPUTS_3D)
                 ug[VERTICAL_OFFSET_IN + 8] = -self.g * math.cos(t2)
                 ug[VERTICAL_OFFSET_IN + 9] = -self.g * math.sin(t2)
                 ys = eng.static_outputs(ug)
-                eng._sag = tip_in_base_frame(t1, 0.0, *self._in_plane((eng.B @ ug) / eng.omega**2, float(ys[o]),
-                                                                      float(ys[o + 1])))
+                eng._sag = self._in_plane((eng.B @ ug) / eng.omega**2, float(ys[o]), float(ys[o + 1]))
                 eng._sag_key = key
-            sag = eng._sag
+            sag = tip_in_base_frame(t1, 0.0, *eng._sag)
         else:
             sag = (0.0, 0.0, 0.0)
         yl = y.tolist()
