@@ -488,8 +488,7 @@ static int engine3d_init(fa3_engine *E, const fa3_spec *spec, double theta2, dou
     E->n = n;
     E->ctx = (fa3_ctx *)calloc(1, sizeof(fa3_ctx));
     E->work = (double *)malloc(sizeof(double) * ((size_t)4 * n * n + 8 * (size_t)n + 4 * (size_t)n * n));
-    E->piv = (int *)malloc(sizeof(int) * 2 * (size_t)n);
-    if (!E->ctx || !E->work || !E->piv) {
+    if (!E->ctx || !E->work) {
         fa_format_error(err, "out of memory");
         return -1;
     }
@@ -531,7 +530,6 @@ static void engine3d_free(fa3_engine *E)
         free(E->ctx);
     }
     free(E->work);
-    free(E->piv);
     memset(E, 0, sizeof(*E));
 }
 
@@ -600,49 +598,8 @@ static void engine3d_inplane_impulse(fa3_engine *E, double dw2, double dw3, doub
     propagate_velocity_jump(E, b, elapsed);
 }
 
-/* Dense LU with partial pivoting (LAPACK's gesv, as numpy.linalg.solve): A [m x m] overwritten, b solved in place. */
-static int lu_solve(double *A, int m, int *piv, double *b)
-{
-    int i, j, k;
-    for (k = 0; k < m; k++) {
-        int p = k;
-        double mx = fabs(A[k * m + k]);
-        for (i = k + 1; i < m; i++)
-            if (fabs(A[i * m + k]) > mx) {
-                mx = fabs(A[i * m + k]);
-                p = i;
-            }
-        piv[k] = p;
-        if (mx == 0.0) return -1;
-        if (p != k) {
-            for (j = 0; j < m; j++) {
-                double t = A[k * m + j];
-                A[k * m + j] = A[p * m + j];
-                A[p * m + j] = t;
-            }
-            {
-                double t = b[k];
-                b[k] = b[p];
-                b[p] = t;
-            }
-        }
-        for (i = k + 1; i < m; i++) {
-            double f = A[i * m + k] / A[k * m + k];
-            if (f == 0.0) continue;
-            A[i * m + k] = f;
-            for (j = k + 1; j < m; j++) A[i * m + j] -= f * A[k * m + j];
-            b[i] -= f * b[k];
-        }
-    }
-    for (i = m - 1; i >= 0; i--) {
-        double s = b[i];
-        for (j = i + 1; j < m; j++) s -= A[i * m + j] * b[j];
-        b[i] = s / A[i * m + i];
-    }
-    return 0;
-}
-
-/* Engine3D._advance_coupled: the implicit trapezoid of the coupling forces around the exact modal step. */
+/* Engine3D._advance_coupled: the trapezoid of the coupling forces around the exact modal step, its fixed point
+   iterated as fmu.engine3d does (the explicit step and two corrections). */
 static int engine3d_coupled(fa3_engine *E, double dt, const double *u, double omega1, double alpha1, double w2,
                             double w3, double a2, double a3)
 {
@@ -689,13 +646,8 @@ static int engine3d_coupled(fa3_engine *E, double dt, const double *u, double om
                     F[i * m + nh + j] -= 2.0 * omega1 * (w2 * F2[i * nv + j] + (w2 + w3) * F3[i * nv + j]);
         }
     }
-    /* half = 0.5 Gam F: rows k (q) = 0.5 g0[k] F[k], rows n + k (q') = 0.5 g1[k] F[k]; A = I - half */
-    for (k = 0; k < n; k++)
-        for (j = 0; j < m; j++) {
-            A[k * m + j] = -(0.5 * (g0[k] * F[k * m + j]));
-            A[(n + k) * m + j] = -(0.5 * (g1[k] * F[k * m + j]));
-        }
-    /* rhs = (Phi + half) x + Gam (B u) */
+    /* base = Phi x + Gam (B u); the trapezoid's fixed point x+ = base + Gam F (x + x+)/2, iterated from the explicit
+       step (each iteration gains a factor ~ dt |F| / 2): f = F x, then twice f = F (x + x+) / 2 */
     for (k = 0; k < n; k++) {
         const double *Bk = e->B + (size_t)FA3_N_INPUTS * k;
         double s = Bk[0] * u[0];
@@ -703,16 +655,28 @@ static int engine3d_coupled(fa3_engine *E, double dt, const double *u, double om
         Q[k] = s;
     }
     for (k = 0; k < n; k++) {
-        double hq = 0.0, hv = 0.0;
-        for (j = 0; j < m; j++) {
-            hq += -A[k * m + j] * e->x[j];
-            hv += -A[(n + k) * m + j] * e->x[j];
-        }
-        rhs[k] = p00[k] * e->x[k] + p01[k] * e->x[n + k] + hq + g0[k] * Q[k];
-        rhs[n + k] = p10[k] * e->x[k] + p11[k] * e->x[n + k] + hv + g1[k] * Q[k];
+        A[k] = p00[k] * e->x[k] + p01[k] * e->x[n + k] + g0[k] * Q[k];
+        A[n + k] = p10[k] * e->x[k] + p11[k] * e->x[n + k] + g1[k] * Q[k];
     }
-    for (k = 0; k < m; k++) A[k * m + k] += 1.0;
-    if (lu_solve(A, m, E->piv, rhs)) return -1;
+    for (k = 0; k < n; k++) {
+        double f = 0.0;
+        for (j = 0; j < m; j++) f += F[k * m + j] * e->x[j];
+        rhs[k] = A[k] + g0[k] * f;
+        rhs[n + k] = A[n + k] + g1[k] * f;
+    }
+    for (i = 0; i < 2; i++) {
+        double *z = A + m; /* x + x+ */
+        for (j = 0; j < m; j++) z[j] = e->x[j] + rhs[j];
+        for (k = 0; k < n; k++) {
+            double f = 0.0;
+            for (j = 0; j < m; j++) f += F[k * m + j] * z[j];
+            Q[k] = 0.5 * f;
+        }
+        for (k = 0; k < n; k++) {
+            rhs[k] = A[k] + g0[k] * Q[k];
+            rhs[n + k] = A[n + k] + g1[k] * Q[k];
+        }
+    }
     memcpy(e->x, rhs, sizeof(double) * m);
     fa_engine_outputs(e, u, e->y);
     return 0;
@@ -927,7 +891,7 @@ int fa3_stepper_step(fa3_stepper *s, double dt, const double *in, char *err)
     same = uf[2] == u[2] && uf[FA3_VIN + 4] == u[FA3_VIN + 4] && uf[FA3_VIN + 5] == u[FA3_VIN + 5];
     if (engine3d_advance(E, dt, u, same ? NULL : uf, w1, l1.alpha1, -l23.omega2, l23.omega3, -l23.alpha2,
                          l23.alpha3)) {
-        fa_format_error(err, "the coupled step's matrix is singular");
+        fa_format_error(err, "the coupled step failed");
         return -1;
     }
     memcpy(s->y, e->y, sizeof(s->y));

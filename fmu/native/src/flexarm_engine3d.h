@@ -40,8 +40,7 @@ typedef struct {
     int nh, nv, n;
     /* offsets in the node vector (fmu.engine3d._Layout3D): Gamma, G2, G3, H2, H3, V2, V3, C_h, C_v, Gamma2', Gamma3' */
     size_t off_gamma, off_g2, off_g3, off_h2, off_h3, off_v2, off_v3, off_ch, off_cv, off_f2, off_f3;
-    double *work;        /* [(2n)^2 + 8n]: the coupled step's matrix and vectors */
-    int *piv;
+    double *work; /* the coupled step's F (n x 2n) and vectors */
 } fa3_engine;
 
 /* InPlaneMotion and its InPlaneLoads. */
