@@ -67,11 +67,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="elements per link of the figures and time responses (default 32)")
     parser.add_argument("--no-time", action="store_true", help="skip the time-domain comparison")
     parser.add_argument("--plane", choices=PLANES, default="both",
-                        help="subsystems compared: horizontal (out-of-plane modes, figures, time responses), "
-                             "vertical (the in-plane modes of fe_reference.vertical.vertical_cases: frequencies on "
-                             "16/32/64 elements, Richardson, observed order, MAC, orthogonality; and, unless --quick or "
-                             "--no-time, the tau2 / tau3 / tip-force pulses against the modal response at 48 "
-                             "elements, 0.2 ms), or both (default both)")
+                        help="subsystems compared (default both): horizontal (out-of-plane modes, figures, time "
+                             "responses), vertical (the in-plane modes of fe_reference.vertical.vertical_cases: "
+                             "frequencies on 16/32/64 elements, Richardson, observed order, MAC, orthogonality; and, "
+                             "unless --quick or --no-time, the tau2 / tau3 / tip-force pulses against the modal "
+                             "response at 48 elements, 0.2 ms), or both")
 
 
 def vertical_pulses() -> list[tuple[str, dict]]:
