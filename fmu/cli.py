@@ -18,7 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "compiled C, no Python at run time")
     parser.add_argument("--fmi", type=int, choices=(2, 3), default=2,
                         help="with --native: FMI version, 2 (FlexArmHorizontalNative.fmu, default) or 3 "
-                             "(FlexArmHorizontalNative3.fmu, FMI 3.0 co-simulation)")
+                             "(FlexArmHorizontalNative3.fmu, with --model 3d FlexArm3DNative3.fmu: FMI 3.0 "
+                             "co-simulation)")
     parser.add_argument("--model", choices=("horizontal", "3d"), default="horizontal",
                         help="horizontal (FlexArmHorizontal.fmu, default) or 3d (FlexArm3D.fmu: both vibration "
                              "planes, three joints, gravity; pythonfmu, FMI 2.0)")
@@ -27,9 +28,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     """``build-fmu``: build the FMU into ``args.out`` and validate it with fmpy; 0 on success."""
     model = getattr(args, "model", "horizontal")
-    if model == "3d" and getattr(args, "native", False) and getattr(args, "fmi", 2) != 2:
-        print("--model 3d --native is FMI 2.0 only (FlexArm3DNative.fmu): drop --fmi 3", file=sys.stderr)
-        return 2
     if getattr(args, "native", False):
         from .native.build import build_and_validate
 

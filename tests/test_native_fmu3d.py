@@ -177,9 +177,7 @@ def test_the_cli_builds_the_native_3d_fmu(tmp_path, capsys):
         model = "3d"
 
     assert run(Args()) == 0
-    assert (tmp_path / FMU_FILENAME_3D).is_file()
-    Args.fmi = 3
-    assert run(Args()) == 2 and "FMI 2.0 only" in capsys.readouterr().err
+    assert (tmp_path / FMU_FILENAME_3D).is_file()  # --fmi 3: tests/test_native_fmi3d.py
 
 
 # --- statuses -------------------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Build FlexArmHorizontalNative.fmu (and FlexArm3DNative.fmu): the FMU's C sources, a model description and a
+"""Build FlexArmHorizontalNative.fmu (and FlexArm3DNative.fmu, both also as FMI 3.0): the FMU's C sources, a model description and a
 header generated from fmu.variables' (fmu.variables3d's) table, compiled with gcc through fmpy's CMake helper; no
 Python inside the FMU.
 
@@ -36,6 +36,10 @@ __all__ = [
     "C_SOURCES_3D",
     "model_header_3d",
     "model_description_3d",
+    "MODEL_NAME_3D3",
+    "FMU_FILENAME_3D3",
+    "C_SOURCES_3D3",
+    "model_description3_3d",
     "C_SOURCES",
     "build_native_fmu",
     "build_and_validate",
@@ -69,6 +73,12 @@ FMU_FILENAME_3D = f"{MODEL_NAME_3D}.fmu"
 #: the generic engine).
 C_SOURCES_3D = ("fmi2_flexarm3d.c", "flexarm_engine3d.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c",
                 "flexarm_vertical.c")
+#: Model name and model identifier of the native 3-D FMU's FMI 3.0 variant.
+MODEL_NAME_3D3 = f"{MODEL_NAME_3D}3"
+#: File name of the native 3-D FMI 3.0 FMU.
+FMU_FILENAME_3D3 = f"{MODEL_NAME_3D3}.fmu"
+#: Its translation units: fmi3_flexarm3d.c includes fmi2_flexarm3d.c (entry points renamed) and fmi3_layer.h.
+C_SOURCES_3D3 = ("fmi3_flexarm3d.c",) + C_SOURCES_3D[1:]
 #: A C++ unit with no code, listed in ``SourceFiles`` after the C sources (not in ``C_SOURCES``): importers that
 #: build the FMU from its model description (``fmpy compile``: fmpy's CMakeLists takes no link options and
 #: links no libm) then link with the C++ driver, which links libm, so the library depends on libm itself.
@@ -83,6 +93,8 @@ _LINK_SOURCE_TEXT = """\
 C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h", "flexarm_linalg.h", "flexarm_vertical.h")
 #: Headers of the 3-D FMU.
 C_HEADERS_3D = C_HEADERS + ("flexarm_engine3d.h",)
+#: The FMI 3.0 variants' shared headers: the fmi2* -> fa2_* renames and the FMI 3.0 layer on the fa2_* functions.
+C_HEADERS_FMI3 = ("fmi3_rename.h", "fmi3_layer.h")
 #: The FMI 2.0 headers, copied from fmpy's c-code folder (2-clause BSD, Modelica Association).
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: The FMI 3.0 headers (the FMI 3.0 variant needs both sets).
@@ -211,10 +223,10 @@ def _check_table_3d(table) -> None:
         raise ValueError("the inputs must come first, in fmu.variables3d.INPUTS' order")
 
 
-def model_header_3d(table, guid: str) -> str:
+def model_header_3d(table, guid: str, model_name: str = MODEL_NAME_3D) -> str:
     """Text of the 3-D FMU's ``flexarm_model.h`` (from :func:`fmu.variables3d.variable_table`)."""
     _check_table_3d(table)
-    return _header_text(table, guid, MODEL_NAME_3D, "fmu/variables3d.py", _v3.OUTPUTS[-1],
+    return _header_text(table, guid, model_name, "fmu/variables3d.py", _v3.OUTPUTS[-1],
                         f"#define FA_N_FREQS {2 * _v3.MAX_MODES} /* outputs f1..f{_v3.MAX_MODES}, "
                         f"fv1..fv{_v3.MAX_MODES}, consecutive */")
 
@@ -366,14 +378,29 @@ def model_description3(table, token: str) -> bytes:
     references 0..n-1 in table order, Real -> Float64, Integer -> Int32), the independent variable ``time``
     (value reference n), units, bounds, ModelStructure Outputs and InitialUnknowns."""
     _check_table(table)
+    return _description3(table, token, MODEL_NAME3,
+                         "Horizontal (out-of-plane) bending-torsion vibration of a two-link flexible arm: exact "
+                         "system modes, exact modal steps, static correction, modes following theta2/theta3 "
+                         "(native C, FMI 3.0, no Python at run time)")
+
+
+def model_description3_3d(table, token: str) -> bytes:
+    """``modelDescription.xml`` of the native 3-D FMU's FMI 3.0 variant (``FlexArm3DNative3``), from
+    :func:`fmu.variables3d.variable_table` as :func:`model_description3` is from the horizontal table."""
+    _check_table_3d(table)
+    return _description3(table, token, MODEL_NAME_3D3,
+                         "3-D vibration of a two-link flexible arm: horizontal (bending-torsion) and vertical "
+                         "(in-plane) exact system modes, coupled by joint 1's rotation; three joints, joint motion, "
+                         "gravity (native C, FMI 3.0, no Python at run time)")
+
+
+def _description3(table, token: str, model_name: str, description: str) -> bytes:
     now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
     root = Element("fmiModelDescription", {
         "fmiVersion": "3.0",
-        "modelName": MODEL_NAME3,
+        "modelName": model_name,
         "instantiationToken": token,
-        "description": ("Horizontal (out-of-plane) bending-torsion vibration of a two-link flexible arm: exact "
-                        "system modes, exact modal steps, static correction, modes following theta2/theta3 "
-                        "(native C, FMI 3.0, no Python at run time)"),
+        "description": description,
         "author": "flexarm",
         "version": "0.1.0",
         "license": "MIT",
@@ -382,7 +409,7 @@ def model_description3(table, token: str) -> bytes:
         "variableNamingConvention": "structured",
     })
     SubElement(root, "CoSimulation", {
-        "modelIdentifier": MODEL_NAME3,
+        "modelIdentifier": model_name,
         "needsExecutionTool": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canGetAndSetFMUState": "true",
@@ -436,12 +463,14 @@ def model_description3(table, token: str) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
 
 
-def build_description3() -> bytes:
-    """``sources/buildDescription.xml`` of the FMI 3.0 variant (where FMI 3.0 lists the source files)."""
+def build_description3(model: str = "horizontal") -> bytes:
+    """``sources/buildDescription.xml`` of an FMI 3.0 variant (where FMI 3.0 lists the source files);
+    ``model="3d"``: FlexArm3DNative3's."""
+    name_, sources = (MODEL_NAME_3D3, C_SOURCES_3D3) if model == "3d" else (MODEL_NAME3, C_SOURCES3)
     root = Element("fmiBuildDescription", fmiVersion="3.0")
-    cfg = SubElement(root, "BuildConfiguration", modelIdentifier=MODEL_NAME3)
+    cfg = SubElement(root, "BuildConfiguration", modelIdentifier=name_)
     files = SubElement(cfg, "SourceFileSet")
-    for name in C_SOURCES3 + (LINK_SOURCE,):
+    for name in sources + (LINK_SOURCE,):
         SubElement(files, "SourceFile", name=name)
     _indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
@@ -475,7 +504,8 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
     fmi_version : {2, 3}
         FMI 2.0 (``FlexArmHorizontalNative``) or the FMI 3.0 variant (``FlexArmHorizontalNative3``).
     model : {"horizontal", "3d"}
-        ``"3d"``: ``FlexArm3DNative`` (FMI 2.0 only), from :mod:`fmu.variables3d`'s table.
+        ``"3d"``: ``FlexArm3DNative`` (FMI 2.0) or ``FlexArm3DNative3`` (FMI 3.0), from :mod:`fmu.variables3d`'s
+        table.
 
     Returns
     -------
@@ -489,16 +519,13 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
     if model not in ("horizontal", "3d"):
         raise ValueError(f"model = {model!r} is not supported: it must be 'horizontal' or '3d'")
     if model == "3d":
-        if fmi_version != 2:
-            raise ValueError(f"fmi_version = {fmi_version!r} is not supported with model = '3d': FlexArm3DNative is "
-                             "FMI 2.0 only")
-        return _stage_3d(root, params, guid)
+        return _stage_3d(root, params, guid, fmi_version == 3)
     table = _vars.variable_table(params)
     src = root / "sources"
     src.mkdir(parents=True, exist_ok=True)
     three = fmi_version == 3
     name_, sources = (MODEL_NAME3, C_SOURCES3) if three else (MODEL_NAME, C_SOURCES)
-    for name in sorted(set(C_SOURCES + sources + C_HEADERS)):
+    for name in sorted(set(C_SOURCES + sources + C_HEADERS + (C_HEADERS_FMI3 if three else ()))):
         shutil.copy2(source_dir() / name, src / name)
     for name in FMI_HEADERS + (FMI3_HEADERS if three else ()):
         shutil.copy2(_fmpy_c_code() / name, src / name)
@@ -525,28 +552,41 @@ def stage_native_fmu(unzipdir: str | os.PathLike, *, params=None, guid: str | No
     return root
 
 
-def _stage_3d(root: Path, params, guid: str) -> Path:
+def _stage_3d(root: Path, params, guid: str, three: bool) -> Path:
     table = _v3.variable_table(params)
     src = root / "sources"
     src.mkdir(parents=True, exist_ok=True)
-    for name in C_SOURCES_3D + C_HEADERS_3D:
+    name_, sources = (MODEL_NAME_3D3, C_SOURCES_3D3) if three else (MODEL_NAME_3D, C_SOURCES_3D)
+    for name in sorted(set(C_SOURCES_3D + sources + C_HEADERS_3D + (C_HEADERS_FMI3 if three else ()))):
         shutil.copy2(source_dir() / name, src / name)
-    for name in FMI_HEADERS:
+    for name in FMI_HEADERS + (FMI3_HEADERS if three else ()):
         shutil.copy2(_fmpy_c_code() / name, src / name)
-    (src / "flexarm_model.h").write_text(model_header_3d(table, guid), encoding="utf-8")
+    (src / "flexarm_model.h").write_text(model_header_3d(table, guid, name_), encoding="utf-8")
     (src / LINK_SOURCE).write_text(_LINK_SOURCE_TEXT, encoding="utf-8")
-    cmake = _CMAKELISTS.format(sources=" ".join(C_SOURCES_3D)).replace(MODEL_NAME, MODEL_NAME_3D)
+    cmake = _CMAKELISTS.format(sources=" ".join(sources)).replace(MODEL_NAME, name_)
     (src / "CMakeLists.txt").write_text(cmake, encoding="utf-8")
-    readme = (_README.replace(MODEL_NAME, MODEL_NAME_3D).replace("sources/*.c", " ".join(f"sources/{n}" for n in
-                                                                                           C_SOURCES_3D)))
+    readme = _README.replace(MODEL_NAME, name_).replace("sources/*.c", " ".join(f"sources/{n}" for n in sources))
+    if three:
+        readme = (readme.replace("FMI 2.0", "FMI 3.0")
+                  .replace("binaries/linux64/", "binaries/x86_64-linux/")
+                  .replace("binaries/win64/", "binaries/x86_64-windows/")
+                  .replace("binaries/darwin64/", "binaries/x86_64-darwin/ or aarch64-darwin/")
+                  .replace("the model\ndescription's SourceFiles", "sources/buildDescription.xml")
+                  .replace("modelDescription.xml of the same build", "modelDescription.xml of the same build "
+                           "(instantiationToken)"))
+        (src / "buildDescription.xml").write_bytes(build_description3("3d"))
+        (root / "modelDescription.xml").write_bytes(model_description3_3d(table, guid))
+    else:
+        (root / "modelDescription.xml").write_bytes(model_description_3d(table, guid))
     (src / "README.txt").write_text(readme, encoding="utf-8")
-    (root / "modelDescription.xml").write_bytes(model_description_3d(table, guid))
     return root
 
 
 def _staged_model(unzipdir: Path) -> tuple[str, tuple[str, ...], bool]:
     """(model identifier, C sources, FMI 3.0?) of a staged FMU folder."""
     src = unzipdir / "sources"
+    if (src / "fmi3_flexarm3d.c").is_file():
+        return MODEL_NAME_3D3, C_SOURCES_3D3, True
     if (src / "fmi2_flexarm3d.c").is_file():
         return MODEL_NAME_3D, C_SOURCES_3D, False
     if (src / "buildDescription.xml").is_file():
@@ -666,7 +706,8 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
         2: ``FlexArmHorizontalNative.fmu`` (FMI 2.0); 3: ``FlexArmHorizontalNative3.fmu`` (FMI 3.0, binaries in
         ``x86_64-linux`` / ``x86_64-windows``).
     model : {"horizontal", "3d"}
-        ``"3d"``: ``FlexArm3DNative.fmu`` (FMI 2.0; the C port of the pythonfmu FlexArm3D).
+        ``"3d"``: ``FlexArm3DNative.fmu`` (the C port of the pythonfmu FlexArm3D; with ``fmi_version=3``
+        ``FlexArm3DNative3.fmu``).
 
     Returns
     -------
@@ -689,7 +730,7 @@ def build_native_fmu(out_dir: str | os.PathLike = "out", *, params=None, guid: s
         if win64 or (win64 is None and cross_compiler() is not None):
             compile_win64(unzipdir)
         if model == "3d":
-            fmu = out / FMU_FILENAME_3D
+            fmu = out / (FMU_FILENAME_3D3 if fmi_version == 3 else FMU_FILENAME_3D)
         else:
             fmu = out / (FMU_FILENAME3 if fmi_version == 3 else FMU_FILENAME)
         _zip(unzipdir, fmu)

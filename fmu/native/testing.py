@@ -16,7 +16,7 @@ import numpy as np
 
 from .build import MODEL_NAME, build_native_fmu
 
-__all__ = ["native_fmu", "native_fmu3", "native_fmu3d", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion",
+__all__ = ["native_fmu", "native_fmu3", "native_fmu3d", "native_fmu3d3", "Slave3", "native_unzipdir", "native_library", "NativeSolver", "NativeEngine", "NativeMotion",
            "NativeVerticalSolver", "vertical_config_struct", "VERTICAL_FIELDS", "N_VERTICAL_INPUTS", "N_VERTICAL_OUTPUTS",
            "VERTICAL_LOAD_FIELDS", "vertical_load_vector",
            "c_host",
@@ -59,6 +59,14 @@ def native_fmu3d() -> Path:
     path = _CACHE.get("fmu3d")
     if path is None:
         path = _CACHE["fmu3d"] = build_native_fmu(_tmp() / "fmu3d", model="3d")
+    return path
+
+
+def native_fmu3d3() -> Path:
+    """Path of a ``FlexArm3DNative3.fmu`` (the native 3-D FMU, FMI 3.0) built once per process (removed at exit)."""
+    path = _CACHE.get("fmu3d3")
+    if path is None:
+        path = _CACHE["fmu3d3"] = build_native_fmu(_tmp() / "fmu3d3", model="3d", fmi_version=3)
     return path
 
 
