@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ._validation import check_int_in_range
+from ._validation import check_in_range, check_int_in_range
 from .frequency import FrequencyEquation
 from .joints import Joint, PinnedSpring
 from .parameters import ArmParameters
@@ -187,6 +187,18 @@ class FieldSet(_LinkFieldSet):
         return self._eq.torsion
 
     # --- fields --------------------------------------------------------------------
+    def _bending_values(self, link: int, x: np.ndarray, n_deriv: int) -> np.ndarray:
+        """The bending basis of link 2 or 3 at points x, derivatives 0 .. n_deriv - 1, shape (n, p, n_deriv, 4).
+
+        :func:`modal.basis.bending_basis`; the gravity-preloaded fields (:mod:`modal.gravity`) use
+        their members' beam-column bases instead.
+        """
+        from .basis import bending_basis
+
+        if link == 2:
+            return bending_basis(self._lam, x, self.params.L2, self._series2, n_deriv=n_deriv)
+        return bending_basis(self._mu, x, self.params.L3, self._series3, n_deriv=n_deriv)
+
     def phi(self, x2, *, derivative: int = 0) -> np.ndarray:
         """Link-2 bending deflection y2 (or its ``derivative``-th x-derivative).
 
@@ -202,9 +214,7 @@ class FieldSet(_LinkFieldSet):
         numpy.ndarray, shape (n, len(x2))
         """
         x = self._points("x2", x2, self.params.L2)
-        from .basis import bending_basis
-
-        B = bending_basis(self._lam, x, self.params.L2, self._series2, n_deriv=derivative + 1)[:, :, derivative]
+        B = self._bending_values(2, x, derivative + 1)[:, :, derivative]
         return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ia])
 
     def psi(self, x3, *, derivative: int = 0) -> np.ndarray:
@@ -215,9 +225,7 @@ class FieldSet(_LinkFieldSet):
         numpy.ndarray, shape (n, len(x3))
         """
         x = self._points("x3", x3, self.params.L3)
-        from .basis import bending_basis
-
-        B = bending_basis(self._mu, x, self.params.L3, self._series3, n_deriv=derivative + 1)[:, :, derivative]
+        B = self._bending_values(3, x, derivative + 1)[:, :, derivative]
         return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ib])
 
     def eta(self, x2, *, derivative: int = 0) -> np.ndarray:
@@ -254,13 +262,13 @@ class FieldSet(_LinkFieldSet):
         cache = self.__dict__.setdefault("_sample_cache", {})
         if n_quad in cache:
             return cache[n_quad]
-        from .basis import bending_basis, torsion_basis
+        from .basis import torsion_basis
 
         p, eq = self.params, self._eq
         t, _ = _gauss(n_quad)
         u = 0.5 * (t + 1.0)
-        B2 = bending_basis(self._lam, np.concatenate([u * p.L2, [p.L2]]), p.L2, self._series2, n_deriv=3)
-        B3 = bending_basis(self._mu, np.concatenate([u * p.L3, [p.L3]]), p.L3, self._series3, n_deriv=3)
+        B2 = self._bending_values(2, np.concatenate([u * p.L2, [p.L2]]), 3)
+        B3 = self._bending_values(3, np.concatenate([u * p.L3, [p.L3]]), 3)
         a, b = self._coef[:, eq.ia], self._coef[:, eq.ib]
         y2 = np.einsum("mpdk,mk->mdp", B2, a)
         y3 = np.einsum("mpdk,mk->mdp", B3, b)
@@ -404,6 +412,7 @@ def solve_modes(
     n_modes: int = 4,
     torsion: bool = True,
     guess: np.ndarray | None = None,
+    gravity: float = 0.0,
 ) -> ModeSet:
     """The ``n_modes`` lowest horizontal system modes of the arm at one configuration.
 
@@ -425,16 +434,25 @@ def solve_modes(
         Circular frequencies of a nearby configuration [rad/s] (e.g. the previous step of a
         sweep) to seed the brackets; every seeded bracket is checked with the
         Wittrick-Williams count, and the cold search is used where a check fails.
+    gravity : float, optional
+        Gravitational acceleration [m/s^2], 0 .. 100. Default 0: no gravity, the model exactly
+        as without this option. Above 0: each link's out-of-plane bending carries the axial
+        preload of the weights beyond the section (its geometric stiffness, docs/model.md
+        section 12; :func:`modal.gravity.solve_gravity_modes`); the modes are those about the
+        undeformed configuration.
 
     Returns
     -------
     ModeSet
-        Frequencies ascending, none missed or duplicated, shapes mass-normalized.
+        Frequencies ascending, none missed or duplicated, shapes mass-normalized. With gravity a
+        :class:`modal.gravity.GravityModeSet` (its ``stiffness_matrix`` includes the geometric
+        stiffness).
 
     Raises
     ------
     ValueError, TypeError
-        For a bad argument, naming it, its value and the accepted range.
+        For a bad argument, naming it, its value and the accepted range; with gravity, also for
+        a preload beyond the members' limit or a statically unstable configuration.
 
     Examples
     --------
@@ -446,6 +464,12 @@ def solve_modes(
     (4, True)
     """
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
+    check_in_range("gravity", gravity, 0.0, 100.0, unit="m/s^2")
+    if gravity > 0.0:
+        from .gravity import solve_gravity_modes
+
+        return solve_gravity_modes(params, theta2=theta2, theta3=theta3, joint=joint, n_modes=n_modes,
+                                   torsion=torsion, guess=guess, gravity=gravity)
     eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
     rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
     return _build_modeset(eq, _roots(eq, n_modes, 1 if rigid else 0, guess))
