@@ -31,6 +31,8 @@ PLUGINS = {
     "bode": ("flexarm.design_cli", "damped frequency responses with the exact static correction, drawn as a Bode PNG"),
     "map": ("flexarm.design_cli", "a theta2 x theta3 workspace map with MAC-tracked modes: heat-map and Campbell PNGs, "
                                   "the veering locus, CSV and NPZ"),
+    "study": ("flexarm.studies", "studies on Dask (a LocalCluster, or --scheduler ADDRESS): 'study montecarlo' over "
+                                 "parameter distributions (frequencies, FMU slew peaks), 'study map'; resumable"),
 }
 
 
