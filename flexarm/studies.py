@@ -647,7 +647,7 @@ def sample_parameters(study: MonteCarloStudy, start: int = 0, stop: int | None =
 def _sample_model(study: MonteCarloStudy, nominal, row: np.ndarray):
     from modal import Clamped, PinnedSpring
 
-    values = dict(zip(study.parameter_names, (float(v) for v in row)))
+    values = {} if row is None else dict(zip(study.parameter_names, (float(v) for v in row)))
     K1 = values.pop("K1", study.K1)
     params = dataclasses.replace(nominal, **values)
     joint = Clamped() if study.joint == "clamped" else PinnedSpring(K1=K1, root_twist=study.root_twist)
@@ -737,11 +737,15 @@ def montecarlo_chunk(study_dict: dict, k: int, fmu_blob: bytes | None = None) ->
         if fmu_blob is None:
             raise ValueError("this study has a manoeuvre: the chunk needs the FMU (fmu_blob)")
         unzipdir = _fmu_dir(fmu_blob)
+    # the nominal arm's roots seed every sample's brackets (confirmed by the count, else it is isolated
+    # cold): the same guess in every chunk, so a sample's frequencies depend on its parameters only
+    guess = solve_modes(nominal, theta2=study.theta2, theta3=study.theta3, joint=_sample_model(study, nominal, None)[1],
+                        n_modes=study.n_modes, torsion=study.torsion).omega
     for i, row in enumerate(X):
         try:
             params, joint, K1 = _sample_model(study, nominal, row)
             f[i] = solve_modes(params, theta2=study.theta2, theta3=study.theta3, joint=joint, n_modes=study.n_modes,
-                               torsion=study.torsion).frequencies_hz
+                               torsion=study.torsion, guess=guess).frequencies_hz
             if unzipdir is not None:
                 peaks[i] = _run_manoeuvre(unzipdir, study, params, K1)
         except (ValueError, RuntimeError) as exc:
