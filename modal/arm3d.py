@@ -26,7 +26,8 @@ import math
 import numpy as np
 
 from ._validation import check_finite, check_in_range
-from .modes import FieldSet, _gauss
+from .interplane import _pair_quadrature
+from .modes import FieldSet
 from .response import Gauges
 from .vertical import VERTICAL_OUTPUT_NAMES, VerticalModeSet
 from .vertical_loads import VerticalLoad, inplane_unit_loads, vertical_forced_fields, vertical_generalized_force
@@ -222,10 +223,7 @@ def foreshortening_matrices(horizontal: FieldSet, vertical) -> tuple[np.ndarray,
     True
     """
     p = horizontal.params
-    nq = max(horizontal._n_quad(), vertical._n_quad())
-    t, wq = _gauss(nq)
-    u = 0.5 * (t + 1.0)
-    x2, x3 = u * p.L2, u * p.L3
+    x2, x3, wq, _, _ = _pair_quadrature(horizontal, vertical, None)
 
     def gram(a, L):
         return (0.5 * L) * (a * wq) @ a.T

@@ -61,6 +61,27 @@ def outward_components(theta2: float, theta3: float) -> tuple[tuple[float, float
     return (math.sin(theta2), -math.cos(theta2)), (math.sin(b3), -math.cos(b3))
 
 
+def _pair_quadrature(horizontal, vertical, theta2) -> tuple:
+    """Both subsystems' fields sampled at one Gauss-Legendre order: ``(x2, x3, wq, h, v)`` (nodes [m], weights on
+    [-1, 1], the two sets' ``_samples``), after checking that they belong to one arm at one theta3."""
+    if not isinstance(horizontal, FieldSet):
+        raise TypeError(f"horizontal must be a modal FieldSet, got {type(horizontal).__name__}")
+    if not isinstance(vertical, VerticalFieldSet):
+        raise TypeError(f"vertical must be a VerticalFieldSet, got {type(vertical).__name__}")
+    if theta2 is not None:
+        check_finite("theta2", theta2)
+    if vertical.params != horizontal.params:
+        raise ValueError("horizontal and vertical belong to different arms (their ArmParameters differ)")
+    if vertical.theta3 != horizontal.theta3:
+        raise ValueError(f"vertical.theta3 = {vertical.theta3!r} rad differs from horizontal.theta3 = "
+                         f"{horizontal.theta3!r} rad: the coupling needs both subsystems at one configuration")
+    p = horizontal.params
+    nq = max(horizontal._n_quad(), vertical._n_quad())
+    t, wq = _gauss(nq)
+    u = 0.5 * (t + 1.0)
+    return u * p.L2, u * p.L3, wq, horizontal._samples(nq), vertical._samples(nq)
+
+
 def interplane_coupling(horizontal: FieldSet, vertical: VerticalFieldSet, *, theta2: float) -> np.ndarray:
     """The coupling matrix Gamma of the inter-plane Coriolis terms (module docstring), shape (n_h, n_v).
 
@@ -94,21 +115,9 @@ def interplane_coupling(horizontal: FieldSet, vertical: VerticalFieldSet, *, the
     >>> G.shape, bool(np.abs(G[:, :2]).max() < 1e-12)   # straight horizontal arm: bending w is vertical
     ((3, 3), True)
     """
-    if not isinstance(horizontal, FieldSet):
-        raise TypeError(f"horizontal must be a modal FieldSet, got {type(horizontal).__name__}")
-    if not isinstance(vertical, VerticalFieldSet):
-        raise TypeError(f"vertical must be a VerticalFieldSet, got {type(vertical).__name__}")
-    check_finite("theta2", theta2)
+    _, _, wq, h, v = _pair_quadrature(horizontal, vertical, theta2)
     p = horizontal.params
-    if vertical.params != p:
-        raise ValueError("horizontal and vertical belong to different arms (their ArmParameters differ)")
-    if vertical.theta3 != horizontal.theta3:
-        raise ValueError(f"vertical.theta3 = {vertical.theta3!r} rad differs from horizontal.theta3 = "
-                         f"{horizontal.theta3!r} rad: the coupling needs both subsystems at one configuration")
     (r2e, r2n), (r3e, r3n) = outward_components(float(theta2), horizontal.theta3)
-    nq = max(horizontal._n_quad(), vertical._n_quad())
-    wq = _gauss(nq)[1]
-    h, v = horizontal._samples(nq), vertical._samples(nq)
     out2 = r2e * v["u2"] + r2n * v["w2"]  # (n_v, nq): v2 . r at the nodes
     out3 = r3e * v["u3"] + r3n * v["w3"]
     G = (0.5 * p.L2 * p.rho2) * (h["y2"] * wq) @ out2.T + (0.5 * p.L3 * p.rho3) * (h["y3"] * wq) @ out3.T
@@ -157,14 +166,9 @@ def interplane_frame_coupling(horizontal: FieldSet, vertical: VerticalFieldSet, 
     >>> bool(np.abs(g2).max() > 1e-3)   # a horizontal link: the turning frame moves its bending w outwards
     True
     """
-    if vertical.theta3 != horizontal.theta3 or vertical.params != horizontal.params:
-        raise ValueError("horizontal and vertical must belong to one arm at one theta3")
-    check_finite("theta2", theta2)
+    _, _, wq, h, v = _pair_quadrature(horizontal, vertical, theta2)
     p = horizontal.params
     (r2e, r2n), (r3e, r3n) = outward_components(float(theta2), horizontal.theta3)
-    nq = max(horizontal._n_quad(), vertical._n_quad())
-    wq = _gauss(nq)[1]
-    h, v = horizontal._samples(nq), vertical._samples(nq)
     t2 = r2n * v["u2"] - r2e * v["w2"]  # r . (e_z x v2)
     t3 = r3n * v["u3"] - r3e * v["w3"]
     hp, vp = h["points"], v["points"]
@@ -261,23 +265,16 @@ def centrifugal_stiffness(horizontal: FieldSet, vertical: VerticalFieldSet, *, t
     >>> bool(Cv[0, 0] < Ch[0, 0] < 0.0)   # horizontal arm: tension stiffens both; the sideways bending also softens
     True
     """
-    if vertical.theta3 != horizontal.theta3 or vertical.params != horizontal.params:
-        raise ValueError("horizontal and vertical must belong to one arm at one theta3")
-    check_finite("theta2", theta2)
+    x2, x3, wq, h, v = _pair_quadrature(horizontal, vertical, theta2)
     p = horizontal.params
     th2, b3 = float(theta2), float(theta2) - horizontal.theta3
     s2, sb = math.sin(th2), math.sin(b3)
     (r2e, r2n), (r3e, r3n) = outward_components(th2, horizontal.theta3)
-    nq = max(horizontal._n_quad(), vertical._n_quad())
-    t, wq = _gauss(nq)
-    u = 0.5 * (t + 1.0)
-    x2, x3 = u * p.L2, u * p.L3
     X_tip = p.L2 * s2 + p.L3 * sb
     S3 = p.rho3 * (p.L2 * s2 * (p.L3 - x3) + sb * (p.L3**2 - x3**2) / 2) + p.Mtip * X_tip
     S3_root = p.rho3 * (p.L2 * s2 * p.L3 + sb * p.L3**2 / 2) + p.Mtip * X_tip
     S2 = p.rho2 * s2 * (p.L2**2 - x2**2) / 2 + p.Mc * p.L2 * s2 + S3_root
     N2, N3 = s2 * S2, sb * S3
-    h, v = horizontal._samples(nq), vertical._samples(nq)
     w2 = 0.5 * p.L2 * wq
     w3 = 0.5 * p.L3 * wq
 
