@@ -305,6 +305,24 @@ class FlexArmHorizontalBase(Fmi2Slave):
             return None if var.min <= x <= var.max else self._range_msg(name, x, var.min, var.max)
         return None
 
+    def _gauges(self, params) -> Gauges:
+        """The gauge parameters, checked against the links' lengths (raises ValueError naming the parameter)."""
+        g = self._param
+        gx = {}
+        for name, L, Lname in (("gauge_x2", params.L2, "L2"), ("gauge_x3", params.L3, "L3"),
+                               ("gauge_x2_shear", params.L2, "L2")):
+            x = g(name)
+            if not (0.0 <= x <= L):
+                raise ValueError(self._range_msg(name, x, 0.0, L, f" (0..{Lname})"))
+            gx[name] = float(x)
+        for name in ("gauge_r2", "gauge_r3", "gauge_r2_shear"):
+            x = g(name)
+            if not (math.isfinite(x) and x >= 0.0):
+                raise ValueError(f"{name} = {x!r} m is not allowed: it must be finite and >= 0")
+            gx[name] = float(x)
+        return Gauges(x2=gx["gauge_x2"], r2=gx["gauge_r2"], x3=gx["gauge_x3"], r3=gx["gauge_r3"],
+                      x2_shear=gx["gauge_x2_shear"], r2_shear=gx["gauge_r2_shear"])
+
     def _build_spec(self):
         """Validate the parameters; return (spec, damping_ratio, grid_step, joint1_motion) or raise ValueError."""
         g = self._param
@@ -338,20 +356,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
         zeta = g("damping_ratio")
         if not (0.0 <= zeta <= MAX_DAMPING_RATIO):
             raise ValueError(self._range_msg("damping_ratio", zeta, 0.0, MAX_DAMPING_RATIO))
-        gx = {}
-        for name, L, Lname in (("gauge_x2", params.L2, "L2"), ("gauge_x3", params.L3, "L3"),
-                               ("gauge_x2_shear", params.L2, "L2")):
-            x = g(name)
-            if not (0.0 <= x <= L):
-                raise ValueError(self._range_msg(name, x, 0.0, L, f" (0..{Lname})"))
-            gx[name] = float(x)
-        for name in ("gauge_r2", "gauge_r3", "gauge_r2_shear"):
-            x = g(name)
-            if not (math.isfinite(x) and x >= 0.0):
-                raise ValueError(f"{name} = {x!r} m is not allowed: it must be finite and >= 0")
-            gx[name] = float(x)
-        gauges = Gauges(x2=gx["gauge_x2"], r2=gx["gauge_r2"], x3=gx["gauge_x3"], r3=gx["gauge_r3"],
-                        x2_shear=gx["gauge_x2_shear"], r2_shear=gx["gauge_r2_shear"])
+        gauges = self._gauges(params)
         torsion, root_twist, static = bool(g("torsion")), bool(g("root_twist")), bool(g("static_correction"))
         if root_twist and (joint != 1 or not torsion):
             raise ValueError("root_twist = true is not allowed here: it needs the pinned-spring joint (joint = 1) "

@@ -21,7 +21,7 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variabil
 
 from . import variables as _vars
 from . import variables3d as _v3
-from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, Gauges, PinnedSpring, SIN_THETA2_MIN, SpringHinge
+from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge
 from .engine import THETA3_LIMITS, theta2_limits
 from .engine3d import Arm3DStepper, Spec3D
 from .slave import _BIG, _KIND, _TYPES, ENVELOPE_RATIO, FlexArmHorizontalBase, _unit
@@ -164,20 +164,7 @@ class FlexArm3DBase(FlexArmHorizontalBase):
             if vals[name] == 0.0:
                 vals[name] = None  # equal to EI2 / EI3
         params = ArmParameters(**vals)  # final authority (e.g. Jc0 + Jc_sin2 >= 0); its message names the field
-        gx = {}
-        for name, L, Lname in (("gauge_x2", params.L2, "L2"), ("gauge_x3", params.L3, "L3"),
-                               ("gauge_x2_shear", params.L2, "L2")):
-            x = g(name)
-            if not (0.0 <= x <= L):
-                raise ValueError(self._range_msg(name, x, 0.0, L, f" (0..{Lname})"))
-            gx[name] = float(x)
-        for name in ("gauge_r2", "gauge_r3", "gauge_r2_shear"):
-            x = g(name)
-            if not (math.isfinite(x) and x >= 0.0):
-                raise ValueError(f"{name} = {x!r} m is not allowed: it must be finite and >= 0")
-            gx[name] = float(x)
-        gauges = Gauges(x2=gx["gauge_x2"], r2=gx["gauge_r2"], x3=gx["gauge_x3"], r3=gx["gauge_r3"],
-                        x2_shear=gx["gauge_x2_shear"], r2_shear=gx["gauge_r2_shear"])
+        gauges = self._gauges(params)
         j1, j2, j3 = g("joint1"), g("joint2"), g("joint3")
         K1, K2, K3 = float(g("K1")), float(g("K2")), float(g("K3"))
         free = [f"{k} = 0 (joint{k[1]} = 1)" for k, j, K in (("K1", j1, K1), ("K2", j2, K2), ("K3", j3, K3))
