@@ -932,7 +932,7 @@ def _run_dask(fn, desc, todo, h, args_extra, write, *, client, scheduler, n_work
                 if n < 1:
                     raise ValueError(f"n_workers = {n_workers!r} is out of range: it must be an integer >= 1")
                 own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
+                                           dashboard_address=":0")
                 own_client = client = Client(own_cluster)
         engine = f"dask ({client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers)"
         if not todo:
