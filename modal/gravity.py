@@ -30,16 +30,17 @@ import math
 
 import numpy as np
 
-from ._validation import check_in_range, check_int_in_range
+from ._validation import check_bool, check_in_range, check_int_in_range
 from .basis import torsion_end_values
 from .frequency import FrequencyEquation, rod_member, wittrick_williams_count
 from .joints import Joint, PinnedSpring
 from .modes import MAX_MODES, FieldSet, ModeSet, _build_modeset, _gauss, _roots
 from .parameters import ArmParameters
-from .preloaded import PreloadedBendingMember
+from .preloaded import CoupledBendingTorsionMember, PreloadedBendingMember
 from .vertical import MAX_GRAVITY, _link_preloads
 
-__all__ = ["GravityFrequencyEquation", "GravityFieldSet", "GravityModeSet", "solve_gravity_modes", "MAX_GRAVITY"]
+__all__ = ["GravityFrequencyEquation", "GravityFieldSet", "GravityModeSet", "solve_gravity_modes", "MAX_GRAVITY",
+           "CoupledGravityFrequencyEquation", "CoupledGravityFieldSet", "CoupledGravityModeSet", "link_resultants"]
 
 
 def _check_gravity(gravity: object) -> float:
@@ -236,6 +237,8 @@ def solve_gravity_modes(
     n_modes: int = 4,
     torsion: bool = True,
     guess: np.ndarray | None = None,
+    coupling: bool = False,
+    sag: bool = False,
 ) -> GravityModeSet:
     """The ``n_modes`` lowest horizontal system modes with gravity's axial preload (``solve_modes(..., gravity=)``).
 
@@ -256,10 +259,17 @@ def solve_gravity_modes(
     guess : array_like, optional
         Circular frequencies of a nearby configuration [rad/s] to seed the brackets (checked by
         the count).
+    coupling : bool, optional
+        Add the lateral-torsional coupling of the links under the weights' in-plane moment and
+        shear (exact: :class:`CoupledGravityFrequencyEquation`; needs torsion). Default False: the
+        axial preload alone.
+    sag : bool, optional
+        Also linearize about the sagged configuration to first order in g (the links' in-plane
+        curvature M/EIv; implies the coupling). Default False.
 
     Returns
     -------
-    GravityModeSet
+    GravityModeSet or CoupledGravityModeSet
 
     Raises
     ------
@@ -279,12 +289,464 @@ def solve_gravity_modes(
     -7.07
     """
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
-    eq = GravityFrequencyEquation(params, theta2, theta3, joint, torsion=torsion, gravity=gravity)
+    check_bool("coupling", coupling)
+    check_bool("sag", sag)
+    if coupling or sag:
+        eq = CoupledGravityFrequencyEquation(params, theta2, theta3, joint, torsion=torsion, gravity=gravity, sag=sag)
+        cls = CoupledGravityModeSet
+    else:
+        eq = GravityFrequencyEquation(params, theta2, theta3, joint, torsion=torsion, gravity=gravity)
+        cls = GravityModeSet
     unstable = eq.unstable_count()
+    free = isinstance(joint, PinnedSpring) and joint.K1 == 0.0 and joint.root_twist and cls is CoupledGravityModeSet
+    if free and unstable == 1:  # the rigid turn about the vertical: exactly neutral with the coupling (12.3)
+        return _build_modeset(eq, _roots(eq, int(n_modes), 1, guess), cls=cls)
     if unstable:
         raise ValueError(
             f"gravity = {eq.gravity!r} m/s^2 at theta2 = {float(theta2)!r} rad, theta3 = {float(theta3)!r} rad with "
             f"joint={joint!r} is statically unstable or neutral: the preload's geometric stiffness leaves "
             f"{unstable} mode(s) with omega^2 <= 0 (a joint too soft, or free, for what stands above it); "
             "stiffen the joint or choose angles at which the links hang")
-    return _build_modeset(eq, _roots(eq, int(n_modes), 0, guess), cls=GravityModeSet)
+    return _build_modeset(eq, _roots(eq, int(n_modes), 0, guess), cls=cls)
+
+
+# ====================================================================== the in-plane moment's coupling (exact)
+def link_resultants(params: ArmParameters, theta2: float, theta3: float, gravity: float):
+    """The weights' static stress resultants of both links as ascending polynomial coefficients in x.
+
+    For each link ``(N, V, M)``: the axial force (tension positive), the in-plane shear along
+    ``n = t x e_y`` and the in-plane bending moment about e_y (``M' = V``), docs/model.md 12.3::
+
+        M2 = g s2 [rho2 (L2 - x)^2 / 2 + (Mc + rho3 L3 + Mtip)(L2 - x)] + g s23 (rho3 L3^2 / 2 + Mtip L3)
+        M3 = g s23 [rho3 (L3 - x)^2 / 2 + Mtip (L3 - x)]
+
+    Parameters
+    ----------
+    params : ArmParameters
+    theta2, theta3 : float
+        Angles [rad] (theta2 from the upward vertical, link 3 at theta2 - theta3).
+    gravity : float
+        [m/s^2].
+
+    Returns
+    -------
+    tuple of two tuples of numpy.ndarray
+        ``((N2, V2, M2), (N3, V3, M3))``, coefficients of 1, x, x^2.
+
+    Examples
+    --------
+    >>> import math
+    >>> (N2, V2, M2), _ = link_resultants(ArmParameters.preset(), math.pi / 2, 0.0, 9.81)
+    >>> round(float(M2[0]), 2)      # the root moment of the level arm [N m]
+    12.24
+    """
+    p, g = params, float(gravity)
+    s2, c2 = math.sin(theta2), math.cos(theta2)
+    s23, c23 = math.sin(theta2 - theta3), math.cos(theta2 - theta3)
+    m3 = p.rho3 * p.L3 + p.Mtip
+    out = []
+    for (rho, L, lump, s, c, extra) in ((p.rho2, p.L2, p.Mc + m3, s2, c2, g * s23 * (p.rho3 * p.L3**2 / 2 + p.Mtip * p.L3)),
+                                        (p.rho3, p.L3, p.Mtip, s23, c23, 0.0)):
+        mb = np.array([rho * L + lump, -rho])                      # mass beyond x
+        N = -g * c * mb
+        V = -g * s * mb
+        # M = g s [rho (L - x)^2 / 2 + lump (L - x)] + extra
+        M = np.array([g * s * (rho * L**2 / 2 + lump * L) + extra, -g * s * (rho * L + lump), g * s * rho / 2])
+        out.append((N, V, M))
+    return tuple(out)
+
+
+def _particular_series(nu, beta, q, f, n_terms):
+    """Series in z of the solution of ``w'''' = ((nu + beta z) w')' + q w + f`` with zero initial data."""
+    nu = np.asarray(nu, dtype=float)
+    a = np.zeros(nu.shape + (n_terms,))
+    for k in range(n_terms - 4):
+        a[..., k + 4] = ((k + 2) * (k + 1) * nu * a[..., k + 2] + (k + 1) ** 2 * beta * a[..., k + 1]
+                         + q * a[..., k] + (f if k == 0 else 0.0)) / ((k + 1) * (k + 2) * (k + 3) * (k + 4))
+    return a
+
+
+def _sagged_preloads(p: ArmParameters, theta2, theta3, g, res2, res3):
+    """The axial forces along the sagged links to first order, and the sag's rotations.
+
+    The linear sag turns link 2's tangent by ``alpha2(x) = int_0^x M2 / EI2v`` (joint 2 clamped
+    in the plane, theta2 growing: downwards for a level link) and link 3's by ``alpha2(L2) + int_0^x
+    M3 / EI3v``; the axial force of the weights beyond x is ``-g m_b cos(theta(x))`` at the turned
+    angle. Link 2 carries it exactly (a polynomial of x); link 3, a linear beam-column, carries it
+    at its mean turn (its ``alpha3`` averaged over the link).
+
+    Returns (N2 coefficients, N3 coefficients (2,), (alpha2(L2), mean alpha3)).
+    """
+    P = np.polynomial.polynomial
+    EI2v, EI3v = p.in_plane_rigidities()
+    a2 = P.polyint(res2[2] / EI2v)                   # alpha2(x), alpha2(0) = 0
+    a2L = float(P.polyval(p.L2, a2))
+    a3 = P.polyint(res3[2] / EI3v)
+    a3[0] += a2L
+    a3m = float(P.polyval(p.L3, P.polyint(a3))) / p.L3
+    s2, c2 = math.sin(theta2), math.cos(theta2)
+    mb2 = -res2[0] / (g * c2) if abs(c2) > 1e-12 else -res2[1] / (g * s2)
+    N2 = -g * P.polysub(c2 * mb2, s2 * P.polymul(mb2, a2))  # -g m_b (cos - alpha sin)
+    t3 = theta2 - theta3 + a3m
+    m3 = np.array([p.rho3 * p.L3 + p.Mtip, -p.rho3])
+    N3 = -g * math.cos(t3) * m3
+    return N2, N3, (a2L, a3m)
+
+
+class CoupledGravityFrequencyEquation(FrequencyEquation):
+    """The horizontal frequency equation with the weights' preload and the in-plane moment's bending-torsion coupling.
+
+    Link 2 is a :class:`modal.preloaded.CoupledBendingTorsionMember` (y2 and T2 together, preload
+    N2, coupling ``p = M2/2, q = -M2/2, r = -V2/2``); link 3 a preloaded beam-column whose
+    rigid twist ``T3 = sin(theta3) y2'(L2) + cos(theta3) T2(L2)`` (link 3's own torsion is not
+    modelled) loads it through ``T3 int (p3 y3'' + r3 y3')``. With ``sag=True`` the links are the
+    sagged (curved) ones to first order: in-plane curvature ``k0 = M/EIv`` adds
+    ``p += -EI k0, q += GJ k0`` (docs/model.md 12.4). Unknowns: 6 coefficients of link 2, 4 of
+    link 3, T3, and theta1 for the pinned joint; rows (docs/model.md 12.3): the root rows
+    unchanged, the elbow's (E1), (E2), (E3') moment, (E4') shear, (E5') torque and T3's
+    definition, the tip's moment and shear.
+
+    Parameters
+    ----------
+    params : ArmParameters
+    theta2, theta3 : float
+        [rad].
+    joint : Clamped or PinnedSpring
+    torsion : bool, optional
+        Must be True (the coupling acts between bending and twist).
+    gravity : float
+        [m/s^2], > 0.
+    sag : bool, optional
+        Include the static sag's curvature to first order (default False).
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, Clamped
+    >>> eq = CoupledGravityFrequencyEquation(ArmParameters.preset(), math.pi / 2, 0.0, Clamped(), gravity=9.81)
+    >>> eq.size, eq.count(np.array([2 * np.pi * 1.0, 2 * np.pi * 2.0])).tolist()
+    (11, [0, 1])
+    """
+
+    def __init__(self, params: ArmParameters, theta2: float, theta3: float, joint: Joint, *, torsion: bool = True,
+                 gravity: float, sag: bool = False):
+        g = _check_gravity(gravity)
+        check_in_range("theta2", theta2, 0.0, math.pi, unit="rad")
+        check_in_range("theta3", theta3, -math.pi, math.pi, unit="rad")
+        if not isinstance(params, ArmParameters):
+            raise TypeError(f"params must be an ArmParameters, got {type(params).__name__}")
+        if torsion is not True:
+            raise ValueError(f"torsion = {torsion!r} is not allowed with the moment coupling: it couples link 2's "
+                             "bending with its twist, so it needs torsion=True")
+        if not isinstance(sag, bool):
+            raise TypeError(f"sag must be a bool, got {sag!r}")
+        self.gravity, self.sag = g, sag
+        p = params
+        (N2, V2, M2), (N3, V3, M3) = link_resultants(p, theta2, theta3, g)
+        self.resultants = ((N2, V2, M2), (N3, V3, M3))
+        EI2v, EI3v = p.in_plane_rigidities()
+        pc2, qc2, rc2 = 0.5 * M2, -0.5 * M2, -0.5 * V2
+        pc3, rc3 = 0.5 * M3, -0.5 * V3
+        if sag:  # curved reference, k0 = M / EIv, and the links' turn by the sag (docs/model.md 12.4)
+            pc2 = pc2 - p.EI2 * M2 / EI2v
+            qc2 = qc2 + p.GJ2 * M2 / EI2v
+            pc3 = pc3 - p.EI3 * M3 / EI3v
+            N2, N3, self.sag_rotation = _sagged_preloads(p, theta2, theta3, g, (N2, V2, M2), (N3, V3, M3))
+        self.coupling2 = (pc2, qc2, rc2)
+        self.coupling3 = (pc3, rc3)
+        try:
+            self.member2 = CoupledBendingTorsionMember(p.EI2, p.GJ2, p.rho2, p.b2, p.L2, N=N2, p=pc2, q=qc2, r=rc2)
+            self.member3 = PreloadedBendingMember(p.EI3, p.rho3, p.L3, N0=float(N3[0]), N1=float(N3[1]))
+        except ValueError as err:
+            raise ValueError(f"gravity = {g!r} m/s^2 at theta2 = {float(theta2)!r} rad is too large: {err}") from None
+        self.N2 = (float(N2[0]), float(N2[0] + N2[1] * p.L2))
+        self.N3 = (float(N3[0]), float(N3[0] + N3[1] * p.L3))
+        # link 3's rigid-twist load: y3'''' ... + T3 f3 = rho w^2 y3, f3 = p3'' - r3' (constant)
+        self._f3 = float(2 * pc3[2] - rc3[1])
+        self._p3 = lambda x: pc3[0] + pc3[1] * x + pc3[2] * x * x  # noqa: E731
+        self._p3d = lambda x: pc3[1] + 2 * pc3[2] * x  # noqa: E731
+        self._r3 = lambda x: rc3[0] + rc3[1] * x  # noqa: E731
+        super().__init__(params, theta2, theta3, joint, torsion=True)
+        # layout: link 2 (6), link 3 (4), T3, [theta1]
+        self.ia = slice(0, 6)
+        self.ib = slice(6, 10)
+        self.ic = None
+        self.i3 = 10
+        self.it = 11 if self.pinned else None
+        self.size = 12 if self.pinned else 11
+        self.row_tau1 = 3
+        self.row_tip_force = self.size - 1
+
+    def _h_linear_map(self):  # H is assembled directly (h_matrix)
+        return None
+
+    # ------------------------------------------------------------------ link 3's particular solution
+    def particular(self, omega, x, series3, n_deriv: int = 4) -> np.ndarray:
+        """Link 3's response to a unit rigid twist T3: ``EI3 y'''' - (N3 y')' - rho3 w^2 y = -f3``, (m, p, n_deriv).
+
+        Series basis: the solution with zero initial data (a power series); bounded basis: the
+        constant ``f3 / (rho3 w^2)``.
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        series3 = np.broadcast_to(np.asarray(series3, dtype=bool), omega.shape)
+        p, m3 = self.params, self.member3
+        out = np.zeros((omega.size, x.size, n_deriv))
+        if self._f3 == 0.0:
+            return out
+        L, EI = p.L3, p.EI3
+        if series3.any():
+            lam = m3.wavenumber(omega[series3])
+            a = _particular_series(np.full(lam.shape, m3.N0 * L**2 / EI), m3.N1 * L**3 / EI, (lam * L) ** 4,
+                                   -self._f3 * L**4 / EI, 48)
+            K = a.shape[-1]
+            z = x / L
+            for d in range(n_deriv):
+                c = a[:, d:] * np.array([math.perm(k, d) for k in range(d, K)])
+                out[series3, :, d] = (c @ (z[None, :] ** np.arange(K - d)[:, None])) / L**d
+        if not series3.all():
+            out[~series3, :, 0] = (self._f3 / (p.rho3 * omega[~series3] ** 2))[:, None]
+        return out
+
+    def _integrals3(self, omega, series3, B3):
+        """``int_0^L3`` of link 3's four basis functions (m, 4) and of the particular solution (m,)."""
+        p, m3 = self.params, self.member3
+        L, EI = p.L3, p.EI3
+        I = np.empty((omega.size, 4)); Ip = np.zeros(omega.size)
+        if series3.any():
+            lam = m3.wavenumber(omega[series3])
+            a = m3._series_coef(lam)  # (m, 4, K): B_j = L^j sum a_jk z^k
+            K = a.shape[-1]
+            I[series3] = L * (a / np.arange(1, K + 1)) .sum(axis=-1) * L ** np.arange(4)
+            if self._f3 != 0.0:
+                ap = _particular_series(np.full(lam.shape, m3.N0 * L**2 / EI), m3.N1 * L**3 / EI, (lam * L) ** 4,
+                                        -self._f3 * L**4 / EI, 48)
+                Ip[series3] = L * (ap / np.arange(1, ap.shape[-1] + 1)).sum(axis=-1)
+        if not series3.all():
+            w2 = omega[~series3] ** 2
+            P, Q = B3[~series3, 0], B3[~series3, 1]
+            I[~series3] = ((EI * Q[:, 3] - self.N3[1] * Q[:, 1]) - (EI * P[:, 3] - self.N3[0] * P[:, 1])) / (
+                p.rho3 * w2)[:, None]
+            Ip[~series3] = L * self._f3 / (p.rho3 * w2)
+        return I, Ip
+
+    def _link3(self, omega, series3):
+        """Link 3's end states (m, 2, 4, 5) with the particular solution as a fifth function, and its
+        generalized forces (m, 5 [S3(0), G3(0), S3(L), G3(L), R3], 5)."""
+        p = self.params
+        B = self.member3.end_values(omega, series3)
+        yp = self.particular(omega, [0.0, p.L3], series3)  # (m, 2, 4)
+        B5 = np.concatenate([B, yp[:, :, :, None]], axis=3)
+        I, Ip = self._integrals3(omega, series3, B)
+        I5 = np.concatenate([I, Ip[:, None]], axis=1)
+        t3 = np.array([0.0, 0.0, 0.0, 0.0, 1.0])
+        EI, L = p.EI3, p.L3
+        P, Q = B5[:, 0], B5[:, 1]
+        S0 = EI * P[:, 3] - self.N3[0] * P[:, 1] + (self._p3d(0.0) - self._r3(0.0)) * t3
+        SL = EI * Q[:, 3] - self.N3[1] * Q[:, 1] + (self._p3d(L) - self._r3(L)) * t3
+        G0 = EI * P[:, 2] + self._p3(0.0) * t3
+        GL = EI * Q[:, 2] + self._p3(L) * t3
+        R = (self._p3(L) * Q[:, 1] + (self._r3(L) - self._p3d(L)) * Q[:, 0]
+             - self._p3(0.0) * P[:, 1] - (self._r3(0.0) - self._p3d(0.0)) * P[:, 0] + self._f3 * I5)
+        return B5, np.stack([S0, G0, SL, GL, R], axis=1)
+
+    # ------------------------------------------------------------------ H(omega)
+    def series_masks(self, omega):
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        return self.member2.series_mask(omega), self.member3.series_mask(omega)
+
+    def h_matrix(self, omega, series2=None, series3=None, *, equilibrate: bool = True) -> np.ndarray:
+        """The boundary-condition matrix (m, size, size) (class docstring's rows)."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        if series2 is None or series3 is None:
+            series2, series3 = self.series_masks(omega)
+        p = self.params
+        m = omega.size
+        w2 = (omega**2)[:, None]
+        B2 = self.member2.end_values(omega, series2)  # (m, 2, 6, 6)
+        F2 = self.member2.end_forces(B2)  # (m, 2, 3, 6): S, G, Q
+        B5, F3 = self._link3(omega, series3)
+        H = np.zeros((m, self.size, self.size))
+        ia, ib, i3, it = self.ia, self.ib, self.i3, self.it
+        c, s, s2, c2 = self.c, self.s, self.s2, self.c2
+        P2, Q2 = B2[:, 0], B2[:, 1]
+
+        def put3(r, vals, scale=1.0):  # link-3 quantity (m, 5) into row r
+            H[:, r, ib] += scale * vals[:, :4]
+            H[:, r, i3] += scale * vals[:, 4]
+
+        r = 0
+        H[:, r, ia] = P2[:, 0]; r += 1
+        H[:, r, ia] = P2[:, 1]
+        if self.pinned:
+            H[:, r, it] = -s2
+        r += 1
+        H[:, r, ia] = P2[:, 4]
+        if self.root_twist:
+            H[:, r, it] = -c2
+        r += 1
+        if self.pinned:
+            H[:, r, ia] = s2 * F2[:, 0, 1] + (c2 * F2[:, 0, 2] if self.root_twist else 0.0)
+            H[:, r, it] = -(self.K1 - omega**2 * p.J1)
+            r += 1
+        # elbow
+        H[:, r, ia] = Q2[:, 0]; put3(r, B5[:, 0, 0], -1.0); r += 1                       # (E1)
+        put3(r, B5[:, 0, 1]); H[:, r, ia] += -c * Q2[:, 1] + s * Q2[:, 4]; r += 1         # (E2)
+        H[:, r, ia] = F2[:, 1, 1] - w2 * p.Ic * Q2[:, 1]                                   # (E3')
+        put3(r, F3[:, 1], -c); put3(r, F3[:, 4], s); r += 1
+        H[:, r, ia] = F2[:, 1, 0] + w2 * p.Mc * Q2[:, 0]; put3(r, F3[:, 0], -1.0); r += 1  # (E4')
+        H[:, r, ia] = F2[:, 1, 2] - w2 * self.Jc * Q2[:, 4]                                # (E5')
+        put3(r, F3[:, 1], s); put3(r, F3[:, 4], c); r += 1
+        H[:, r, i3] = 1.0; H[:, r, ia] = -s * Q2[:, 1] - c * Q2[:, 4]; r += 1             # T3
+        # tip
+        put3(r, F3[:, 3]); r0 = r                                                          # moment (T1)
+        H[:, r, ib] -= w2 * p.Itip * B5[:, 1, 1, :4]; H[:, r, i3] -= w2[:, 0] * p.Itip * B5[:, 1, 1, 4]; r += 1
+        put3(r, F3[:, 2]); H[:, r, ib] += w2 * p.Mtip * B5[:, 1, 0, :4]; H[:, r, i3] += w2[:, 0] * p.Mtip * B5[:, 1, 0, 4]
+        r += 1
+        assert r == self.size and r0 == self.size - 2
+        if equilibrate:
+            H /= np.abs(H).max(axis=2, keepdims=True)
+        return H
+
+    # ------------------------------------------------------------------ Wittrick-Williams
+    def _link3_stiffness(self, omega):
+        series3 = self.member3.series_mask(omega)
+        B5, F3 = self._link3(omega, series3)
+        D = np.stack([B5[:, 0, 0], B5[:, 0, 1], B5[:, 1, 0], B5[:, 1, 1],
+                      np.broadcast_to(np.eye(5)[4], (omega.size, 5))], axis=1)
+        F = np.stack([F3[:, 0], -F3[:, 1], -F3[:, 2], F3[:, 3], F3[:, 4]], axis=1)
+        return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
+
+    def member_stiffness(self, omega):
+        """The members' exact dynamic stiffness: link 2 (m, 6, 6) on (y, y', T) at both ends, link 3 (m, 5, 5) on
+        (y(0), y'(0), y(L3), y'(L3), T3), unsymmetrized (the self-adjointness check), and J0."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        K2, j2 = self.member2.dynamic_stiffness(omega)
+        return K2, self._link3_stiffness(omega), j2 + self.member3.clamped_count(omega)
+
+    def _frame(self, omega, K2, K3):
+        th = [("theta1", 1.0)] if self.pinned else []
+        from .frequency import dof_matrix
+        idx = {nm: k for k, nm in enumerate(self.dofs)}
+        T2b = dof_matrix([[], [(nm, self.s2 * cf) for nm, cf in th],
+                          [(nm, self.c2 * cf) for nm, cf in th] if self.root_twist else [],
+                          [("w_e", 1.0)], [("r2", 1.0)], [("t2", 1.0)]], idx)
+        T3b = dof_matrix([[("w_e", 1.0)], [("r2", self.c), ("t2", -self.s)], [("w_t", 1.0)], [("r_t", 1.0)],
+                          [("r2", self.s), ("t2", self.c)]], idx)
+        K = T2b.T @ K2 @ T2b + T3b.T @ K3 @ T3b
+        nd = len(self.dofs)
+        K[:, np.arange(nd), np.arange(nd)] += self._lumped_stiff[None, :] - (omega**2)[:, None] * self._lumped_mass[None, :]
+        return 0.5 * (K + K.transpose(0, 2, 1))
+
+    def dynamic_stiffness(self, omega):
+        """Exact dynamic stiffness of the frame on :attr:`dofs`, (m, nd, nd)."""
+        K2, K3, _ = self.member_stiffness(omega)
+        return self._frame(np.atleast_1d(np.asarray(omega, dtype=float)), K2, K3)
+
+    def member_count(self, omega):
+        """J0: link 2's coupled clamped count plus link 3's."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        return self.member2.clamped_count(omega) + self.member3.clamped_count(omega)
+
+    def count(self, omega):
+        """Wittrick-Williams count with the coupled members: natural frequencies (omega^2 counted) strictly below omega."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        K2, K3, j0 = self.member_stiffness(omega)
+        first = [self._frame(omega, K2, K3)]
+        return wittrick_williams_count(lambda w, rows: first.pop() if first else self.dynamic_stiffness(w), omega, j0)
+
+    def unstable_count(self) -> int:
+        """Modes with omega^2 <= 0 (counted below 1e-6 of the frequency scale)."""
+        return int(self.count(np.array([1e-6 * self.frequency_scale()]))[0])
+
+
+class _CoupledFields:
+    """Fields of :class:`CoupledGravityFrequencyEquation`: link 2's coupled basis, link 3 with its rigid-twist
+    response, the stiffness product with the preload and the coupling."""
+
+    def phi(self, x2, *, derivative: int = 0):
+        x = self._points("x2", x2, self.params.L2)
+        if derivative > 3:
+            raise ValueError(f"derivative = {derivative!r} must be 0..3 here")
+        B = self._eq.member2.basis(self._basis_omega, x, self._series2)[:, :, derivative]
+        return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ia])
+
+    def eta(self, x2, *, derivative: int = 0):
+        x = self._points("x2", x2, self.params.L2)
+        if derivative > 1:
+            raise ValueError(f"derivative = {derivative!r} must be 0 or 1 here")
+        B = self._eq.member2.basis(self._basis_omega, x, self._series2)[:, :, 4 + derivative]
+        return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ia])
+
+    def psi(self, x3, *, derivative: int = 0):
+        x = self._points("x3", x3, self.params.L3)
+        eq = self._eq
+        B = eq.member3.basis(self._basis_omega, x, self._series3, derivative + 1)[:, :, derivative]
+        yp = eq.particular(self._basis_omega, x, self._series3, derivative + 1)[:, :, derivative]
+        return np.einsum("mpk,mk->mp", B, self._coef[:, eq.ib]) + yp * self._coef[:, eq.i3][:, None]
+
+    @property
+    def twist3(self):
+        """Link 3's rigid twist T3 of each field [rad]."""
+        return self._coef[:, self._eq.i3].copy()
+
+    def _samples(self, n_quad: int) -> dict:
+        cache = self.__dict__.setdefault("_sample_cache", {})
+        if n_quad in cache:
+            return cache[n_quad]
+        p = self.params
+        u = 0.5 * (_gauss(n_quad)[0] + 1.0)
+        x2 = np.concatenate([u * p.L2, [p.L2]]); x3 = np.concatenate([u * p.L3, [p.L3]])
+        eq = self._eq
+        B2 = eq.member2.basis(self._basis_omega, x2, self._series2)
+        y2 = np.einsum("mpdk,mk->mdp", B2, self._coef[:, eq.ia])
+        y3 = np.stack([self.psi(x3, derivative=d) for d in range(3)], axis=1)
+        s = {"y2": y2[:, 0, :-1], "y2x": y2[:, 1, :-1], "y2xx": y2[:, 2, :-1], "y3": y3[:, 0, :-1],
+             "y3x": y3[:, 1, :-1], "y3xx": y3[:, 2, :-1], "t2": y2[:, 4, :-1], "t2x": y2[:, 5, :-1],
+             "points": np.stack([y2[:, 0, -1], y2[:, 1, -1], y3[:, 0, -1], y3[:, 1, -1], y2[:, 4, -1], self.theta1])}
+        cache[n_quad] = s
+        return s
+
+    def stiffness_product(self, other=None) -> np.ndarray:
+        """The strain-energy product: :meth:`FieldSet.stiffness_product` plus ``int N y_i' y_j'`` on both links
+        and the coupling's polarization ``int p (T_i y_j'' + T_j y_i'') + q (T_i' y_j' + T_j' y_i') + r (T_i y_j' +
+        T_j y_i')`` on link 2, ``int p3 (T3_i y3_j'' + ...) + r3 (...)`` on link 3."""
+        other = self if other is None else other
+        K = FieldSet.stiffness_product(self, other)
+        p, eq = self.params, self._eq
+        wq, a, b = self._quadrature(other)
+        u = 0.5 * (_gauss(wq.size)[0] + 1.0)
+        x2, x3 = u * p.L2, u * p.L3
+        w2, w3 = wq * 0.5 * p.L2, wq * 0.5 * p.L3
+        pc, qc, rc = (np.polynomial.polynomial.polyval(x2, c) for c in eq.coupling2)
+        K += (a["y2x"] * (w2 * eq.member2.N(x2))) @ b["y2x"].T + (a["y3x"] * (w3 * eq.member3.N(x3))) @ b["y3x"].T
+        A = (a["t2"] * (w2 * pc)) @ b["y2xx"].T + (a["t2x"] * (w2 * qc)) @ b["y2x"].T + (a["t2"] * (w2 * rc)) @ b["y2x"].T
+        At = (b["t2"] * (w2 * pc)) @ a["y2xx"].T + (b["t2x"] * (w2 * qc)) @ a["y2x"].T + (b["t2"] * (w2 * rc)) @ a["y2x"].T
+        K += A + At.T
+        p3, r3 = eq._p3(x3), eq._r3(x3)
+        l3s = a["y3xx"] @ (w3 * p3) + a["y3x"] @ (w3 * r3)
+        l3o = b["y3xx"] @ (w3 * p3) + b["y3x"] @ (w3 * r3)
+        K += np.outer(self.twist3, l3o) + np.outer(l3s, other.twist3)
+        return K
+
+    @property
+    def gravity(self) -> float:
+        """Gravitational acceleration [m/s^2]."""
+        return self._eq.gravity
+
+
+class CoupledGravityFieldSet(_CoupledFields, FieldSet):
+    """Horizontal fields of :class:`CoupledGravityFrequencyEquation`."""
+
+
+class CoupledGravityModeSet(_CoupledFields, ModeSet):
+    """The horizontal system modes with the weights' preload and moment coupling (and, optionally, the sag's curvature).
+
+    Orthonormal in the Eq. (37) mass product; :attr:`stiffness_matrix` includes the preload and the coupling.
+    """
+
+    def __repr__(self) -> str:
+        hz = ", ".join(f"{float(f):.6g}" for f in self.frequencies_hz)
+        return (f"CoupledGravityModeSet(joint={self.joint!r}, theta2={float(self.theta2):.6g}, "
+                f"theta3={float(self.theta3):.6g}, gravity={self.gravity:.6g}, sag={self._eq.sag}, "
+                f"n_modes={self.n_modes}, frequencies_hz=[{hz}])")

@@ -413,6 +413,8 @@ def solve_modes(
     torsion: bool = True,
     guess: np.ndarray | None = None,
     gravity: float = 0.0,
+    coupling: bool = False,
+    sag: bool = False,
 ) -> ModeSet:
     """The ``n_modes`` lowest horizontal system modes of the arm at one configuration.
 
@@ -440,6 +442,12 @@ def solve_modes(
         preload of the weights beyond the section (its geometric stiffness, docs/model.md
         section 12; :func:`modal.gravity.solve_gravity_modes`); the modes are those about the
         undeformed configuration.
+    coupling : bool, optional
+        With gravity: add the links' bending-torsion coupling under the weights' in-plane moment
+        (exact, docs/model.md 12.3). Default False.
+    sag : bool, optional
+        With gravity: linearize about the sagged configuration to first order (12.4; implies the
+        coupling). Default False.
 
     Returns
     -------
@@ -469,7 +477,10 @@ def solve_modes(
         from .gravity import solve_gravity_modes
 
         return solve_gravity_modes(params, theta2=theta2, theta3=theta3, joint=joint, n_modes=n_modes,
-                                   torsion=torsion, guess=guess, gravity=gravity)
+                                   torsion=torsion, guess=guess, gravity=gravity, coupling=coupling, sag=sag)
+    if coupling is not False or sag is not False:
+        raise ValueError(f"coupling = {coupling!r}, sag = {sag!r}: these options act only with gravity > 0 "
+                         f"(gravity = {gravity!r} m/s^2)")
     eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
     rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
     return _build_modeset(eq, _roots(eq, n_modes, 1 if rigid else 0, guess))

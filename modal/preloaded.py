@@ -48,7 +48,8 @@ import numpy as np
 
 from ._validation import check_finite, check_positive
 
-__all__ = ["PreloadedBendingMember", "SERIES_LIMIT", "SEGMENT_LIMIT", "PRELOAD_LIMIT"]
+__all__ = ["PreloadedBendingMember", "CoupledBendingTorsionMember", "SERIES_LIMIT", "SEGMENT_LIMIT", "PRELOAD_LIMIT",
+           "COUPLED_SERIES_LIMIT", "COUPLING_LIMIT"]
 
 #: lambda L at or below which the series basis is used (the value of :data:`modal.basis.SERIES_LIMIT`).
 SERIES_LIMIT = 2.5
@@ -464,3 +465,478 @@ class PreloadedBendingMember:
                 A[:, 2 * j:2 * j + 4, 2 * j:2 * j + 4] += k[doubt, j]
             J0[doubt] = np.count_nonzero(np.linalg.eigvalsh(A[:, 2:-2, 2:-2]) < 0.0, axis=1)
         return J0
+
+
+# ====================================================================== the coupled bending-torsion member
+#: lambda L (and kappa L) at or below which :class:`CoupledBendingTorsionMember` uses its series basis.
+COUPLED_SERIES_LIMIT = (2.5, 1.25)
+#: Largest ``(max|p| + max|q| + L max|r|)^2 L^2 / (EI GJ)`` accepted (the coupling's bound on J0 holds below it).
+COUPLING_LIMIT = 1.0
+_N_CSERIES = 60  # terms of the member-long coupled series (z <= 1)
+_N_CLOCAL = 36   # terms of a segment's coupled series (z <= 1.25)
+
+
+def _poly_shift(c: np.ndarray, x0: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Coefficients in z of ``P(x0 + s z)`` for ``P(x) = sum c_i x^i``; x0, s broadcast (shape S): S + (len(c),)."""
+    c = np.asarray(c, dtype=float)
+    n = c.size
+    x0 = np.asarray(x0, dtype=float)[..., None]
+    s = np.asarray(s, dtype=float)[..., None]
+    out = np.zeros(np.broadcast_shapes(x0.shape[:-1], s.shape[:-1]) + (n,))
+    for i in range(n):  # c_i (x0 + s z)^i = c_i sum_j C(i, j) x0^(i-j) s^j z^j
+        for j in range(i + 1):
+            out[..., j] += c[i] * math.comb(i, j) * x0[..., 0] ** (i - j) * s[..., 0] ** j
+    return out
+
+
+def _poly_der(c: np.ndarray) -> np.ndarray:
+    c = np.asarray(c, dtype=float)
+    return c[1:] * np.arange(1, c.size) if c.size > 1 else np.zeros(1)
+
+
+def _poly_val(c: np.ndarray, x) -> np.ndarray:
+    return np.polynomial.polynomial.polyval(np.asarray(x, dtype=float), np.asarray(c, dtype=float))
+
+
+class CoupledBendingTorsionMember:
+    """Out-of-plane bending y and twist T of a link coupled by polynomial terms: exact bases, dynamic stiffness, J0.
+
+    The energy on ``0 <= x <= L`` (all coefficient functions polynomials in x, given as ascending
+    coefficient sequences)::
+
+        U = 1/2 int [EI y''^2 + GJ T'^2 + N y'^2] + int [p T y'' + q T' y' + r T y']
+        K = 1/2 int [rho y_t^2 + b T_t^2]
+
+    (the weights' in-plane moment M and shear V give ``p = M/2, q = -M/2, r = -V/2``; a curved
+    reference of in-plane curvature k0 adds ``p = -EI k0, q = GJ k0``: docs/model.md 12.3, 12.4).
+    The harmonic field equations, with ``a = p - q``::
+
+        EI y'''' - (N y')' + (p T)'' - (q T' + r T)' = rho w^2 y
+        -GJ T'' + a y'' + (r - q') y' = b w^2 T
+
+    and the end forces conjugate to ``(y, y', T)``: ``S = EI y''' - N y' + p' T + a T' - r T`` (the
+    shear), ``G = EI y'' + p T`` (the moment), ``Q = GJ T' + q y'`` (the torque), entering
+    ``[-S dy + G dy' + Q dT]_0^L``. With ``p = q = r = 0`` the bending part is
+    :class:`PreloadedBendingMember`'s and the twist is the torsion rod's.
+
+    The six basis functions (state ``(y, y', y'', y''', T, T')``):
+
+    - *series* (``lambda L <= 2.5`` and ``kappa L <= 1.25``, :data:`COUPLED_SERIES_LIMIT`): the
+      Cauchy solutions with unit initial data at x = 0, one power series over the member (the
+      system has polynomial coefficients, so the series is entire; summed to round-off);
+    - *bounded* (above): the member cut into M = 2^n segments with ``max(lambda, kappa) h <= 1.25``,
+      each segment's exact transfer matrix from its local series; functions 1..5 start with the
+      state components 2..6 (scaled) equal to the unit vectors and carry no growing content at
+      x = L, function 6 is the solution decaying from x = L (unit growing component there). The
+      growing direction is that of the frozen-coefficient system at each end; the two-point
+      problems are solved by the same Godunov-Conte march as :class:`PreloadedBendingMember`'s.
+
+    J0 (clamped-clamped frequencies below omega) is the negative-eigenvalue count of the segments'
+    assembled dynamic stiffness on the interior nodes (Wittrick-Williams on the member itself);
+    each segment (and, in the series range, the member) has no clamped-clamped frequency below
+    omega: with ``c = (max|p| + max|q| + L max|r|)^2 L^2 / (EI GJ) <= 1`` and
+    ``max|N| L^2 / EI <= 2``, Young's and Wirtinger's inequalities bound the Rayleigh quotient of a
+    clamped-clamped segment of length h below by ``min(0.2 EI (4.73/h)^4 / rho, 0.4 GJ (pi/h)^2 / b)``,
+    above ``omega^2`` while ``lambda h <= 2.5``, ``kappa h <= 1.25``.
+
+    Parameters
+    ----------
+    EI, GJ : float
+        Bending and torsional rigidity [N m^2], > 0.
+    rho, b : float
+        Mass per length [kg/m] and polar inertia per length [kg m], > 0.
+    L : float
+        Length [m], > 0.
+    N, p, q, r : sequence of float
+        Ascending polynomial coefficients in x [SI]: the axial force N (tension positive) and the
+        coupling coefficients.
+
+    Raises
+    ------
+    ValueError
+        For a non-positive rigidity, inertia or length, non-finite coefficients, or a preload /
+        coupling beyond :data:`PRELOAD_LIMIT` / :data:`COUPLING_LIMIT`.
+
+    Examples
+    --------
+    >>> m = CoupledBendingTorsionMember(24.4, 17.23, 0.44, 1.7e-6, 0.52, N=[0.0], p=[6.1, -11.7, 5.6],
+    ...                                 q=[-6.1, 11.7, -5.6], r=[5.9, -1.1])
+    >>> K, J0 = m.dynamic_stiffness(np.array([1.0, 3000.0]))
+    >>> K.shape, bool(np.allclose(K, K.transpose(0, 2, 1), rtol=1e-10, atol=1e-9 * np.abs(K).max()))
+    ((2, 6, 6), True)
+    """
+
+    def __init__(self, EI: float, GJ: float, rho: float, b: float, L: float, *, N, p, q, r):
+        for name, v in (("EI", EI), ("GJ", GJ), ("rho", rho), ("b", b), ("L", L)):
+            check_positive(name, v)
+        self.EI, self.GJ, self.rho, self.b, self.L = float(EI), float(GJ), float(rho), float(b), float(L)
+        polys = {}
+        for name, c in (("N", N), ("p", p), ("q", q), ("r", r)):
+            c = np.atleast_1d(np.asarray(c, dtype=float))
+            if c.ndim != 1 or not np.all(np.isfinite(c)):
+                raise ValueError(f"{name} = {c!r} must be a finite 1-D sequence of polynomial coefficients")
+            polys[name] = c
+        self.Nc, self.pc, self.qc, self.rc = polys["N"], polys["p"], polys["q"], polys["r"]
+        xs = np.linspace(0.0, self.L, 201)
+        n_max = float(np.abs(_poly_val(self.Nc, xs)).max())
+        ratio = n_max * self.L**2 / self.EI
+        if ratio > PRELOAD_LIMIT:
+            raise ValueError(f"the axial preload is too large: max|N| L^2 / EI = {ratio:.6g} must be <= {PRELOAD_LIMIT:g}")
+        cpl = (float(np.abs(_poly_val(self.pc, xs)).max()) + float(np.abs(_poly_val(self.qc, xs)).max())
+               + self.L * float(np.abs(_poly_val(self.rc, xs)).max())) ** 2 * self.L**2 / (self.EI * self.GJ)
+        if cpl > COUPLING_LIMIT:
+            raise ValueError(f"the coupling is too large: (max|p| + max|q| + L max|r|)^2 L^2 / (EI GJ) = {cpl:.6g} "
+                             f"must be <= {COUPLING_LIMIT:g}")
+        self._a = (self.rho / self.EI) ** 0.25
+        self._at = math.sqrt(self.b / self.GJ)
+        # derived polynomials of the field equations
+        pd, qd = _poly_der(self.pc), _poly_der(self.qc)
+        self._ac = np.polynomial.polynomial.polysub(self.pc, self.qc)
+        self._tc1 = np.polynomial.polynomial.polysub(self.rc, qd)              # r - q'
+        self._yt0 = np.polynomial.polynomial.polysub(_poly_der(pd), _poly_der(self.rc))  # p'' - r'
+        self._yt1 = np.polynomial.polynomial.polysub(np.polynomial.polynomial.polysub(2.0 * pd, qd), self.rc)  # 2p' - q' - r
+        self._Nd = _poly_der(self.Nc)
+        self._pd = pd
+
+    # ------------------------------------------------------------------ helpers
+    def N(self, x) -> np.ndarray:
+        """Axial force [N] at x [m]."""
+        return _poly_val(self.Nc, x)
+
+    def coupling(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(p, q, r)`` at x [m]."""
+        return _poly_val(self.pc, x), _poly_val(self.qc, x), _poly_val(self.rc, x)
+
+    def wavenumbers(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """``(lambda, kappa)``: the unloaded member's bending and torsion wavenumbers [1/m]."""
+        w = np.abs(np.asarray(omega, dtype=float))
+        return self._a * np.sqrt(w), self._at * w
+
+    def series_mask(self, omega) -> np.ndarray:
+        """Basis choice per omega: True (series) where ``lambda L <= 2.5`` and ``kappa L <= 1.25``."""
+        lam, kap = self.wavenumbers(omega)
+        return (lam * self.L <= COUPLED_SERIES_LIMIT[0]) & (kap * self.L <= COUPLED_SERIES_LIMIT[1])
+
+    def _scale(self, omega) -> np.ndarray:
+        lam, kap = self.wavenumbers(omega)
+        return 1.0 / np.maximum(np.maximum(lam, kap), 1e-300)
+
+    def _n_segments(self, omega) -> np.ndarray:
+        lam, kap = self.wavenumbers(omega)
+        r = np.maximum(np.maximum(lam, kap) * self.L / SEGMENT_LIMIT, 1.0)
+        return (2.0 ** np.ceil(np.log2(r) - 1e-12)).astype(int)
+
+    # ------------------------------------------------------------------ local series
+    def _local_coefficients(self, x0: np.ndarray, s: np.ndarray, omega: np.ndarray):
+        """Dimensionless polynomial coefficients in z (x = x0 + s z) of the equations, each S + (deg+1,)."""
+        EI, GJ = self.EI, self.GJ
+        sh = lambda c: _poly_shift(c, x0, s)  # noqa: E731
+        s_ = np.asarray(s, dtype=float)[..., None]
+        w2 = (np.asarray(omega, dtype=float) ** 2)[..., None]
+        shape = np.broadcast_shapes(np.shape(x0), np.shape(s), np.shape(omega))
+        s_ = np.broadcast_to(s_, shape + (1,))
+        w2 = np.broadcast_to(w2, shape + (1,))
+        x0 = np.broadcast_to(x0, shape)
+        return {
+            "T2": sh(self._ac) * s_ / GJ, "T1": sh(self._tc1) * s_**2 / GJ, "T0": -self.b * w2 * s_**2 / GJ,
+            "Y2": sh(self.Nc) * s_**2 / EI, "Y1": sh(self._Nd) * s_**3 / EI,
+            "YT0": -sh(self._yt0) * s_**3 / EI, "YT1": -sh(self._yt1) * s_**2 / EI, "YT2": -sh(self._ac) * s_ / EI,
+            "Y0": self.rho * w2 * s_**4 / EI,
+        }
+
+    @staticmethod
+    def _series(cf: dict, n_terms: int) -> tuple[np.ndarray, np.ndarray]:
+        """Series of the six Cauchy solutions in the scaled state u = (Y, Y_z, Y_zz, Y_zzz, T, T_z), Y = y/s.
+
+        Returns (A, C), each S + (6, n_terms): coefficients of Y and T in z^k per solution.
+        """
+        shape = cf["Y0"].shape[:-1]
+        A = np.zeros(shape + (6, n_terms)); Cc = np.zeros(shape + (6, n_terms))
+        A[..., 0, 0] = 1.0; A[..., 1, 1] = 1.0; A[..., 2, 2] = 0.5; A[..., 3, 3] = 1.0 / 6.0
+        Cc[..., 4, 0] = 1.0; Cc[..., 5, 1] = 1.0
+        co = {k: v[..., None, :] for k, v in cf.items()}  # broadcast over the solution axis
+        Y1 = lambda j: (j + 1) * A[..., j + 1]  # noqa: E731
+        Y2 = lambda j: (j + 1) * (j + 2) * A[..., j + 2]  # noqa: E731
+        T1 = lambda j: (j + 1) * Cc[..., j + 1]  # noqa: E731
+        T2 = lambda j: (j + 1) * (j + 2) * Cc[..., j + 2]  # noqa: E731
+
+        def conv(c, f, k):
+            out = 0.0
+            for i in range(min(c.shape[-1], k + 1)):
+                ci = c[..., i]
+                if np.any(ci):
+                    out = out + ci * f(k - i)
+            return out
+
+        for k in range(n_terms - 4):
+            if k + 2 < n_terms and k + 2 >= 2:
+                Cc[..., k + 2] = (conv(co["T2"], Y2, k) + conv(co["T1"], Y1, k) + co["T0"][..., 0] * Cc[..., k]) / (
+                    (k + 1) * (k + 2))
+            A[..., k + 4] = (conv(co["Y2"], Y2, k) + conv(co["Y1"], Y1, k) + conv(co["YT0"], lambda j: Cc[..., j], k)
+                             + conv(co["YT1"], T1, k) + conv(co["YT2"], T2, k) + co["Y0"][..., 0] * A[..., k]) / (
+                (k + 1) * (k + 2) * (k + 3) * (k + 4))
+        # the last two T terms
+        for k in range(n_terms - 4, n_terms - 2):
+            Cc[..., k + 2] = (conv(co["T2"], Y2, k) + conv(co["T1"], Y1, k) + co["T0"][..., 0] * Cc[..., k]) / (
+                (k + 1) * (k + 2)) if k + 2 < n_terms else 0.0
+        return A, Cc
+
+    @staticmethod
+    def _series_state(A: np.ndarray, Cc: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Scaled state u(z) (..., 6 state, 6 solution) from series (..., 6, K); z has shape (...)."""
+        K = A.shape[-1]
+        z = np.asarray(z, dtype=float)[..., None]
+        k = np.arange(K)
+        out = np.empty(np.broadcast_shapes(A.shape[:-2], z.shape[:-1]) + (6, 6))
+        ff = _FF_C.get(K)
+        if ff is None:
+            ff = _falling(K, 4)
+        zk = z ** k
+        for d in range(4):
+            out[..., d, :] = np.einsum("...ik,...k->...i", A[..., :, d:] * ff[d, d:], zk[..., :K - d])
+        for d in range(2):
+            out[..., 4 + d, :] = np.einsum("...ik,...k->...i", Cc[..., :, d:] * ff[d, d:], zk[..., :K - d])
+        return out
+
+    def _system_matrix(self, cf: dict) -> np.ndarray:
+        """Frozen-coefficient matrix of ``u_z = A u`` at z = 0 (..., 6, 6)."""
+        c0 = {k: v[..., 0] for k, v in cf.items()}
+        shape = c0["Y0"].shape
+        A = np.zeros(shape + (6, 6))
+        A[..., 0, 1] = A[..., 1, 2] = A[..., 2, 3] = A[..., 4, 5] = 1.0
+        # T_zz = T2 u2 + T1 u1 + T0 u4
+        A[..., 5, 2], A[..., 5, 1], A[..., 5, 4] = c0["T2"], c0["T1"], c0["T0"]
+        A[..., 3, 2] = c0["Y2"] + c0["YT2"] * c0["T2"]
+        A[..., 3, 1] = c0["Y1"] + c0["YT2"] * c0["T1"]
+        A[..., 3, 4] = c0["YT0"] + c0["YT2"] * c0["T0"]
+        A[..., 3, 5] = c0["YT1"]
+        A[..., 3, 0] = c0["Y0"]
+        return A
+
+    def _phys(self, s: np.ndarray) -> np.ndarray:
+        """``diag(s, 1, 1/s, 1/s^2, 1, 1/s)`` (physical state = D u), shape s.shape + (6,)."""
+        s = np.asarray(s, dtype=float)[..., None]
+        one = np.ones_like(s)
+        return np.concatenate([s, one, 1 / s, 1 / s**2, one, 1 / s], axis=-1)
+
+    # ------------------------------------------------------------------ the series basis
+    def _series_basis_states(self, omega: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """(m, p, 6 state, 6 func) physical states of the Cauchy basis (unit physical data at 0)."""
+        L = self.L
+        s = np.full(omega.shape, L)
+        cf = self._local_coefficients(np.zeros(omega.shape), s, omega)
+        A, Cc = self._series(cf, _N_CSERIES)
+        z = x / L
+        U = self._series_state(A[:, None], Cc[:, None], np.broadcast_to(z, (omega.size, x.size)))  # (m,p,6,6)
+        D = self._phys(s)  # (m, 6)
+        return U * D[:, None, :, None] / D[:, None, None, :]
+
+    # ------------------------------------------------------------------ the bounded basis
+    def _segments(self, omega: np.ndarray, M: int):
+        h = self.L / M
+        s = self._scale(omega)  # (m,)
+        xn = h * np.arange(M)
+        cf = self._local_coefficients(xn[None, :], s[:, None], omega[:, None])  # (m, M, deg)
+        A, Cc = self._series(cf, _N_CLOCAL)
+        zh = np.broadcast_to((h / s)[:, None], (omega.size, M))
+        Phi = self._series_state(A, Cc, zh)  # (m, M, 6, 6)
+        return s, A, Cc, Phi, cf
+
+    def _bounded_states(self, omega: np.ndarray, M: int):
+        s, A, Cc, Phi, cf = self._segments(omega, M)
+        m = omega.size
+        cf0 = self._local_coefficients(np.zeros(m), s, omega)
+        cfL = self._local_coefficients(np.full(m, self.L), s, omega)
+        ev0, V0 = np.linalg.eig(self._system_matrix(cf0))
+        evL, VL = np.linalg.eig(self._system_matrix(cfL))
+        i0 = np.argmax(ev0.real, axis=1)
+        iL = np.argmax(evL.real, axis=1)
+        g = np.real(V0[np.arange(m), :, i0])
+        g *= np.sign(g[:, :1] + (g[:, :1] == 0)) / np.linalg.norm(g, axis=1, keepdims=True)
+        vL = VL[np.arange(m), :, iL]
+        vL = vL / (np.linalg.norm(vL, axis=1, keepdims=True) * np.exp(1j * np.angle(vL[:, :1])))
+        VL[np.arange(m), :, iL] = vL
+        ell = np.real(np.linalg.inv(VL)[np.arange(m), iL, :])  # growing component at L
+        p = np.zeros((m, 6, 5))
+        p[:, 1:, :] = np.eye(5)[None]
+        G = np.empty((m, M + 1, 6)); Pm = np.empty((m, M + 1, 6, 5))
+        mu = np.empty((m, M, 5)); nrm = np.empty((m, M))
+        G[:, 0], Pm[:, 0] = g, p
+        for j in range(M):
+            gn = np.einsum("mdi,mi->md", Phi[:, j], g)
+            nrm[:, j] = np.linalg.norm(gn, axis=1)
+            g = gn / nrm[:, j, None]
+            pn = np.einsum("mdi,mik->mdk", Phi[:, j], p)
+            mu[:, j] = np.einsum("md,mdk->mk", g, pn)
+            p = pn - g[:, :, None] * mu[:, j, None, :]
+            G[:, j + 1], Pm[:, j + 1] = g, p
+        lg = np.einsum("md,md->m", ell, g)
+        tau = np.empty((m, M + 1, 6))
+        tau[:, M, :5] = -np.einsum("md,mdk->mk", ell, p) / lg[:, None]
+        tau[:, M, 5] = 1.0 / lg
+        for j in range(M - 1, -1, -1):
+            t = tau[:, j + 1].copy()
+            t[:, :5] -= mu[:, j]
+            tau[:, j] = t / nrm[:, j, None]
+        Y = G[:, :, :, None] * tau[:, :, None, :]
+        Y[..., :5] += Pm
+        return Y, s, A, Cc, Phi, cf
+
+    def _bounded_basis_states(self, omega: np.ndarray, x: np.ndarray) -> np.ndarray:
+        out = np.empty((omega.size, x.size, 6, 6))
+        for M, rows in _groups(self._n_segments(omega)):
+            w = omega[rows]
+            Y, s, A, Cc, _, _ = self._bounded_states(w, M)
+            h = self.L / M
+            seg = np.minimum((x / h).astype(int), M - 1)
+            z = (x - h * seg)[None, :] / s[:, None]
+            F = self._series_state(A[:, seg], Cc[:, seg], z)  # (mr, p, 6, 6)
+            vals = np.einsum("mpdi,mpik->mpdk", F, Y[:, seg])
+            out[rows] = vals * self._phys(s)[:, None, :, None]
+        return out
+
+    # ------------------------------------------------------------------ public
+    def basis(self, omega, x, series) -> np.ndarray:
+        """Physical states ``(y, y', y'', y''', T, T')`` of the six basis functions at points x.
+
+        Parameters
+        ----------
+        omega : array_like, shape (m,)
+            Circular frequencies [rad/s] (> 0 where ``series`` is False).
+        x : array_like, shape (p,)
+            Points, 0 <= x <= L [m].
+        series : array_like of bool, shape (m,)
+            Basis choice per frequency.
+
+        Returns
+        -------
+        numpy.ndarray, shape (m, p, 6, 6)
+            ``out[i, q, d, k]``: state component d of function k at ``x[q]`` for ``omega[i]``.
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        series = np.broadcast_to(np.asarray(series, dtype=bool), omega.shape)
+        out = np.empty((omega.size, x.size, 6, 6))
+        if series.any():
+            out[series] = self._series_basis_states(omega[series], x)
+        if not series.all():
+            out[~series] = self._bounded_basis_states(omega[~series], x)
+        return out
+
+    def end_values(self, omega, series) -> np.ndarray:
+        """Basis states at both ends, shape (m, 2, 6, 6) (end, state component, function)."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        series = np.broadcast_to(np.asarray(series, dtype=bool), omega.shape)
+        out = np.empty((omega.size, 2, 6, 6))
+        if series.any():
+            out[series] = self._series_basis_states(omega[series], np.array([0.0, self.L]))
+        if not series.all():
+            rows_b = np.flatnonzero(~series)
+            for M, r in _groups(self._n_segments(omega[rows_b])):
+                rows = rows_b[r]
+                Y, s, *_ = self._bounded_states(omega[rows], M)
+                D = self._phys(s)[:, None, :, None]
+                out[rows] = np.stack([Y[:, 0], Y[:, -1]], axis=1) * D
+        return out
+
+    def end_forces(self, B: np.ndarray) -> np.ndarray:
+        """``(S, G, Q)`` at both ends from end states B (m, 2, 6, n): shape (m, 2, 3, n)."""
+        out = np.empty(B.shape[:2] + (3,) + B.shape[3:])
+        for e, x in enumerate((0.0, self.L)):
+            st = B[:, e]
+            N, (p, q, r) = self.N(x), self.coupling(x)
+            pd, a = _poly_val(self._pd, x), p - q
+            out[:, e, 0] = self.EI * st[:, 3] - N * st[:, 1] + pd * st[:, 4] + a * st[:, 5] - r * st[:, 4]
+            out[:, e, 1] = self.EI * st[:, 2] + p * st[:, 4]
+            out[:, e, 2] = self.GJ * st[:, 5] + q * st[:, 1]
+        return out
+
+    def dynamic_stiffness(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """Exact dynamic stiffness on ``(y(0), y'(0), T(0), y(L), y'(L), T(L))`` and the clamped count J0.
+
+        Returns
+        -------
+        K : numpy.ndarray, shape (m, 6, 6)
+            Symmetric (the forces ``(S(0), -G(0), -Q(0), -S(L), G(L), Q(L))`` times the inverse of
+            the end displacements); poles at the member's clamped-clamped frequencies.
+        J0 : numpy.ndarray of int, shape (m,)
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        series = self.series_mask(omega)
+        B = self.end_values(omega, series)
+        F = self.end_forces(B)
+        D = np.stack([B[:, 0, 0], B[:, 0, 1], B[:, 0, 4], B[:, 1, 0], B[:, 1, 1], B[:, 1, 4]], axis=1)
+        Fm = np.stack([F[:, 0, 0], -F[:, 0, 1], -F[:, 0, 2], -F[:, 1, 0], F[:, 1, 1], F[:, 1, 2]], axis=1)
+        K = np.linalg.solve(D.transpose(0, 2, 1), Fm.transpose(0, 2, 1)).transpose(0, 2, 1)
+        J0 = np.zeros(omega.size, dtype=int)
+        if not series.all():
+            rows_b = np.flatnonzero(~series)
+            for M, r in _groups(self._n_segments(omega[rows_b])):
+                rows = rows_b[r]
+                if M > 1:
+                    J0[rows] = self._interior_count(omega[rows], M)
+        return 0.5 * (K + K.transpose(0, 2, 1)), J0
+
+    def clamped_count(self, omega) -> np.ndarray:
+        """J0: the member's clamped-clamped natural frequencies strictly below each omega."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        J0 = np.zeros(omega.size, dtype=int)
+        series = self.series_mask(omega)
+        rows_b = np.flatnonzero(~series)
+        for M, r in _groups(self._n_segments(omega[rows_b])):
+            if M > 1:
+                J0[rows_b[r]] = self._interior_count(omega[rows_b[r]], M)
+        return J0
+
+    def _segment_stiffness(self, omega: np.ndarray, M: int) -> np.ndarray:
+        """Scaled exact dynamic stiffness of each segment on (Y, y', T) at its two nodes, (m, M, 6, 6)."""
+        s, _, _, Phi, cf = self._segments(omega, M)
+        m = omega.size
+        h = self.L / M
+        EI = self.EI
+
+        def forces(u, x):  # (S s^2, G s, Q s) / EI from scaled states u (m, M, 6, 6), x (M,)
+            N, (p, q, r) = self.N(x), self.coupling(x)
+            pd = _poly_val(self._pd, x)
+            ss = s[:, None, None]
+            Sx = (u[..., 3, :] - (N * 1.0)[None, :, None] * ss**2 / EI * u[..., 1, :]
+                  + ((pd - r)[None, :, None] * ss**2 / EI) * u[..., 4, :] + ((p - q)[None, :, None] * ss / EI) * u[..., 5, :])
+            Gx = u[..., 2, :] + (p[None, :, None] * ss / EI) * u[..., 4, :]
+            Qx = (self.GJ / EI) * u[..., 5, :] + (q[None, :, None] * ss / EI) * u[..., 1, :]
+            return Sx, Gx, Qx
+
+        I6 = np.broadcast_to(np.eye(6), (m, M, 6, 6))
+        xl, xr = h * np.arange(M), h * np.arange(1, M + 1)
+        S0, G0, Q0 = forces(I6, xl)
+        S1, G1, Q1 = forces(Phi, xr)
+        Dm = np.stack([I6[..., 0, :], I6[..., 1, :], I6[..., 4, :], Phi[..., 0, :], Phi[..., 1, :], Phi[..., 4, :]], axis=-2)
+        Fm = np.stack([S0, -G0, -Q0, -S1, G1, Q1], axis=-2)
+        k = np.linalg.solve(Dm.swapaxes(-1, -2), Fm.swapaxes(-1, -2)).swapaxes(-1, -2)
+        return 0.5 * (k + k.swapaxes(-1, -2))
+
+    def _interior_count(self, omega: np.ndarray, M: int) -> np.ndarray:
+        """Negative eigenvalues of the segments' assembled stiffness on the interior nodes (block LDL^T, 3x3 pivots)."""
+        k = self._segment_stiffness(omega, M)
+        m = omega.size
+        J0 = np.zeros(m, dtype=int)
+        doubt = np.zeros(m, dtype=bool)
+        S = k[:, 0, 3:, 3:].copy()
+        for j in range(1, M):
+            e = k[:, j]
+            D = S + e[:, :3, :3]
+            ev = np.linalg.eigvalsh(D)
+            doubt |= np.abs(ev).min(axis=1) <= 1e-10 * np.abs(ev).max(axis=1)
+            J0 += np.count_nonzero(ev < 0.0, axis=1)
+            Dinv = np.linalg.inv(np.where(doubt[:, None, None], np.eye(3), D))
+            Bq = e[:, :3, 3:]
+            S = e[:, 3:, 3:] - Bq.swapaxes(1, 2) @ Dinv @ Bq
+        if doubt.any():
+            n = 3 * (M + 1)
+            Afull = np.zeros((int(doubt.sum()), n, n))
+            for j in range(M):
+                Afull[:, 3 * j:3 * j + 6, 3 * j:3 * j + 6] += k[doubt, j]
+            J0[doubt] = np.count_nonzero(np.linalg.eigvalsh(Afull[:, 3:-3, 3:-3]) < 0.0, axis=1)
+        return J0
+
+
+_FF_C = {n: _falling(n, 4) for n in (_N_CSERIES, _N_CLOCAL)}
