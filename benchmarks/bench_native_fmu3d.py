@@ -12,7 +12,8 @@ off). Scenarios:
 - ``ramp``: theta3 ramping 30 -> 31 deg and back, warm (the grid's nodes cached): the state transport
   and bilinear model each step.
 
-Run: ``python benchmarks/bench_native_fmu3d.py [--steps N] [--rounds R] [--json]``.
+Run: ``python benchmarks/bench_native_fmu3d.py [--steps N] [--rounds R] [--against OLD.fmu] [--json]``
+(``--against``: another build of the 3-D FMU timed in the same rounds, for before / after comparisons).
 """
 
 from __future__ import annotations
@@ -106,22 +107,24 @@ static double block(fmu *f, int kind, int n, int round)
     return (t1 - t0) / n;
 }
 
+/* argv: steps rounds (library guid)...: the horizontal FMU first, then the 3-D one(s) */
 int main(int argc, char **argv)
 {
-    fmu a, b;
-    int n = atoi(argv[5]), rounds = atoi(argv[6]), kind, r;
-    if (load(&a, argv[1], argv[2]) || load(&b, argv[3], argv[4])) {
-        fprintf(stderr, "cannot load the FMUs\n");
-        return 1;
-    }
+    fmu f[4];
+    int n = atoi(argv[1]), rounds = atoi(argv[2]), nf = (argc - 3) / 2, kind, r, i;
+    if (nf < 2 || nf > 4) return 2;
+    for (i = 0; i < nf; i++)
+        if (load(&f[i], argv[3 + 2 * i], argv[4 + 2 * i])) {
+            fprintf(stderr, "cannot load %s\n", argv[3 + 2 * i]);
+            return 1;
+        }
     for (kind = 0; kind < 3; kind++) {
-        block(&a, kind, n, 0); /* warm-up: caches, grid nodes */
-        block(&b, kind, n, 0);
-        block(&a, kind, n, 1);
-        block(&b, kind, n, 1);
+        for (i = 0; i < nf; i++) block(&f[i], kind, n, 0); /* warm-up: caches, grid nodes */
+        for (i = 0; i < nf; i++) block(&f[i], kind, n, 1);
         for (r = 0; r < rounds; r++) {
-            double ta = block(&a, kind, n, r), tb = block(&b, kind, n, r);
-            printf("%d %.6e %.6e\n", kind, ta, tb);
+            printf("%d", kind);
+            for (i = 0; i < nf; i++) printf(" %.6e", block(&f[i], kind, n, r));
+            printf("\n");
         }
     }
     return 0;
@@ -145,33 +148,50 @@ def _library(fmu: Path, name: str, folder: Path) -> Path:
     return folder / "binaries" / "linux64" / f"{name}.so"
 
 
-def measure(steps: int = 20000, rounds: int = 15) -> dict:
-    """Microseconds per fmi2DoStep of both FMUs and their ratio (median over interleaved rounds) per scenario."""
+def _median(xs):
+    xs = sorted(xs)
+    return xs[len(xs) // 2]
+
+
+def measure(steps: int = 20000, rounds: int = 15, against: str | os.PathLike | None = None) -> dict:
+    """Microseconds per fmi2DoStep of both FMUs and their ratio (median over interleaved rounds) per scenario.
+
+    With ``against`` (another FlexArm3DNative .fmu, e.g. a build of an earlier revision), that FMU is timed in
+    the same rounds too: ``against_us``, its ratio to the horizontal FMU, and ``speedup`` = its time / this one's
+    (medians of the per-round ratios).
+    """
     h_fmu, d_fmu = native_fmu(), native_fmu3d()
     with tempfile.TemporaryDirectory(prefix="bench_native3d_") as tmp:
         tmp = Path(tmp)
         h_lib = _library(h_fmu, MODEL_NAME, tmp / "h")
         d_lib = _library(d_fmu, MODEL_NAME_3D, tmp / "d")
+        libs = [(h_lib, _guid(h_fmu)), (d_lib, _guid(d_fmu))]
+        if against is not None:
+            libs.append((_library(Path(against), MODEL_NAME_3D, tmp / "a"), _guid(Path(against))))
         src, exe = tmp / "bench.c", tmp / "bench"
         src.write_text(HARNESS, encoding="utf-8")
         subprocess.run(["gcc", "-O2", "-std=gnu99", "-I", str(tmp / "h" / "sources"), str(src), "-o", str(exe),
                         "-ldl", "-lm"], check=True, capture_output=True, text=True)
-        proc = subprocess.run([str(exe), str(h_lib), _guid(h_fmu), str(d_lib), _guid(d_fmu), str(steps),
-                               str(rounds)], capture_output=True, text=True, check=True, timeout=1200,
+        proc = subprocess.run([str(exe), str(steps), str(rounds)] + [str(x) for lg in libs for x in lg],
+                              capture_output=True, text=True, check=True, timeout=1200,
                               env={**os.environ, "OMP_NUM_THREADS": "1"})
-    rows: dict[str, list[tuple[float, float]]] = {k: [] for k in KINDS}
+    rows: dict[str, list[list[float]]] = {k: [] for k in KINDS}
     for line in proc.stdout.splitlines():
-        kind, ta, tb = line.split()
-        rows[KINDS[int(kind)]].append((float(ta), float(tb)))
+        kind, *ts = line.split()
+        rows[KINDS[int(kind)]].append([float(t) for t in ts])
     out = {}
-    for kind, pairs in rows.items():
-        if any(a < 0 or b < 0 for a, b in pairs):
+    for kind, times in rows.items():
+        if any(t < 0 for ts in times for t in ts):
             raise RuntimeError(f"a step of the {kind} scenario was not fmi2OK")
-        ratios = sorted(b / a for a, b in pairs)
-        ha = sorted(a for a, _ in pairs)
-        hb = sorted(b for _, b in pairs)
-        out[kind] = {"horizontal_us": 1e6 * ha[len(ha) // 2], "native3d_us": 1e6 * hb[len(hb) // 2],
-                     "ratio": ratios[len(ratios) // 2], "ratio_range": [ratios[0], ratios[-1]]}
+        ratios = sorted(ts[1] / ts[0] for ts in times)
+        r = {"horizontal_us": 1e6 * _median(ts[0] for ts in times),
+             "native3d_us": 1e6 * _median(ts[1] for ts in times),
+             "ratio": _median(ratios), "ratio_range": [ratios[0], ratios[-1]]}
+        if against is not None:
+            r["against_us"] = 1e6 * _median(ts[2] for ts in times)
+            r["against_ratio"] = _median(ts[2] / ts[0] for ts in times)
+            r["speedup"] = _median(ts[2] / ts[1] for ts in times)
+        out[kind] = r
     return out
 
 
@@ -179,17 +199,23 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=20000, help="steps per timed block")
     ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds per scenario")
+    ap.add_argument("--against", metavar="FMU", help="another FlexArm3DNative .fmu to time in the same rounds "
+                    "(before / after a change)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    res = measure(args.steps, args.rounds)
+    res = measure(args.steps, args.rounds, args.against)
     if args.json:
         print(json.dumps(res, indent=2))
     else:
-        print(f"{'scenario':8} {'horizontal us':>14} {'3-D us':>10} {'ratio 3-D / horizontal':>24}")
+        extra = f" {'against us':>11} {'its ratio':>9} {'speedup':>8}" if args.against else ""
+        print(f"{'scenario':8} {'horizontal us':>14} {'3-D us':>10} {'ratio 3-D / horizontal':>24}" + extra)
         for kind, r in res.items():
             lo, hi = r["ratio_range"]
-            print(f"{kind:8} {r['horizontal_us']:14.3f} {r['native3d_us']:10.3f} {r['ratio']:10.1f} "
-                  f"({lo:.1f}..{hi:.1f})")
+            line = (f"{kind:8} {r['horizontal_us']:14.3f} {r['native3d_us']:10.3f} {r['ratio']:10.1f} "
+                    f"({lo:.1f}..{hi:.1f})")
+            if args.against:
+                line += f" {r['against_us']:11.3f} {r['against_ratio']:9.1f} {r['speedup']:8.2f}"
+            print(line)
     return res
 
 

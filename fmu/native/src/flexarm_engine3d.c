@@ -487,11 +487,17 @@ static int engine3d_init(fa3_engine *E, const fa3_spec *spec, double theta2, dou
     E->nv = nv;
     E->n = n;
     E->ctx = (fa3_ctx *)calloc(1, sizeof(fa3_ctx));
-    E->work = (double *)malloc(sizeof(double) * ((size_t)4 * n * n + 8 * (size_t)n + 4 * (size_t)n * n));
+    /* F (n x 2n) | x_mid, A, rhs (2n each) | Q (n) | two coefficient slots (6n each) */
+    E->work = (double *)malloc(sizeof(double) * ((size_t)2 * n * n + 6 * (size_t)n + n + 12 * (size_t)n));
     if (!E->ctx || !E->work) {
         fa_format_error(err, "out of memory");
         return -1;
     }
+    E->F = E->work;
+    E->Q = E->F + (size_t)2 * n * n + 6 * (size_t)n;
+    E->coef[0] = E->Q + n;
+    E->coef[1] = E->coef[0] + 6 * (size_t)n;
+    E->rev = 1;
     E->ctx->spec = *spec;
     layout(nh, nv, off);
     E->off_gamma = off[0];
@@ -537,33 +543,88 @@ static void engine3d_free(fa3_engine *E)
 #define G2M(E) ((E)->e->vec + (E)->off_g2)
 #define G3M(E) ((E)->e->vec + (E)->off_g3)
 
+/* acc[r] += sum_c M[r ld + c] z[c] over c = c0 .. c1 - 1 for rows r < nr, each row summed in c's order (the plain
+   loop's rounding); four rows at a time, so that their addition chains overlap. */
+static void rows_acc(const double *M, size_t ld, int nr, int c0, int c1, const double *z, double *acc)
+{
+    int r = 0, c;
+    for (; r + 4 <= nr; r += 4) {
+        const double *m0 = M + r * ld, *m1 = m0 + ld, *m2 = m1 + ld, *m3 = m2 + ld;
+        double a0 = acc[r], a1 = acc[r + 1], a2 = acc[r + 2], a3 = acc[r + 3];
+        for (c = c0; c < c1; c++) {
+            double zc = z[c];
+            a0 += m0[c] * zc;
+            a1 += m1[c] * zc;
+            a2 += m2[c] * zc;
+            a3 += m3[c] * zc;
+        }
+        acc[r] = a0;
+        acc[r + 1] = a1;
+        acc[r + 2] = a2;
+        acc[r + 3] = a3;
+    }
+    for (; r + 2 <= nr; r += 2) {
+        const double *m0 = M + r * ld, *m1 = m0 + ld;
+        double a0 = acc[r], a1 = acc[r + 1];
+        for (c = c0; c < c1; c++) {
+            a0 += m0[c] * z[c];
+            a1 += m1[c] * z[c];
+        }
+        acc[r] = a0;
+        acc[r + 1] = a1;
+    }
+    for (; r < nr; r++) {
+        const double *m0 = M + r * ld;
+        double a0 = acc[r];
+        for (c = c0; c < c1; c++) a0 += m0[c] * z[c];
+        acc[r] = a0;
+    }
+}
+
 /* out = S z of the coupling's skew map: rows :nh = -Gamma z_v, rows nh: = Gamma^T z_h. */
 static void skew_apply(const fa3_engine *E, const double *z, double *out)
 {
     int nh = E->nh, nv = E->nv, i, j;
     const double *G = GAMMA(E);
-    for (i = 0; i < nh; i++) {
-        double s = 0.0;
-        for (j = 0; j < nv; j++) s += -G[i * nv + j] * z[nh + j];
-        out[i] = s;
-    }
-    for (j = 0; j < nv; j++) {
-        double s = 0.0;
-        for (i = 0; i < nh; i++) s += G[i * nv + j] * z[i];
-        out[nh + j] = s;
-    }
+    for (i = 0; i < nh; i++) out[i] = 0.0;
+    rows_acc(G, (size_t)nv, nh, 0, nv, z + nh, out); /* sum_j -(G z) = -(sum_j G z): the same rounding */
+    for (i = 0; i < nh; i++) out[i] = -out[i];
+    for (j = 0; j < nv; j++) out[nh + j] = 0.0;
+    for (i = 0; i < nh; i++) /* each out[nh + j] summed in i's order */
+        for (j = 0; j < nv; j++) out[nh + j] += G[i * nv + j] * z[i];
+}
+
+/* The step coefficients (p00 p01 p10 p11 g0 g1) of the current model over h (fa_step_coefficients; Engine3D's
+   _coef_key cache), kept in two slots keyed by (model, zeta, h): the coupled step's dt and an impulse's elapsed. */
+static const double *coef_at(fa3_engine *E, double h)
+{
+    fa_engine *e = E->e;
+    int n = e->n, k;
+    double *c;
+    for (k = 0; k < 2; k++)
+        if (E->coef_valid[k] && E->coef_rev[k] == E->rev && E->coef_zeta[k] == e->zeta && E->coef_h[k] == h)
+            return E->coef[k];
+    k = E->coef_next;
+    E->coef_next = 1 - k;
+    c = E->coef[k];
+    fa_step_coefficients(n, e->omega, e->zeta, h, c, c + n, c + 2 * n, c + 3 * n, c + 4 * n, c + 5 * n);
+    E->coef_valid[k] = 1;
+    E->coef_rev[k] = E->rev;
+    E->coef_zeta[k] = e->zeta;
+    E->coef_h[k] = h;
+    return c;
 }
 
 static void propagate_velocity_jump(fa3_engine *E, const double *b, double elapsed)
 {
     fa_engine *e = E->e;
     int n = e->n, k;
-    double c[6 * 2 * FA3_MAX_MODES];
+    const double *c;
     if (elapsed == 0.0) {
         for (k = 0; k < n; k++) e->x[n + k] += b[k];
         return;
     }
-    fa_step_coefficients(n, e->omega, e->zeta, elapsed, c, c + n, c + 2 * n, c + 3 * n, c + 4 * n, c + 5 * n);
+    c = coef_at(E, elapsed);
     for (k = 0; k < n; k++) {
         e->x[k] += c[n + k] * b[k];
         e->x[n + k] += c[3 * n + k] * b[k];
@@ -598,88 +659,231 @@ static void engine3d_inplane_impulse(fa3_engine *E, double dw2, double dw3, doub
     propagate_velocity_jump(E, b, elapsed);
 }
 
-/* Engine3D._advance_coupled: the trapezoid of the coupling forces around the exact modal step, its fixed point
-   iterated as fmu.engine3d does (the explicit step and two corrections). */
-static int engine3d_coupled(fa3_engine *E, double dt, const double *u, double omega1, double alpha1, double w2,
-                            double w3, double a2, double a3)
+/* The inputs that are not zero in this step, per plane (their columns, ascending): the loads that gravity, joint
+   motion or a tip force leave at 0 contribute exact zeros to B u and D u, and are skipped. */
+typedef struct {
+    int h[FA_N_INPUTS], v[FA3_NV_INPUTS], nh, nv;
+} nz_inputs;
+
+static void nonzero_inputs(const double *u, nz_inputs *z)
 {
-    fa_engine *e = E->e;
-    int n = e->n, nh = E->nh, nv = E->nv, m = 2 * n, i, j, k;
-    double *F = E->work, *A = F + (size_t)n * m, *rhs = A + (size_t)m * m, *Q = rhs + m, *c = Q + n;
-    const double *G = GAMMA(E), *G2 = G2M(E), *G3 = G3M(E);
-    double *p00, *p01, *p10, *p11, *g0, *g1;
-    fa_step_coefficients(n, e->omega, e->zeta, dt, c, c + n, c + 2 * n, c + 3 * n, c + 4 * n, c + 5 * n);
-    p00 = c;
-    p01 = c + n;
-    p10 = c + 2 * n;
-    p11 = c + 3 * n;
-    g0 = c + 4 * n;
-    g1 = c + 5 * n;
-    /* F = [alpha1 S + E_a, 2 omega1 S + E_w] (n x 2n) */
-    memset(F, 0, sizeof(double) * (size_t)n * m);
-    for (i = 0; i < nh; i++)
-        for (j = 0; j < nv; j++) {
-            double s = -G[i * nv + j], t = G[i * nv + j];
-            F[i * m + nh + j] = alpha1 * s;
-            F[i * m + n + nh + j] = (2.0 * omega1) * s;
-            F[(nh + j) * m + i] = alpha1 * t;
-            F[(nh + j) * m + n + i] = (2.0 * omega1) * t;
-        }
-    if (omega1 != 0.0) { /* centrifugal softening and tension, +omega1^2 C q */
-        const double *Ch = e->vec + E->off_ch, *Cv = e->vec + E->off_cv;
-        double w1s = omega1 * omega1;
-        for (i = 0; i < nh; i++)
-            for (j = 0; j < nh; j++) F[i * m + j] += w1s * Ch[i * nh + j];
-        for (i = 0; i < nv; i++)
-            for (j = 0; j < nv; j++) F[(nh + i) * m + nh + j] += w1s * Cv[i * nv + j];
-    }
-    if (w2 != 0.0 || w3 != 0.0 || a2 != 0.0 || a3 != 0.0) {
-        for (i = 0; i < nv; i++)
-            for (j = 0; j < nv; j++) {
-                F[(nh + i) * m + nh + j] -= a2 * G2[i * nv + j] + (a2 + a3) * G3[i * nv + j];
-                F[(nh + i) * m + n + nh + j] -= 2.0 * (w2 * G2[i * nv + j] + (w2 + w3) * G3[i * nv + j]);
-            }
-        if (omega1 != 0.0) { /* the link frames' turn in the outward velocity of the inter-plane Coriolis force */
-            const double *F2 = e->vec + E->off_f2, *F3 = e->vec + E->off_f3;
-            for (i = 0; i < nh; i++)
-                for (j = 0; j < nv; j++)
-                    F[i * m + nh + j] -= 2.0 * omega1 * (w2 * F2[i * nv + j] + (w2 + w3) * F3[i * nv + j]);
-        }
-    }
-    /* base = Phi x + Gam (B u); the trapezoid's fixed point x+ = base + Gam F (x + x+)/2, iterated from the explicit
-       step (each iteration gains a factor ~ dt |F| / 2): f = F x, then twice f = F (x + x+) / 2 */
-    for (k = 0; k < n; k++) {
-        const double *Bk = e->B + (size_t)FA3_N_INPUTS * k;
-        double s = Bk[0] * u[0];
-        for (j = 1; j < FA3_N_INPUTS; j++) s += Bk[j] * u[j];
+    int c;
+    z->nh = z->nv = 0;
+    for (c = 0; c < FA_N_INPUTS; c++)
+        if (u[c] != 0.0) z->h[z->nh++] = c;
+    for (c = FA3_VIN; c < FA3_N_INPUTS; c++)
+        if (u[c] != 0.0) z->v[z->nv++] = c;
+}
+
+/* Q = B u on the planes' blocks (B: horizontal rows in the horizontal columns, vertical rows in the vertical ones). */
+static void load_vector(const fa3_engine *E, const double *u, const nz_inputs *z, double *Q)
+{
+    const double *B = E->e->B;
+    int nh = E->nh, n = E->n, k, a;
+    for (k = 0; k < nh; k++) {
+        const double *Bk = B + (size_t)FA3_N_INPUTS * k;
+        double s = 0.0;
+        for (a = 0; a < z->nh; a++) s += Bk[z->h[a]] * u[z->h[a]];
         Q[k] = s;
     }
+    for (k = nh; k < n; k++) {
+        const double *Bk = B + (size_t)FA3_N_INPUTS * k;
+        double s = 0.0;
+        for (a = 0; a < z->nv; a++) s += Bk[z->v[a]] * u[z->v[a]];
+        Q[k] = s;
+    }
+}
+
+/* y = C q + D u on the planes' blocks (C, D block diagonal), each row summed in fa_engine_advance's order (D u, then
+   C q; after_step = 1) or fa_engine_outputs' (C q plus D u; 0). */
+static void block_outputs(const fa3_engine *E, const double *u, const nz_inputs *z, int after_step, double *y)
+{
+    const fa_engine *e = E->e;
+    const double *q = e->x;
+    int nh = E->nh, n = E->n, r, a, plane;
+    for (plane = 0; plane < 2; plane++) {
+        int r0 = plane ? FA3_VOUT : 0, r1 = plane ? FA3_N_OUTPUTS : FA3_VOUT, k0 = plane ? nh : 0, k1 = plane ? n : nh;
+        int ni = plane ? z->nv : z->nh;
+        const int *idx = plane ? z->v : z->h;
+        double d[FA3_N_OUTPUTS];
+        for (r = r0; r < r1; r++) {
+            const double *Dr = e->D + (size_t)FA3_N_INPUTS * r;
+            double t = 0.0;
+            for (a = 0; a < ni; a++) t += Dr[idx[a]] * u[idx[a]];
+            d[r] = t;
+            y[r] = after_step ? t : 0.0;
+        }
+        rows_acc(e->C + (size_t)r0 * n, (size_t)n, r1 - r0, k0, k1, q, y + r0);
+        if (!after_step)
+            for (r = r0; r < r1; r++) y[r] = y[r] + d[r];
+    }
+}
+
+/* F's blocks: row plane h or v, column block q_h, q_v, q_h', q_v' (bit 0 .. 3) */
+#define FB_QH 1u
+#define FB_QV 2u
+#define FB_VH 4u
+#define FB_VV 8u
+
+/* F = [alpha1 S + E_a, 2 omega1 S + E_w] (n x 2n), only its nonzero blocks written (each entry as the full matrix
+   of fmu.engine3d's _advance_coupled computes it); cached per (model, omega1, alpha1, w2, w3, a2, a3). */
+static void coupling_matrix(fa3_engine *E, double omega1, double alpha1, double w2, double w3, double a2, double a3)
+{
+    fa_engine *e = E->e;
+    int n = e->n, nh = E->nh, nv = E->nv, m = 2 * n, i, j;
+    double *F = E->F, key[6];
+    const double *G = GAMMA(E), *G2 = G2M(E), *G3 = G3M(E), *Ch = e->vec + E->off_ch, *Cv = e->vec + E->off_cv;
+    const double *F2 = e->vec + E->off_f2, *F3 = e->vec + E->off_f3;
+    int spin = omega1 != 0.0, acc = alpha1 != 0.0, inplane = w2 != 0.0 || w3 != 0.0 || a2 != 0.0 || a3 != 0.0;
+    double w1s = omega1 * omega1;
+    unsigned mh = 0, mv = 0;
+    key[0] = omega1;
+    key[1] = alpha1;
+    key[2] = w2;
+    key[3] = w3;
+    key[4] = a2;
+    key[5] = a3;
+    if (E->f_valid && E->f_rev == E->rev && memcmp(key, E->f_key, sizeof(key)) == 0) return;
+    if (spin) { /* centrifugal softening and tension, +omega1^2 C q */
+        for (i = 0; i < nh; i++)
+            for (j = 0; j < nh; j++) F[i * m + j] = 0.0 + w1s * Ch[i * nh + j];
+        mh |= FB_QH;
+    }
+    if (acc || (spin && inplane)) { /* -alpha1 Gamma q_v; the link frames' turn in the inter-plane Coriolis force */
+        for (i = 0; i < nh; i++)
+            for (j = 0; j < nv; j++) {
+                double f = alpha1 * -G[i * nv + j];
+                if (spin && inplane) f -= 2.0 * omega1 * (w2 * F2[i * nv + j] + (w2 + w3) * F3[i * nv + j]);
+                F[i * m + nh + j] = f;
+            }
+        mh |= FB_QV;
+    }
+    if (spin) { /* -2 omega1 Gamma q_v' and 2 omega1 Gamma^T q_h' */
+        for (i = 0; i < nh; i++)
+            for (j = 0; j < nv; j++) {
+                F[i * m + n + nh + j] = (2.0 * omega1) * -G[i * nv + j];
+                F[(nh + j) * m + n + i] = (2.0 * omega1) * G[i * nv + j];
+            }
+        mh |= FB_VV;
+        mv |= FB_VH;
+    }
+    if (acc) {
+        for (i = 0; i < nh; i++)
+            for (j = 0; j < nv; j++) F[(nh + j) * m + i] = alpha1 * G[i * nv + j];
+        mv |= FB_QH;
+    }
+    if (spin || inplane) { /* the vertical plane's stiffness terms: centrifugal, in-plane Euler */
+        for (i = 0; i < nv; i++)
+            for (j = 0; j < nv; j++) {
+                double f = 0.0;
+                if (spin) f += w1s * Cv[i * nv + j];
+                if (inplane) f -= a2 * G2[i * nv + j] + (a2 + a3) * G3[i * nv + j];
+                F[(nh + i) * m + nh + j] = f;
+            }
+        mv |= FB_QV;
+    }
+    if (inplane) { /* in-plane Coriolis */
+        for (i = 0; i < nv; i++)
+            for (j = 0; j < nv; j++) {
+                double f = 0.0;
+                f -= 2.0 * (w2 * G2[i * nv + j] + (w2 + w3) * G3[i * nv + j]);
+                F[(nh + i) * m + n + nh + j] = f;
+            }
+        mv |= FB_VV;
+    }
+    E->f_mask_h = mh;
+    E->f_mask_v = mv;
+    memcpy(E->f_key, key, sizeof(key));
+    E->f_rev = E->rev;
+    E->f_valid = 1;
+}
+
+/* out = scale * F z over F's nonzero blocks (the full row's order: columns q_h, q_v, q_h', q_v'). */
+static void coupling_apply(const fa3_engine *E, const double *z, double scale, double *out)
+{
+    int n = E->n, nh = E->nh, m = 2 * n, k, plane;
+    for (k = 0; k < n; k++) out[k] = 0.0;
+    for (plane = 0; plane < 2; plane++) {
+        int k0 = plane ? nh : 0, nr = plane ? n - nh : nh;
+        unsigned mask = plane ? E->f_mask_v : E->f_mask_h;
+        const double *Fk = E->F + (size_t)k0 * m;
+        if (mask & FB_QH) rows_acc(Fk, (size_t)m, nr, 0, nh, z, out + k0);
+        if (mask & FB_QV) rows_acc(Fk, (size_t)m, nr, nh, n, z, out + k0);
+        if (mask & FB_VH) rows_acc(Fk, (size_t)m, nr, n, n + nh, z, out + k0);
+        if (mask & FB_VV) rows_acc(Fk, (size_t)m, nr, n + nh, m, z, out + k0);
+    }
+    if (scale != 1.0)
+        for (k = 0; k < n; k++) out[k] = scale * out[k];
+}
+
+/* Engine3D._advance_coupled: the trapezoid of the coupling forces around the exact modal step, its fixed point
+   iterated as fmu.engine3d does (the explicit step and two corrections). */
+static int engine3d_coupled(fa3_engine *E, double dt, const double *u, const nz_inputs *z, double omega1,
+                            double alpha1, double w2, double w3, double a2, double a3)
+{
+    fa_engine *e = E->e;
+    int n = e->n, m = 2 * n, i, j, k;
+    double *xm = E->F + (size_t)n * m, *A = xm + m, *rhs = A + m, *Q = E->Q, f[2 * FA3_MAX_MODES];
+    const double *c = coef_at(E, dt), *p00 = c, *p01 = c + n, *p10 = c + 2 * n, *p11 = c + 3 * n, *g0 = c + 4 * n;
+    const double *g1 = c + 5 * n;
+    coupling_matrix(E, omega1, alpha1, w2, w3, a2, a3);
+    /* base = Phi x + Gam (B u); the trapezoid's fixed point x+ = base + Gam F (x + x+)/2, iterated from the explicit
+       step (each iteration gains a factor ~ dt |F| / 2): f = F x, then twice f = F (x + x+) / 2 */
+    load_vector(E, u, z, Q);
+    E->q_valid = 1;
+    E->q_rev = E->rev;
     for (k = 0; k < n; k++) {
         A[k] = p00[k] * e->x[k] + p01[k] * e->x[n + k] + g0[k] * Q[k];
         A[n + k] = p10[k] * e->x[k] + p11[k] * e->x[n + k] + g1[k] * Q[k];
     }
+    coupling_apply(E, e->x, 1.0, f);
     for (k = 0; k < n; k++) {
-        double f = 0.0;
-        for (j = 0; j < m; j++) f += F[k * m + j] * e->x[j];
-        rhs[k] = A[k] + g0[k] * f;
-        rhs[n + k] = A[n + k] + g1[k] * f;
+        rhs[k] = A[k] + g0[k] * f[k];
+        rhs[n + k] = A[n + k] + g1[k] * f[k];
     }
     for (i = 0; i < 2; i++) {
-        double *z = A + m; /* x + x+ */
-        for (j = 0; j < m; j++) z[j] = e->x[j] + rhs[j];
+        for (j = 0; j < m; j++) xm[j] = e->x[j] + rhs[j];
+        coupling_apply(E, xm, 0.5, f);
         for (k = 0; k < n; k++) {
-            double f = 0.0;
-            for (j = 0; j < m; j++) f += F[k * m + j] * z[j];
-            Q[k] = 0.5 * f;
-        }
-        for (k = 0; k < n; k++) {
-            rhs[k] = A[k] + g0[k] * Q[k];
-            rhs[n + k] = A[n + k] + g1[k] * Q[k];
+            rhs[k] = A[k] + g0[k] * f[k];
+            rhs[n + k] = A[n + k] + g1[k] * f[k];
         }
     }
     memcpy(e->x, rhs, sizeof(double) * m);
-    fa_engine_outputs(e, u, e->y);
+    block_outputs(E, u, z, 0, e->y);
     return 0;
+}
+
+/* fmu.engine.ModalEngine.advance (fa_engine_advance) on the planes' blocks: the exact step of each mode, the
+   coefficients cached by the engine as fa_engine_advance caches them. */
+static void engine3d_uncoupled(fa3_engine *E, double dt, const double *u, const nz_inputs *z)
+{
+    fa_engine *e = E->e;
+    int n = e->n, k;
+    double *q = e->x, *v = e->x + n, *Q = E->Q;
+    const double *p00, *p01, *p10, *p11, *g0, *g1;
+    if (!e->have_M || fabs(dt - e->dt) > 1e-9 * e->dt) { /* fa_engine's engine_build_step */
+        double *c = e->coef;
+        fa_step_coefficients(n, e->omega, e->zeta, dt, c, c + n, c + 2 * n, c + 3 * n, c + 4 * n, c + 5 * n);
+        e->dt = dt;
+        e->have_M = 1;
+    }
+    p00 = e->coef;
+    p01 = p00 + n;
+    p10 = p01 + n;
+    p11 = p10 + n;
+    g0 = p11 + n;
+    g1 = g0 + n;
+    load_vector(E, u, z, Q);
+    E->q_valid = 1;
+    E->q_rev = E->rev;
+    for (k = 0; k < n; k++) {
+        double qn = p00[k] * q[k] + p01[k] * v[k] + g0[k] * Q[k];
+        double vn = p10[k] * q[k] + p11[k] * v[k] + g1[k] * Q[k];
+        q[k] = qn;
+        v[k] = vn;
+    }
+    block_outputs(E, u, z, 1, e->y);
 }
 
 /* Engine3D.advance */
@@ -687,16 +891,24 @@ static int engine3d_advance(fa3_engine *E, double dt, const double *u, const dou
                             double alpha1, double w2, double w3, double a2, double a3)
 {
     fa_engine *e = E->e;
+    nz_inputs z;
     int r, c;
+    nonzero_inputs(u, &z);
     if (omega1 == 0.0 && alpha1 == 0.0 && w2 == 0.0 && w3 == 0.0 && a2 == 0.0 && a3 == 0.0) {
-        fa_engine_advance(e, dt, u, 0, 0.0);
-    } else if (engine3d_coupled(E, dt, u, omega1, alpha1, w2, w3, a2, a3)) {
+        engine3d_uncoupled(E, dt, u, &z);
+    } else if (engine3d_coupled(E, dt, u, &z, omega1, alpha1, w2, w3, a2, a3)) {
         return -1;
     }
-    if (uf) {
+    if (uf) { /* y += D (uf - u): the columns where uf differs (the accelerations' feedthrough), on D's blocks */
+        int dc[FA3_N_INPUTS], nd = 0, a;
+        for (c = 0; c < FA3_N_INPUTS; c++)
+            if (uf[c] != u[c]) dc[nd++] = c;
         for (r = 0; r < FA3_N_OUTPUTS; r++) {
+            const double *Dr = e->D + (size_t)FA3_N_INPUTS * r;
+            int h = r < FA3_VOUT;
             double s = 0.0;
-            for (c = 0; c < FA3_N_INPUTS; c++) s += e->D[r * FA3_N_INPUTS + c] * (uf[c] - u[c]);
+            for (a = 0; a < nd; a++)
+                if ((dc[a] < FA3_VIN) == h) s += Dr[dc[a]] * (uf[dc[a]] - u[dc[a]]);
             e->y[r] = e->y[r] + s;
         }
     }
@@ -770,11 +982,25 @@ static void inplane_rates(fa3_inplane *m, double theta2, double theta3, double d
 
 /* ------------------------------------------------------------------ Arm3DStepper */
 
-/* modal.arm3d.vertical_inputs into v [13] */
-static void vertical_inputs(double theta2, double tau2, double tau3, double f_ax, double f_no, double alpha2,
+/* cos and sin of a, from the cache slot t when a is the same angle (bitwise) as last time */
+enum { TRIG_T1IN, TRIG_T1REF, TRIG_T2, TRIG_B3 };
+
+static const fa3_trig *trig(fa3_trig *t, double a)
+{
+    if (!t->valid || memcmp(&t->a, &a, sizeof(a)) != 0) {
+        t->a = a;
+        t->c = cos(a);
+        t->s = sin(a);
+        t->valid = 1;
+    }
+    return t;
+}
+
+/* modal.arm3d.vertical_inputs into v [13]; s2, c2: sin and cos of theta2 */
+static void vertical_inputs(double s2, double c2, double tau2, double tau3, double f_ax, double f_no, double alpha2,
                             double alpha3, double omega2, double omega3, double omega1, double g, double *v)
 {
-    double s2 = sin(theta2), c2 = cos(theta2), w2 = -omega2, w3 = omega3, w1s = omega1 * omega1;
+    double w2 = -omega2, w3 = omega3, w1s = omega1 * omega1;
     v[0] = -tau2;
     v[1] = tau3;
     v[2] = f_ax;
@@ -791,19 +1017,22 @@ static void vertical_inputs(double theta2, double tau2, double tau3, double f_ax
 }
 
 /* Arm3DStepper._inputs: u [18] */
-static void stepper_inputs(const fa3_stepper *s, double tau1, double tau2, double tau3, const double *force,
+static void stepper_inputs(fa3_stepper *s, double tau1, double tau2, double tau3, const double *force,
                            double theta1, double theta2, double theta3, double omega1, double omega2, double omega3,
                            double alpha2, double alpha3, const double *h_loads, double *u)
 {
-    double c1 = cos(theta1), s1 = sin(theta1), fx = force[0], fy = force[1], fz = force[2];
-    double f_h = -s1 * fx + c1 * fy, f_r = c1 * fx + s1 * fy, b3 = theta2 - theta3, sb = sin(b3), cb = cos(b3);
+    const fa3_trig *a1 = trig(&s->trig[TRIG_T1IN], theta1), *a2 = trig(&s->trig[TRIG_T2], theta2);
+    const fa3_trig *ab = trig(&s->trig[TRIG_B3], theta2 - theta3);
+    double c1 = a1->c, s1 = a1->s, fx = force[0], fy = force[1], fz = force[2];
+    double f_h = -s1 * fx + c1 * fy, f_r = c1 * fx + s1 * fy, sb = ab->s, cb = ab->c;
     double f_ax = f_r * sb + fz * cb, f_no = -f_r * cb + fz * sb;
     u[0] = tau1;
     u[1] = f_h;
     u[2] = h_loads[0];
     u[3] = h_loads[1];
     u[4] = h_loads[2];
-    vertical_inputs(theta2, tau2, tau3, f_ax, f_no, alpha2, alpha3, omega2, omega3, omega1, s->g, u + FA3_VIN);
+    vertical_inputs(a2->s, a2->c, tau2, tau3, f_ax, f_no, alpha2, alpha3, omega2, omega3, omega1, s->g,
+                    u + FA3_VIN);
 }
 
 int fa3_stepper_init(fa3_stepper *s, const fa3_spec *spec, double theta1, double theta2, double theta3, double zeta,
@@ -876,8 +1105,10 @@ int fa3_stepper_step(fa3_stepper *s, double dt, const double *in, char *err)
     /* rate jumps happened in the model of the last step: apply them before moving */
     if (l1.impulse != 0.0) engine3d_impulse(E, l1.impulse, l1.elapsed);
     if (l23.jump2 != 0.0 || l23.jump3 != 0.0) engine3d_inplane_impulse(E, -l23.jump2, l23.jump3, l23.elapsed);
-    if (t2 != e->t2 || t3 != e->t3)
+    if (t2 != e->t2 || t3 != e->t3) {
+        E->rev++; /* another model: the caches of the last one are stale (even if the move fails half way) */
         if (fa_engine_set_configuration(e, t2, t3, err)) return -1;
+    }
     w1 = s->m1.rate;
     hl[0] = l1.alpha1;
     hl[1] = l1.coriolis2;
@@ -905,52 +1136,101 @@ int fa3_stepper_step(fa3_stepper *s, double dt, const double *in, char *err)
     return 0;
 }
 
-static void tip_in_plane(double theta2, double theta3, double a, double nrm, double *out_r, double *up)
+/* modal.arm3d.tip_in_plane; sb, cb: sin and cos of theta2 - theta3 */
+static void tip_in_plane(double sb, double cb, double a, double nrm, double *out_r, double *up)
 {
-    double b3 = theta2 - theta3, sb = sin(b3), cb = cos(b3);
     *out_r = a * sb - nrm * cb;
     *up = a * cb + nrm * sb;
 }
 
-static void tip_in_base(double theta1, double horizontal, double outward, double up, double *o)
+/* modal.arm3d.tip_in_base_frame; c1, s1: cos and sin of theta1 */
+static void tip_in_base(double c1, double s1, double horizontal, double outward, double up, double *o)
 {
-    double c1 = cos(theta1), s1 = sin(theta1);
     o[0] = outward * c1 - horizontal * s1;
     o[1] = outward * s1 + horizontal * c1;
     o[2] = up;
 }
 
-static double quad_form(const double *M, const double *q, int m)
+/* q^T M1 q and q^T M2 q (m x m), each as sum_j (sum_i q_i M_ij) q_j in that order */
+static void quad_forms(const double *M1, const double *M2, const double *q, int m, double *f1, double *f2)
 {
     int i, j;
-    double s = 0.0;
+    double r1[FA3_MAX_MODES], r2[FA3_MAX_MODES], s1 = 0.0, s2 = 0.0;
+    for (j = 0; j < m; j++) r1[j] = r2[j] = 0.0;
+    for (i = 0; i < m; i++) /* each r[j] summed in i's order */
+        for (j = 0; j < m; j++) {
+            r1[j] += q[i] * M1[i * m + j];
+            r2[j] += q[i] * M2[i * m + j];
+        }
     for (j = 0; j < m; j++) {
-        double r = 0.0;
-        for (i = 0; i < m; i++) r += q[i] * M[i * m + j];
-        s += r * q[j];
+        s1 += r1[j] * q[j];
+        s2 += r2[j] * q[j];
     }
-    return s;
+    *f1 = s1;
+    *f2 = s2;
 }
 
-/* Arm3DStepper._in_plane */
-static void in_plane(const fa3_stepper *s, const double *q, double ax, double nrm, double *out_r, double *up)
+/* Arm3DStepper._in_plane; a2, ab: the trig of theta2 and theta2 - theta3 */
+static void in_plane(const fa3_stepper *s, const fa3_trig *a2, const fa3_trig *ab, const double *q, double ax,
+                     double nrm, double *out_r, double *up)
 {
     const fa3_engine *E = &s->eng;
     const fa_engine *e = E->e;
-    double t2 = e->t2, t3 = e->t3;
-    tip_in_plane(t2, t3, ax, nrm, out_r, up);
+    tip_in_plane(ab->s, ab->c, ax, nrm, out_r, up);
     if (s->second_order) {
         int nh = E->nh, nv = E->nv;
         const double *qh = q, *qv = q + nh;
-        double s2 = 0.5 * (quad_form(e->vec + E->off_h2, qh, nh) + quad_form(e->vec + E->off_v2, qv, nv));
-        double s3 = 0.5 * (quad_form(e->vec + E->off_h3, qh, nh) + quad_form(e->vec + E->off_v3, qv, nv));
-        double b3 = t2 - t3;
-        *out_r -= s2 * sin(t2) + s3 * sin(b3);
-        *up -= s2 * cos(t2) + s3 * cos(b3);
+        double h2, h3, v2, v3, s2, s3;
+        quad_forms(e->vec + E->off_h2, e->vec + E->off_h3, qh, nh, &h2, &h3);
+        quad_forms(e->vec + E->off_v2, e->vec + E->off_v3, qv, nv, &v2, &v3);
+        s2 = 0.5 * (h2 + v2);
+        s3 = 0.5 * (h3 + v3);
+        *out_r -= s2 * a2->s + s3 * ab->s;
+        *up -= s2 * a2->c + s3 * ab->c;
     }
 }
 
-void fa3_stepper_outputs(const fa3_stepper *s, double *out)
+/* The static sag under the weights alone at the current configuration, in the arm's plane (outward, up): it
+   changes only with the model (Arm3DStepper.outputs' _sag_key). */
+static void sag_in_plane(fa3_stepper *s, const fa3_trig *a2, const fa3_trig *ab, double *plane)
+{
+    const fa3_engine *E = &s->eng;
+    const fa_engine *e = E->e;
+    const double *w = e->omega;
+    double ug[FA3_N_INPUTS], qs[2 * FA3_MAX_MODES], ys[FA3_N_OUTPUTS], t2 = e->t2, t3 = e->t3;
+    int n = E->n, o = FA3_VOUT, j, k;
+    if (s->sag_valid && s->sag_rev == E->rev && s->sag_t2 == t2 && s->sag_t3 == t3) {
+        plane[0] = s->sag_plane[0];
+        plane[1] = s->sag_plane[1];
+        return;
+    }
+    memset(ug, 0, sizeof(ug));
+    ug[FA3_VIN + 8] = -s->g * a2->c;
+    ug[FA3_VIN + 9] = -s->g * a2->s;
+    for (k = 0; k < n; k++) {
+        const double *Bk = e->B + (size_t)FA3_N_INPUTS * k;
+        double f = 0.0;
+        int c;
+        for (c = 0; c < FA3_N_INPUTS; c++) f += Bk[c] * ug[c];
+        qs[k] = f / (w[k] * w[k]);
+    }
+    for (j = 0; j < FA3_N_OUTPUTS; j++) {
+        double t = 0.0;
+        int c;
+        for (k = 0; k < n; k++) t += e->C[j * n + k] * qs[k];
+        for (c = 0; c < FA3_N_INPUTS; c++) t += e->D[j * FA3_N_INPUTS + c] * ug[c];
+        ys[j] = t;
+    }
+    in_plane(s, a2, ab, qs, ys[o], ys[o + 1], &plane[0], &plane[1]);
+    s->sag_plane[0] = plane[0];
+    s->sag_plane[1] = plane[1];
+    s->sag_t2 = t2;
+    s->sag_t3 = t3;
+    s->sag_rev = E->rev;
+    s->sag_valid = 1;
+}
+
+void fa3_stepper_outputs(fa3_stepper *s, double *out)
 {
     const fa3_engine *E = &s->eng;
     const fa_engine *e = E->e;
@@ -958,21 +1238,26 @@ void fa3_stepper_outputs(const fa3_stepper *s, double *out)
     int n = E->n, nh = E->nh, nv = E->nv, k, j, o = FA3_VOUT;
     double t1 = s->refs[0], t2r = s->refs[1], t3r = s->refs[2], t2 = e->t2, t3 = e->t3;
     double horiz = y[0], out_r, up, acc[2 * FA3_MAX_MODES], sv[2 * FA3_MAX_MODES], vel3[3], acc3[3];
-    double rv[3] = {0, 0, 0}, ra[3] = {0, 0, 0}, a_, b_;
-    static const int rows[3] = {0, FA3_VOUT, FA3_VOUT + 1};
-    in_plane(s, q, y[o], y[o + 1], &out_r, &up);
-    tip_in_base(t1, horiz, out_r, up, out);
+    double rv[3] = {0, 0, 0}, ra[3] = {0, 0, 0}, a_, b_, Qb[2 * FA3_MAX_MODES];
+    const double *Q, *c0 = e->C, *cA = e->C + (size_t)o * n, *cN = e->C + (size_t)(o + 1) * n;
+    const fa3_trig *a1 = trig(&s->trig[TRIG_T1REF], t1), *a2 = trig(&s->trig[TRIG_T2], t2);
+    const fa3_trig *ab = trig(&s->trig[TRIG_B3], t2 - t3);
+    in_plane(s, a2, ab, q, y[o], y[o + 1], &out_r, &up);
+    tip_in_base(a1->c, a1->s, horiz, out_r, up, out);
     out[3] = horiz;
     out[4] = out_r;
     out[5] = up;
-    /* elastic rates: C q' and C q'' with q'' from the modal equations (the coupling forces included) */
-    for (k = 0; k < n; k++) {
-        const double *Bk = e->B + (size_t)FA3_N_INPUTS * k;
-        double f = 0.0;
-        int c;
-        for (c = 0; c < FA3_N_INPUTS; c++) f += Bk[c] * s->last_u[c];
-        acc[k] = f - (2.0 * e->zeta) * w[k] * v[k] - w[k] * w[k] * q[k];
+    /* elastic rates: C q' and C q'' with q'' from the modal equations (the coupling forces included); B u: the
+       step's, when the model and the inputs are still those of the last step */
+    if (E->q_valid && E->q_rev == E->rev) {
+        Q = E->Q;
+    } else {
+        nz_inputs z;
+        nonzero_inputs(s->last_u, &z);
+        load_vector(E, s->last_u, &z, Qb);
+        Q = Qb;
     }
+    for (k = 0; k < n; k++) acc[k] = Q[k] - (2.0 * e->zeta) * w[k] * v[k] - w[k] * w[k] * q[k];
     if (s->w1 != 0.0) {
         const double *Ch = e->vec + E->off_ch, *Cv = e->vec + E->off_cv;
         double w1s = s->w1 * s->w1;
@@ -1006,15 +1291,21 @@ void fa3_stepper_outputs(const fa3_stepper *s, double *out)
             }
         }
     }
-    for (j = 0; j < 3; j++)
-        for (k = 0; k < n; k++) {
-            rv[j] += e->C[rows[j] * n + k] * v[k];
-            ra[j] += e->C[rows[j] * n + k] * acc[k];
-        }
-    tip_in_plane(t2, t3, rv[1], rv[2], &a_, &b_);
-    tip_in_base(t1, rv[0], a_, b_, vel3);
-    tip_in_plane(t2, t3, ra[1], ra[2], &a_, &b_);
-    tip_in_base(t1, ra[0], a_, b_, acc3);
+    /* the tip's rows of C: tip_horizontal on the horizontal modes, tip_axial and tip_normal on the vertical ones */
+    for (k = 0; k < nh; k++) {
+        rv[0] += c0[k] * v[k];
+        ra[0] += c0[k] * acc[k];
+    }
+    for (k = nh; k < n; k++) {
+        rv[1] += cA[k] * v[k];
+        ra[1] += cA[k] * acc[k];
+        rv[2] += cN[k] * v[k];
+        ra[2] += cN[k] * acc[k];
+    }
+    tip_in_plane(ab->s, ab->c, rv[1], rv[2], &a_, &b_);
+    tip_in_base(a1->c, a1->s, rv[0], a_, b_, vel3);
+    tip_in_plane(ab->s, ab->c, ra[1], ra[2], &a_, &b_);
+    tip_in_base(a1->c, a1->s, ra[0], a_, b_, acc3);
     for (j = 0; j < 3; j++) {
         out[6 + j] = vel3[j];
         out[9 + j] = acc3[j];
@@ -1030,27 +1321,10 @@ void fa3_stepper_outputs(const fa3_stepper *s, double *out)
     out[20] = t1 + y[1];
     out[21] = t2r - y[o + 2];
     out[22] = t3r + y[o + 3];
-    if (s->g != 0.0) { /* the static sag under the weights alone at the current configuration */
-        double ug[FA3_N_INPUTS], qs[2 * FA3_MAX_MODES], ys[FA3_N_OUTPUTS], sag[3];
-        memset(ug, 0, sizeof(ug));
-        ug[FA3_VIN + 8] = -s->g * cos(t2);
-        ug[FA3_VIN + 9] = -s->g * sin(t2);
-        for (k = 0; k < n; k++) {
-            const double *Bk = e->B + (size_t)FA3_N_INPUTS * k;
-            double f = 0.0;
-            int c;
-            for (c = 0; c < FA3_N_INPUTS; c++) f += Bk[c] * ug[c];
-            qs[k] = f / (w[k] * w[k]);
-        }
-        for (j = 0; j < FA3_N_OUTPUTS; j++) {
-            double t = 0.0;
-            int c;
-            for (k = 0; k < n; k++) t += e->C[j * n + k] * qs[k];
-            for (c = 0; c < FA3_N_INPUTS; c++) t += e->D[j * FA3_N_INPUTS + c] * ug[c];
-            ys[j] = t;
-        }
-        in_plane(s, qs, ys[o], ys[o + 1], &a_, &b_);
-        tip_in_base(t1, 0.0, a_, b_, sag);
+    if (s->g != 0.0) {
+        double plane[2], sag[3];
+        sag_in_plane(s, a2, ab, plane);
+        tip_in_base(a1->c, a1->s, 0.0, plane[0], plane[1], sag);
         out[23] = sag[0];
         out[24] = sag[1];
         out[25] = sag[2];
@@ -1111,6 +1385,8 @@ void fa3_stepper_set_extra(fa3_stepper *s, const double *x)
     s->refs[1] = x[4];
     s->refs[2] = x[5];
     memcpy(s->y, x + 6, sizeof(s->y));
+    s->eng.rev++; /* the engine's state was restored (fa_engine_set_state): the model caches are stale */
+    s->eng.q_valid = 0;
 }
 
 /* ------------------------------------------------------------------ flat API */
@@ -1159,11 +1435,11 @@ void *flexarm3d_create(const fa3_api_config *a, double theta1, double theta2, do
 int flexarm3d_step(void *s, double dt, const double *in, double *out, char *err)
 {
     if (fa3_stepper_step((fa3_stepper *)s, dt, in, err)) return -1;
-    fa3_stepper_outputs((const fa3_stepper *)s, out);
+    fa3_stepper_outputs((fa3_stepper *)s, out);
     return 0;
 }
 
-void flexarm3d_outputs(void *s, double *out) { fa3_stepper_outputs((const fa3_stepper *)s, out); }
+void flexarm3d_outputs(void *s, double *out) { fa3_stepper_outputs((fa3_stepper *)s, out); }
 
 int flexarm3d_model(void *s, double *omega, double *vec)
 {

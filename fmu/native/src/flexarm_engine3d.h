@@ -40,8 +40,26 @@ typedef struct {
     int nh, nv, n;
     /* offsets in the node vector (fmu.engine3d._Layout3D): Gamma, G2, G3, H2, H3, V2, V3, C_h, C_v, Gamma2', Gamma3' */
     size_t off_gamma, off_g2, off_g3, off_h2, off_h3, off_v2, off_v3, off_ch, off_cv, off_f2, off_f3;
-    double *work; /* the coupled step's F (n x 2n) and vectors */
+    double *work; /* the coupled step's F (n x 2n) and vectors, Q, the coefficient caches */
+    /* Caches of what depends only on the current model (none of them is state: each is rebuilt from the model
+       the same way when missed). rev changes whenever the model may have changed (configuration, state restore). */
+    unsigned long rev;
+    double *F, *Q;            /* F of the coupled step, Q = B u of the last step */
+    int f_valid, q_valid;     /* F's key: rev, omega1, alpha1, w2, w3, a2, a3 */
+    unsigned long f_rev, q_rev;
+    double f_key[6];
+    unsigned f_mask_h, f_mask_v; /* F's nonzero blocks per row plane: bit 0 .. 3 = columns q_h, q_v, q_h', q_v' */
+    double *coef[2];             /* step coefficients (p00 p01 p10 p11 g0 g1, 6 n) at (rev, zeta, h), two slots */
+    int coef_valid[2], coef_next;
+    unsigned long coef_rev[2];
+    double coef_zeta[2], coef_h[2];
 } fa3_engine;
+
+/* cos and sin of one angle, recomputed only when the angle changes (bitwise) */
+typedef struct {
+    double a, c, s;
+    int valid;
+} fa3_trig;
 
 /* InPlaneMotion and its InPlaneLoads. */
 typedef struct {
@@ -59,6 +77,12 @@ typedef struct {
     double g;
     int joint_motion, second_order;
     double last_u[FA3_N_INPUTS], w1, rates23[2], refs[3], y[FA3_N_OUTPUTS];
+    /* caches (not state): cos/sin of theta1 (input), theta1 (reference at the outputs' time), theta2, theta2 - theta3;
+       the sag in the arm's plane (outward, up) per (model, theta2, theta3) */
+    fa3_trig trig[4];
+    int sag_valid;
+    unsigned long sag_rev;
+    double sag_t2, sag_t3, sag_plane[2];
 } fa3_stepper;
 /* doubles of the stepper's state besides the engine's x (fa3_stepper_get_state) */
 #define FA3_STATE_EXTRA (FA_MOTION_STATE + 5 + FA3_N_INPUTS + 1 + 2 + 3 + FA3_N_OUTPUTS)
@@ -71,8 +95,8 @@ void fa3_stepper_free(fa3_stepper *s);
 /* One step (Arm3DStepper.step): in [15] = theta1, theta2, theta3, tau1, tau2, tau3, tip_force_x/y/z, omega1, alpha1,
    omega2, alpha2, omega3, alpha3; 0, or -1 with err (a configuration the solver cannot handle). */
 int fa3_stepper_step(fa3_stepper *s, double dt, const double *in, char *err);
-/* The OUTPUTS_3D at the current state, out [FA3_N_OUT3D]. */
-void fa3_stepper_outputs(const fa3_stepper *s, double *out);
+/* The OUTPUTS_3D at the current state, out [FA3_N_OUT3D] (s: its caches only are updated). */
+void fa3_stepper_outputs(fa3_stepper *s, double *out);
 /* Engine state (x, y, t2, t3, cell, dt) and the stepper's (FA3_STATE_EXTRA doubles). */
 void fa3_stepper_get_extra(const fa3_stepper *s, double *extra);
 void fa3_stepper_set_extra(fa3_stepper *s, const double *extra);
