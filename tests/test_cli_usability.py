@@ -19,7 +19,7 @@ from flexarm.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMANDS = ("demo", "modes", "vertical-table", "tables", "calibrate", "sweep", "fe-check", "build-fmu", "linearize", "bode",
-            "map")
+            "map", "study")
 
 
 def _run_python(code: str, *, env_extra: dict | None = None, **kw) -> subprocess.CompletedProcess:
