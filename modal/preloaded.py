@@ -471,7 +471,7 @@ class PreloadedBendingMember:
 #: lambda L (and kappa L) at or below which :class:`CoupledBendingTorsionMember` uses its series basis.
 COUPLED_SERIES_LIMIT = (2.5, 1.25)
 #: Largest ``(max|p| + max|q| + L max|r|)^2 L^2 / (EI GJ)`` accepted (the coupling's bound on J0 holds below it).
-COUPLING_LIMIT = 1.0
+COUPLING_LIMIT = 4.8
 _N_CSERIES = 60  # terms of the member-long coupled series (z <= 1)
 _N_CLOCAL = 36   # terms of a segment's coupled series (z <= 1.25)
 
@@ -534,10 +534,13 @@ class CoupledBendingTorsionMember:
     J0 (clamped-clamped frequencies below omega) is the negative-eigenvalue count of the segments'
     assembled dynamic stiffness on the interior nodes (Wittrick-Williams on the member itself);
     each segment (and, in the series range, the member) has no clamped-clamped frequency below
-    omega: with ``c = (max|p| + max|q| + L max|r|)^2 L^2 / (EI GJ) <= 1`` and
-    ``max|N| L^2 / EI <= 2``, Young's and Wirtinger's inequalities bound the Rayleigh quotient of a
-    clamped-clamped segment of length h below by ``min(0.2 EI (4.73/h)^4 / rho, 0.4 GJ (pi/h)^2 / b)``,
-    above ``omega^2`` while ``lambda h <= 2.5``, ``kappa h <= 1.25``.
+    omega: on a clamped-clamped segment of length h <= L, Wirtinger's inequality bounds the
+    coupling by ``beta |y''| |T'|`` with ``beta^2 <= c EI GJ / pi^2``,
+    ``c = (max|p| + max|q| + L max|r|)^2 L^2 / (EI GJ) <= 4.8`` (:data:`COUPLING_LIMIT`), so
+    ``beta <= 0.7 sqrt(EI GJ)``; with ``max|N| L^2 / EI <= 2`` the strain energy is at least
+    ``1/2 [0.097 EI |y''|^2 + 0.3 GJ |T'|^2]``, and the Rayleigh quotient at least
+    ``min(48.8 EI / (rho h^4), 2.96 GJ / (b h^2))``: above ``omega^2`` while ``lambda h <= 2.5`` and
+    ``kappa h <= 1.25``.
 
     Parameters
     ----------
