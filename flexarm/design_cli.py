@@ -38,6 +38,9 @@ def _model(args):
 def plot_bode(resp, pairs, path, *, title: str = "", fe_points=None) -> Path:
     """Magnitude and phase of the (output, input) ``pairs`` of a :class:`modal.linear.FrequencyResponse` as a PNG.
 
+    ``fe_points``: an FE response at a few frequencies (:func:`fe_reference.harmonic.fe_frequency_response`),
+    drawn as markers over the pairs it has; its phase is put on the branch of the unwrapped line.
+
     Examples
     --------
     >>> import tempfile, pathlib
@@ -56,6 +59,13 @@ def plot_bode(resp, pairs, path, *, title: str = "", fe_points=None) -> Path:
         axes[0, c].set_title(f"{o} / {i}", fontsize=9)
         axes[0, c].set_ylabel(f"[{OUTPUT_UNITS[o]} / {INPUT_UNITS[i]}]")
         axes[1, c].semilogx(resp.f_hz, resp.phase_deg(o, i), lw=1.2)
+        if fe_points is not None and o in fe_points.output_names and i in fe_points.input_names:
+            h = fe_points.response(o, i)
+            axes[0, c].loglog(fe_points.f_hz, np.abs(h), "o", mfc="none", color="C3", ms=6,
+                              label=f"FE, {fe_points.elements_per_link} el/link")
+            axes[1, c].semilogx(fe_points.f_hz, _phase_on_branch(resp, o, i, fe_points.f_hz, h), "o", mfc="none",
+                                color="C3", ms=6)
+            axes[0, c].legend(fontsize=7)
         axes[1, c].set_ylabel("phase [deg]")
         axes[1, c].set_xlabel("frequency [Hz]")
         for ax in axes[:, c]:
@@ -68,6 +78,66 @@ def plot_bode(resp, pairs, path, *, title: str = "", fe_points=None) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _phase_on_branch(resp, o, i, f, h) -> np.ndarray:
+    """Phases [deg] of the complex values ``h`` at ``f``, on the branch of ``resp``'s unwrapped phase there."""
+    base = np.interp(np.log(f), np.log(np.maximum(resp.f_hz, 1e-300)), np.radians(resp.phase_deg(o, i)))
+    return np.degrees(base + np.angle(h * np.exp(-1j * base)))
+
+
+def _fe_frequencies(args) -> np.ndarray | None:
+    if args.fe is not None and args.fe_freqs is not None:
+        raise ValueError("--fe and --fe-freqs are not allowed together: give the number of FE frequencies or the list")
+    if args.fe is not None:
+        if not 1 <= args.fe <= 200:
+            raise ValueError(f"--fe = {args.fe} is out of range: it must be an integer in [1, 200]")
+        return np.geomspace(args.fmin, args.fmax, args.fe)
+    if args.fe_freqs is None:
+        return None
+    try:
+        f = np.array([float(t) for t in args.fe_freqs.split(",") if t.strip()])
+    except ValueError:
+        raise ValueError(f"--fe-freqs = {args.fe_freqs!r} is not allowed: it must be comma-separated frequencies "
+                         "[Hz], e.g. 0.5,2,7") from None
+    if f.size == 0 or f.size > 200 or not np.all(np.isfinite(f) & (f > 0.0)):
+        raise ValueError(f"--fe-freqs = {args.fe_freqs!r} is out of range: 1..200 finite frequencies > 0 Hz")
+    return np.sort(f)
+
+
+def _fe_overlay(args, m, f_fe, pairs):
+    """The FE response at ``f_fe`` (exudyn imported here) and the printed comparison table."""
+    from modal.linear import frequency_response
+
+    from fe_reference.harmonic import fe_frequency_response
+
+    from .cli import _config
+
+    if not 2 <= args.fe_elements <= 512:
+        raise ValueError(f"--fe-elements = {args.fe_elements} is out of range: it must be an integer in [2, 512]")
+    params, joint = _config(args)
+    fe = fe_frequency_response(params, f_fe, theta2=m.theta2, theta3=m.theta3, joint=joint,
+                               damping_ratio=args.damping, torsion=not args.no_torsion,
+                               elements_per_link=args.fe_elements)
+    _, model = _model(args)
+    an = frequency_response(model, f_fe)
+    print(f"FE (exudyn, {fe.elements_per_link} elements per link, {fe.n_dof} horizontal DOFs, all {fe.n_mass_modes} "
+          f"modes with mass damped at zeta = {args.damping:g}, the massless ones static): f1..f3 = "
+          + ", ".join(f"{x:.5g}" for x in fe.mode_frequencies_hz[:3]) + " Hz")
+    if joint.name == "pinned" and abs(m.theta2 - math.pi / 2) > 1e-12 and not joint.root_twist:
+        print("  note: the FE model has the complete root kinematics; compare with --root-twist at theta2 != 90 deg")
+    for o, i in pairs:
+        if o not in fe.output_names or i not in fe.input_names:
+            print(f"  {o}/{i}: no FE value (FE outputs {', '.join(fe.output_names)}; inputs {', '.join(fe.input_names)})")
+            continue
+        a, h = an.response(o, i), fe.response(o, i)
+        print(f"  {o}/{i}")
+        print(f"  {'f [Hz]':>10} {'|H| analytic':>14} {'|H| FE':>14} {'|FE - an|/|an|':>15} {'phase FE - an [deg]':>20}")
+        for k in range(f_fe.size):
+            rel = abs(h[k] - a[k]) / abs(a[k]) if a[k] != 0 else float("nan")
+            dph = math.degrees(np.angle(h[k] / a[k])) if a[k] != 0 else float("nan")
+            print(f"  {f_fe[k]:>10.4g} {abs(a[k]):>14.6g} {abs(h[k]):>14.6g} {rel:>15.2e} {dph:>20.4f}")
+    return fe
 
 
 def plot_map(wm, path, *, title: str = "") -> Path:
@@ -162,11 +232,14 @@ def _cmd_bode(args) -> int:
             raise ValueError(f"--pair = {text!r} is not allowed: it must be OUTPUT/INPUT with OUTPUT in "
                              f"{', '.join(STATE_SPACE_OUTPUT_NAMES)} and INPUT in {', '.join(INPUT_NAMES)}")
         pairs.append((o, i))
+    f_fe = _fe_frequencies(args)
     m, model = _model(args)
     f = np.geomspace(args.fmin, args.fmax, args.points)
     resp = frequency_response(model, f)
+    fe = None if f_fe is None else _fe_overlay(args, m, f_fe, pairs)
     path = plot_bode(resp, pairs, Path(args.out) / f"bode_{args.joint}.png",
-                     title=f"{_describe(m)}, zeta = {args.damping:g}, {m.n_modes} modes + exact static correction")
+                     title=f"{_describe(m)}, zeta = {args.damping:g}, {m.n_modes} modes + exact static correction",
+                     fe_points=fe)
     print(f"wrote {path}", file=sys.stderr)
     print(f"{'f [Hz]':>10} " + " ".join(f"{o + '/' + i:>30}" for o, i in pairs))
     for k in np.linspace(0, f.size - 1, min(f.size, 12)).astype(int):
@@ -243,6 +316,12 @@ def add_arguments(p) -> None:
         p.add_argument("--points", type=_int_at_least(2), default=600, help="frequencies, log-spaced")
         p.add_argument("--pair", action="append", default=None, metavar="OUTPUT/INPUT",
                        help="a response to draw (repeatable; default tip_deflection/tau1, tip_acceleration/tip_force)")
+        p.add_argument("--fe", type=int, default=None, metavar="N",
+                       help="overlay the exudyn FE response at N log-spaced frequencies of the band (1..200; "
+                            "default: none)")
+        p.add_argument("--fe-freqs", default=None, metavar="F1,F2,...",
+                       help="overlay the FE response at these frequencies [Hz] instead (default: none)")
+        p.add_argument("--fe-elements", type=int, default=32, help="FE beam elements per link for --fe, 2..512")
     if name == "map":
         from modal import ArmParameters
 
