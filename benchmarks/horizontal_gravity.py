@@ -2,7 +2,14 @@
 ``solve_modes(..., gravity=9.81)``), and to first order the lateral-torsional coupling under the in-plane
 bending moment and shear of the weights (docs/model.md section 12), against issue 14's FE shifts.
 
-Run:  .venv/bin/python benchmarks/horizontal_gravity.py  [--g 9.81]
+Run:  .venv/bin/python benchmarks/horizontal_gravity.py  [--g 9.81] [--no-fe] [--meshes 32 64]
+
+Part 1 (the mechanisms, analytic only): the preload alone, + coupling to first order, + coupling by Ritz on
+60 preloaded modes (the check of the exact coupled solver), the exact coupled solver, and with the sag.
+Part 2 (unless --no-fe): the exact analytic shifts (preload + coupling + sag, ``solve_modes(..., gravity=g,
+sag=True)``) against the exudyn gravity-linearized FE (``fe_reference.gravity.horizontal_shift_table``,
+Richardson 32/64, about 60 s): per joint and orientation the shift of f1..f4 in % for both and the difference in
+percentage points, and the largest difference per joint.
 
 Columns: theta3 [deg] (positive: link 3 turned up), then the shifts in % of f1..f4: the preload alone
 (exact); preload + coupling to first order (the coupling's energy on the exact preloaded modes); preload +
@@ -81,23 +88,59 @@ def shifts(p, theta2, theta3, joint, g, n=4, n_ritz=60):
     return pct(w[:n]), pct(first), pct(ritz[1]), pct(ritz[1]) - pct(ritz[0])
 
 
+def analytic_shifts(p, theta2, theta3, joint, g, n=4):
+    """Exact shifts [%] of f1..fn: the preload, the preload + coupling, and preload + coupling + sag."""
+    off = solve_modes(p, theta2=theta2, theta3=theta3, joint=joint, n_modes=n).omega
+    out = []
+    for kw in ({}, {"coupling": True}, {"sag": True}):
+        w = solve_modes(p, theta2=theta2, theta3=theta3, joint=joint, n_modes=n, gravity=g, **kw).omega
+        out.append(100 * (w / off - 1))
+    return out
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--g", type=float, default=9.81, help="gravity [m/s^2]")
+    ap.add_argument("--no-fe", action="store_true", help="skip the FE comparison (part 2)")
+    ap.add_argument("--meshes", type=int, nargs=2, default=(32, 64), help="FE elements per link (coarse, fine)")
     a = ap.parse_args(argv)
     p = ArmParameters.preset()
     fmt = lambda v: " ".join(f"{x:+6.2f}" for x in v)  # noqa: E731
-    print(f"gravity {a.g} m/s^2, preset arm; shifts of f1..f4 in %: preload exact | preload + coupling, first "
-          "order | preload + coupling, Ritz on 60 preloaded modes | Ritz 60 - Ritz 30 (convergence)")
-    for th2, name in ((0.0, "standing"), (math.pi, "hanging")):
-        r = shifts(p, th2, 0.0, Clamped(), a.g)
-        print(f"vertical column {name:8s} clamped: " + " | ".join(fmt(v) for v in r[:3]))
-    for jname, joint in (("clamped", Clamped()), ("pinned K1 = 100 (root twist)", PinnedSpring(K1=100.0, root_twist=True))):
-        print(f"\ntheta2 = 90 deg, {jname}")
-        print("theta3 |       preload (exact)       |     + coupling, 1st order   |     + coupling, Ritz 60     | Ritz 60-30")
-        for th3 in list(range(0, 91, 10)) + list(range(-10, -91, -10)):
-            r = shifts(p, math.pi / 2, math.radians(th3), joint, a.g)
-            print(f"{th3:+5d}  | " + " | ".join(fmt(v) for v in r[:3]) + f" | {np.abs(r[3]).max():.0e}")
+    print(f"gravity {a.g} m/s^2, preset arm; shifts of f1..f4 in %")
+    print("part 1, theta2 = 90 deg, clamped: preload | + coupling, 1st order | + coupling, Ritz 60 | + coupling, exact"
+          " | + coupling + sag, exact")
+    for th3 in (0, 30, 60, 90, -30, -60, -90):
+        r = shifts(p, math.pi / 2, math.radians(th3), Clamped(), a.g)
+        e = analytic_shifts(p, math.pi / 2, math.radians(th3), Clamped(), a.g)
+        print(f"{th3:+5d}  | " + " | ".join(fmt(v) for v in (r[0], r[1], r[2], e[1], e[2])))
+    if a.no_fe:
+        return
+    from fe_reference.gravity import horizontal_shift_table  # the FE witness (benchmarks may use it; modal/ never)
+
+    t = horizontal_shift_table(meshes=tuple(a.meshes), g=a.g)
+    joints = {"clamped": Clamped(), "K1=50": PinnedSpring(50.0), "K1=100": PinnedSpring(100.0),
+              "K1=300": PinnedSpring(300.0)}
+    print(f"\npart 2: analytic (preload + coupling + sag) vs FE (Richardson {a.meshes[0]}/{a.meshes[1]}), "
+          "theta2 = 90 deg; shift of f1..f4 in %, and analytic - FE in percentage points")
+    summary = []
+    for ji, name in enumerate(t.joints):
+        worst = np.zeros(4); worst_c = np.zeros(4)
+        for oi, sign in enumerate((1, -1)):
+            print(f"\n{name}, link 3 {'up' if sign > 0 else 'down'}")
+            print("theta3 |  FE f1..f4                  |  analytic f1..f4            |  analytic - FE [pp]        "
+                  " |  coupling only - FE [pp]")
+            for ti, th in enumerate(t.theta3_deg):
+                if sign < 0 and th == 0:
+                    continue
+                fe = t.shift_richardson[ji, oi, ti]
+                e = analytic_shifts(p, math.pi / 2, math.radians(sign * th), joints[name], a.g)
+                d, dc = e[2] - fe, e[1] - fe
+                worst = np.maximum(worst, np.abs(d)); worst_c = np.maximum(worst_c, np.abs(dc))
+                print(f"{sign * th:+5.0f}  | {fmt(fe)} | {fmt(e[2])} | {fmt(d)} | {fmt(dc)}")
+        summary.append((name, worst, worst_c))
+    print("\nlargest |analytic - FE| over theta3 = -90..90 [pp], f1..f4: with the sag | coupling only")
+    for name, w, wc in summary:
+        print(f"{name:8s} {fmt(w)} | {fmt(wc)}")
 
 
 if __name__ == "__main__":
