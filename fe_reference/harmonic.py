@@ -116,6 +116,10 @@ class FEHarmonicSystem:
         mu_c = np.clip(self.mu, 0.0, None)
         stiff = 1.0 - _SIGMA * mu_c  # mu_j w_j^2
         self._stiff = np.where(np.abs(stiff) < _RIGID_TOL, 0.0, stiff)
+        if isinstance(model.joint, PinnedSpring) and model.joint.K1 == 0.0:
+            # a free joint: the mode of largest mu is the rigid turn, w = 0 exactly (the penalty-conditioned
+            # pencil leaves it at w^2 ~ 1e-6 rad^2/s^2 of round-off)
+            self._stiff[0] = 0.0
         self._mass = mu_c  # mu_j (x_j^T M x_j)
         self._wmu = np.sqrt(mu_c * np.clip(self._stiff, 0.0, None))  # mu_j w_j
         self.loads, self.outputs = self._vectors()
