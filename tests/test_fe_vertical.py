@@ -80,7 +80,8 @@ def _fe_check_args(*argv):
 def test_fe_check_plane_vertical_table_json_and_verdict(tmp_path, capsys):
     from fe_reference import cli
 
-    rc = cli.run(_fe_check_args("--plane", "vertical", "--presets", "paper", "--out", str(tmp_path)))
+    # --no-time: the in-plane pulses it would add are tests/test_fe_vertical_pulses_cli.py's
+    rc = cli.run(_fe_check_args("--plane", "vertical", "--presets", "paper", "--no-time", "--out", str(tmp_path)))
     out = capsys.readouterr().out
     record = json.loads((tmp_path / "fe_check" / "fe_check.json").read_text())
     labels = ["paper " + label for label, _ in vertical_cases()]
@@ -109,7 +110,7 @@ def test_fe_check_vertical_reports_a_missed_bound(tmp_path, capsys, monkeypatch)
     from fe_reference import cli, vertical
 
     monkeypatch.setitem(vertical.VERTICAL_BOUNDS, "richardson", 1e-12)
-    rc = cli.run(_fe_check_args("--plane", "vertical", "--presets", "paper", "--out", str(tmp_path)))
+    rc = cli.run(_fe_check_args("--plane", "vertical", "--presets", "paper", "--no-time", "--out", str(tmp_path)))
     out = capsys.readouterr().out
     record = json.loads((tmp_path / "fe_check" / "fe_check.json").read_text())
     assert rc == 1
