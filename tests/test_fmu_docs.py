@@ -12,7 +12,9 @@ from fmu.variables import markdown_table, variable_table
 
 README = Path(__file__).resolve().parent.parent / "fmu" / "README.md"
 MODULES = ["fmu.engine", "fmu.variables", "fmu.slave", "fmu.build", "fmu.testing", "fmu.reference", "fmu.cli",
-           "fmu._modal"]
+           "fmu._modal", "fmu.engine3d", "fmu.variables3d", "fmu.slave3d", "fmu.demo3d", "modal.arm3d",
+           "modal.interplane", "modal.vertical_loads", "modal.preloaded", "modal.gravity", "fe_reference.arm3d",
+           "fe_reference.gravity", "fe_reference.harmonic", "flexarm.studies"]
 
 
 def test_readme_variable_table_is_the_fmus():
