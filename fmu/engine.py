@@ -748,8 +748,11 @@ class ModalEngine:
         """
         if delta_omega1 == 0.0:
             return
+        self._propagate_velocity_jump(self.B[:, ALPHA1] * delta_omega1, elapsed)
+
+    def _propagate_velocity_jump(self, b: np.ndarray, elapsed: float) -> None:
+        """Add a modal velocity jump ``b`` that happened ``elapsed`` [s] ago, with its free response since."""
         n = self.n
-        b = self.B[:, ALPHA1] * delta_omega1
         if elapsed == 0.0:
             self.x[n:] += b
             return

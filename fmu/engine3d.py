@@ -227,13 +227,8 @@ class Engine3D(ModalEngine):
         super().__init__(spec, theta2, theta3, damping_ratio=damping_ratio, grid_step=grid_step, shared=shared)
 
     def _set_model(self, vec: np.ndarray) -> None:
+        super()._set_model(vec)
         L = self._layout
-        n = self.n
-        self.omega = vec[L.omega]
-        self.B = vec[L.B].reshape(n, self._ni)
-        self.C = vec[L.C].reshape(self._no, n)
-        self.D = vec[L.D].reshape(self._no, self._ni)
-        self.eta = vec[L.eta]
         self.Gamma = vec[L.Gamma].reshape(self.n_h, self.n_v)
         self.G2 = vec[L.G2].reshape(self.n_v, self.n_v)
         self.G3 = vec[L.G3].reshape(self.n_v, self.n_v)
@@ -246,9 +241,7 @@ class Engine3D(ModalEngine):
         self._coef_key = None
         self._sag_key = None
         self._short_full = None
-        self._positive = bool(self.omega.min() > 0.0)
-        self._M = None
-        self._moved = True
+        self._positive = bool(self.omega.min() > 0.0)  # both planes' modes: not ascending as a whole
 
     @property
     def skew(self) -> np.ndarray:
@@ -352,23 +345,6 @@ class Engine3D(ModalEngine):
         qv = self.x[nh:n]
         b[nh:] -= (delta_w2 * self.G2 + (delta_w2 + delta_w3) * self.G3) @ qv
         self._propagate_velocity_jump(b, elapsed)
-
-    def input_impulse(self, column: int, delta: float, elapsed: float = 0.0) -> None:
-        """The impulse ``delta`` of input ``column`` (e.g. a rate jump of joint 2 on rotation2), ``elapsed`` [s] ago."""
-        if delta == 0.0:
-            return
-        self._propagate_velocity_jump(self.B[:, column] * delta, elapsed)
-
-    def _propagate_velocity_jump(self, b: np.ndarray, elapsed: float) -> None:
-        n = self.n
-        if elapsed == 0.0:
-            self.x[n:] += b
-            return
-        _, p01, _, p11, _, _ = _coefficients(self.omega, self.zeta, elapsed, self._positive)
-        x = self.x.copy()
-        x[:n] += p01 * b
-        x[n:] += p11 * b
-        self.x = x
 
     def equilibrium(self, u) -> None:
         """Set the state to the static equilibrium under constant inputs ``u`` (e.g. gravity at rest).
@@ -534,7 +510,7 @@ class Arm3DStepper:
         self.engine = Engine3D(spec, theta2, theta3, damping_ratio=damping_ratio, grid_step=grid_step, shared=shared)
         self.motion1 = Joint1Motion(theta1, theta2, theta3)
         self.motion23 = InPlaneMotion(theta2, theta3)
-        self._last_u = self._inputs(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), theta1, theta2, theta3, 0.0, 0.0, 0.0)[0]
+        self._last_u = self._inputs(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), theta1, theta2, theta3, 0.0, 0.0, 0.0)
         if self.g != 0.0:
             self.engine.equilibrium(self._last_u)
         self._w1 = 0.0
@@ -544,7 +520,7 @@ class Arm3DStepper:
 
     def _inputs(self, tau1, tau2, tau3, force, theta1, theta2, theta3, omega1, omega2, omega3,
                 alpha2=0.0, alpha3=0.0, h_loads=(0.0, 0.0, 0.0)):
-        """The engine's input vector (and the in-plane tip force split) at a configuration."""
+        """The engine's input vector at a configuration (the 3-D tip force split into the planes)."""
         c1, s1 = math.cos(theta1), math.sin(theta1)
         fx, fy, fz = force
         f_h = -s1 * fx + c1 * fy
@@ -553,8 +529,7 @@ class Arm3DStepper:
         sb, cb = math.sin(b3), math.cos(b3)
         f_ax, f_no = f_r * sb + fz * cb, -f_r * cb + fz * sb
         v = vertical_input_values(theta2, tau2, tau3, f_ax, f_no, alpha2, alpha3, omega2, omega3, omega1, self.g)
-        u = np.array([tau1, f_h, h_loads[0], h_loads[1], h_loads[2]] + v)
-        return u, v
+        return np.array([tau1, f_h, h_loads[0], h_loads[1], h_loads[2]] + v)
 
     def step(self, dt: float, *, theta1: float, theta2: float, theta3: float, tau1: float = 0.0, tau2: float = 0.0,
              tau3: float = 0.0, force=(0.0, 0.0, 0.0), omega1: float = 0.0, alpha1: float = 0.0,
@@ -576,7 +551,7 @@ class Arm3DStepper:
         if theta2 != eng.t2 or theta3 != eng.t3:
             eng.set_configuration(theta2, theta3)
         w1 = self.motion1.rate  # joint 1's rate over the step
-        u, _ = self._inputs(tau1, tau2, tau3, force, theta1, theta2, theta3, w1, l23.omega2, l23.omega3,
+        u = self._inputs(tau1, tau2, tau3, force, theta1, theta2, theta3, w1, l23.omega2, l23.omega3,
                             l23.alpha2, l23.alpha3, (l1.alpha1, l1.coriolis2, l1.coriolis3))
         uf = u.copy()
         uf[2] = l1.alpha1_feedthrough
