@@ -305,6 +305,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
             return None if var.min <= x <= var.max else self._range_msg(name, x, var.min, var.max)
         return None
 
+    #: The joint-1 type parameter and how the theta2 message names the pinned joint 1.
+    _JOINT1 = ("joint", "the pinned-spring joint (joint = 1)")
+
     def _gauges(self, params) -> Gauges:
         """The gauge parameters, checked against the links' lengths (raises ValueError naming the parameter)."""
         g = self._param
@@ -386,9 +389,10 @@ class FlexArmHorizontalBase(Fmi2Slave):
         if name == "theta2":
             if not (0.0 <= x <= math.pi):
                 return self._range_msg(name, x, 0.0, math.pi)
-            if self._param("joint") == 1 and math.sin(x) < SIN_THETA2_MIN:
+            param, words = self._JOINT1
+            if self._param(param) == 1 and math.sin(x) < SIN_THETA2_MIN:
                 lo, hi = theta2_limits(PinnedSpring(K1=1.0))
-                return (f"theta2 = {x!r} rad is not allowed with the pinned-spring joint (joint = 1): sin(theta2) = "
+                return (f"theta2 = {x!r} rad is not allowed with {words}: sin(theta2) = "
                         f"{math.sin(x):.3g} must be >= {SIN_THETA2_MIN:g}, i.e. theta2 in [{lo:.6g}, {hi:.6g}] rad "
                         "(the joint moment is EI2 sin(theta2) y2''(0))")
         return None

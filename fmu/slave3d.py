@@ -21,7 +21,7 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variabil
 
 from . import variables as _vars
 from . import variables3d as _v3
-from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge
+from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, PinnedSpring, SpringHinge
 from .engine import THETA3_LIMITS, theta2_limits
 from .engine3d import Arm3DStepper, Spec3D
 from .slave import _BIG, _KIND, _TYPES, ENVELOPE_RATIO, FlexArmHorizontalBase, _unit
@@ -148,6 +148,8 @@ class FlexArm3DBase(FlexArmHorizontalBase):
             return None
         return super()._static_problem(name, x)
 
+    _JOINT1 = ("joint1", "the pinned-spring joint 1 (joint1 = 1)")
+
     def _build_spec(self):
         """Validate the parameters; return (spec, damping_ratio, grid_step, joint_motion) or raise ValueError.
 
@@ -185,27 +187,6 @@ class FlexArm3DBase(FlexArmHorizontalBase):
         self._g = float(g("g")) if gravity else 0.0
         self._second_order = bool(g("tip_second_order"))
         return spec, float(g("damping_ratio")), float(g("config_grid_step")), int(g("joint_motion"))
-
-    def _input_problem(self, vr: int) -> str | None:
-        """A message if input ``vr``'s current value is not accepted, else None."""
-        var = self._table[vr]
-        x = self._v[vr]
-        name = var.name
-        if not isinstance(x, float) or not math.isfinite(x):
-            return f"{name} = {x!r}{_unit(var)} is not allowed: it must be a finite number"
-        if not -_BIG <= x <= _BIG:
-            return self._range_msg(name, x, -_BIG, _BIG)
-        if name == "theta3" and not (THETA3_LIMITS[0] <= x <= THETA3_LIMITS[1]):
-            return self._range_msg(name, x, *THETA3_LIMITS)
-        if name == "theta2":
-            if not (0.0 <= x <= math.pi):
-                return self._range_msg(name, x, 0.0, math.pi)
-            if self._param("joint1") == 1 and math.sin(x) < SIN_THETA2_MIN:
-                lo, hi = theta2_limits(PinnedSpring(K1=1.0))
-                return (f"theta2 = {x!r} rad is not allowed with the pinned-spring joint 1 (joint1 = 1): sin(theta2) "
-                        f"= {math.sin(x):.3g} must be >= {SIN_THETA2_MIN:g}, i.e. theta2 in [{lo:.6g}, {hi:.6g}] rad "
-                        "(the joint moment is EI2 sin(theta2) y2''(0))")
-        return None
 
     # --- the model -------------------------------------------------------------------------
     def _start_engine(self) -> bool:
