@@ -31,11 +31,13 @@ from .joints import PlanarJoint, SpringHinge
 from .loads import _poly_ends
 from .modes import _gauss
 from .parameters import ArmParameters
-from .vertical import VerticalFieldSet, VerticalFrequencyEquation, _column_scales, check_vertical_configuration
+from .vertical import (PreloadedVerticalFrequencyEquation, VerticalFieldSet, VerticalFrequencyEquation, _column_scales,
+                       _PreloadedFields, check_vertical_configuration)
 
 __all__ = [
     "VerticalLoad",
     "VerticalLoadedFieldSet",
+    "PreloadedVerticalLoadedFieldSet",
     "vertical_generalized_force",
     "vertical_forced_fields",
     "inplane_unit_loads",
@@ -220,8 +222,43 @@ def _particular(eq: VerticalFrequencyEquation, w2: float, load: VerticalLoad) ->
             return np.array([0.0, 0.0, -q[0] / (2.0 * EA), -q[1] / (6.0 * EA)])
         return np.array([-q[0] / (rho * w2), -q[1] / (rho * w2)])
 
+    if isinstance(eq, PreloadedVerticalFrequencyEquation):
+        return (_beam_column_particular(eq.member2, w2, load.p2), _beam_column_particular(eq.member3, w2, load.p3),
+                axial(load.a2, p.EA2, p.rho2), axial(load.a3, p.EA3, p.rho3))
     return (bending(load.p2, eq.EI2, p.rho2), bending(load.p3, eq.EI3, p.rho3),
             axial(load.a2, p.EA2, p.rho2), axial(load.a3, p.EA3, p.rho3))
+
+
+#: Most terms of the beam-column particular series (z <= 1, |N| L^2 / EI <= 2: the terms fall like 2^k / k!^2).
+_PARTICULAR_TERMS = 40
+
+
+def _beam_column_particular(member, w2: float, q) -> np.ndarray:
+    """A polynomial particular solution of ``EI w(4) - (N w')' - rho w^2 w = q[0] + q[1] x``, N = N0 + N1 x.
+
+    At omega > 0 it is exact and closed: ``w = -(a + b x)/(rho w^2) + N1 b/(rho w^2)^2`` (w'' = 0, so
+    ``(N w')' = N1 w'``). At omega = 0 it is the entire power series ``w = sum c_k x^k`` with
+    ``c_0..c_3 = 0`` and ``EI (k+1)(k+2)(k+3)(k+4) c_(k+4) = f_k + N0 (k+1)(k+2) c_(k+2) + N1 (k+1)^2 c_(k+1)``
+    (``f_0 = a, f_1 = b``), summed until its terms on the link are below round-off: exact, like the
+    member's own series (docs/model.md 10.9); N = 0 gives the unpreloaded ``(a x^4/24 + b x^5/120)/EI``.
+    """
+    a, b = float(q[0]), float(q[1])
+    if w2 != 0.0:
+        rw = member.rho * w2
+        return np.array([-a / rw + member.N1 * b / (rw * rw), -b / rw])
+    if a == 0.0 and b == 0.0:
+        return np.zeros(6)
+    EI, N0, N1, L = member.EI, member.N0, member.N1, member.L
+    c = np.zeros(_PARTICULAR_TERMS + 4)
+    top = 0.0
+    for k in range(_PARTICULAR_TERMS):
+        rhs = (a if k == 0 else b if k == 1 else 0.0) + N0 * (k + 1) * (k + 2) * c[k + 2] + N1 * (k + 1) ** 2 * c[k + 1]
+        c[k + 4] = rhs / (EI * (k + 1) * (k + 2) * (k + 3) * (k + 4))
+        size = abs(c[k + 4]) * L ** (k + 4)
+        top = max(top, size)
+        if k >= 2 and size <= 1e-18 * top and abs(c[k + 3]) * L ** (k + 3) <= 1e-18 * top:
+            return c[:k + 5]
+    return c
 
 
 def _point_rhs(eq: VerticalFrequencyEquation, load: VerticalLoad) -> np.ndarray:
@@ -279,13 +316,23 @@ class VerticalLoadedFieldSet(VerticalFieldSet):
         u = 0.5 * (t + 1.0)
         x2, x3 = u * p.L2, u * p.L3
         L2, L3 = [p.L2], [p.L3]
-        s = {"w2": self.w2(x2), "w2xx": self.w2(x2, derivative=2), "w3": self.w3(x3), "w3xx": self.w3(x3, derivative=2),
+        s = {"w2": self.w2(x2), "w2x": self.w2(x2, derivative=1), "w2xx": self.w2(x2, derivative=2),
+             "w3": self.w3(x3), "w3x": self.w3(x3, derivative=1), "w3xx": self.w3(x3, derivative=2),
              "u2": self.u2(x2), "u2x": self.u2(x2, derivative=1), "u3": self.u3(x3), "u3x": self.u3(x3, derivative=1),
              "points": np.stack([self.w3(L3)[:, 0], self.u3(L3)[:, 0], self.w2(L2)[:, 0], self.u2(L2)[:, 0],
                                  self.w2(L2, derivative=1)[:, 0], self.w3(L3, derivative=1)[:, 0],
                                  self.w2([0.0], derivative=1)[:, 0], self.w3([0.0], derivative=1)[:, 0]])}
         cache[n_quad] = s
         return s
+
+
+class PreloadedVerticalLoadedFieldSet(_PreloadedFields, VerticalLoadedFieldSet):
+    """Exact in-plane forced fields with gravity's axial preload (from :func:`vertical_forced_fields`).
+
+    The beam-column members' bases (:class:`~modal.vertical.PreloadedVerticalFrequencyEquation`) plus
+    polynomial particular solutions of ``EI w(4) - (N w')' - rho w^2 w = p``; the stiffness product
+    includes ``int N w' w'``.
+    """
 
 
 #: Condition number of the row- and column-equilibrated H above which omega counts as a natural frequency.
@@ -381,8 +428,9 @@ def vertical_forced_fields(eq: VerticalFrequencyEquation, omega: float, loads) -
             out[i, :pp[k].size] = pp[k]
         return out
 
-    return VerticalLoadedFieldSet(eq, np.full(n, omega), v.T, np.repeat(s2, n), np.repeat(s3, n),
-                                  [stack(k) for k in range(4)])
+    cls = PreloadedVerticalLoadedFieldSet if isinstance(eq, PreloadedVerticalFrequencyEquation) \
+        else VerticalLoadedFieldSet
+    return cls(eq, np.full(n, omega), v.T, np.repeat(s2, n), np.repeat(s3, n), [stack(k) for k in range(4)])
 
 
 # --- the loads of rigid motion, gravity and joint-1 rotation ----------------------------------
