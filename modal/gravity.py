@@ -366,31 +366,134 @@ def _particular_series(nu, beta, q, f, n_terms):
     return a
 
 
-def _sagged_preloads(p: ArmParameters, theta2, theta3, g, res2, res3):
-    """The axial forces along the sagged links to first order, and the sag's rotations.
+#: Largest Chebyshev degree of the sagged links' coefficient functions (docs/model.md 12.4).
+SAG_MAX_DEGREE = 24
+#: Relative accuracy the sagged links' coefficient fits reach (checked against the ODE solution).
+SAG_FIT_TOL = 1e-12
 
-    The linear sag turns link 2's tangent by ``alpha2(x) = int_0^x M2 / EI2v`` (joint 2 clamped
-    in the plane, theta2 growing: downwards for a level link) and link 3's by ``alpha2(L2) + int_0^x
-    M3 / EI3v``; the axial force of the weights beyond x is ``-g m_b cos(theta(x))`` at the turned
-    angle. Link 2 carries it exactly (a polynomial of x); link 3, a linear beam-column, carries it
-    at its mean turn (its ``alpha3`` averaged over the link).
 
-    Returns (N2 coefficients, N3 coefficients (2,), (alpha2(L2), mean alpha3)).
+class SaggedState:
+    """The arm's exact in-plane static equilibrium under its weight (joints 2 and 3 rigid in the plane).
+
+    The inextensible elastica along both links, arc length x from each link's root::
+
+        theta' = M / EIv,    M' = V = -g m_b(x) sin(theta),    N = -g m_b(x) cos(theta)
+
+    theta the tangent's angle from the upward vertical (theta2 at the shoulder, jumping by -theta3 at
+    the elbow), m_b the mass beyond x (the links' and the lumps'), M the weights' in-plane bending
+    moment (continuous through the elbow, 0 at the tip), V = M' the in-plane shear along
+    ``n = t x e_y`` and N the axial force (tension positive): exact dead-load resultants on the sagged
+    geometry. Solved by shooting on M(0) (DOP853 to 1e-13, secant iteration on the tip moment), then
+    each link's theta, M, N as one Chebyshev interpolant of the lowest degree (<= :data:`SAG_MAX_DEGREE`)
+    that reproduces the ODE solution to :data:`SAG_FIT_TOL`, handed on as ascending power
+    coefficients in x (V = M' of the same polynomial, so M' = V holds exactly).
+
+    Parameters
+    ----------
+    params : ArmParameters
+    theta2, theta3 : float
+        [rad].
+    gravity : float
+        [m/s^2], > 0.
+
+    Raises
+    ------
+    ValueError
+        If the shooting does not converge (a sag far beyond the linearization's use) or a fit misses
+        its tolerance.
+
+    Examples
+    --------
+    >>> import math
+    >>> s = SaggedState(ArmParameters.preset(), math.pi / 2, 0.0, 9.81)
+    >>> round(math.degrees(s.elbow_turn), 1), round(1e3 * s.tip_drop, 1)   # elbow turn [deg], tip drop [mm]
+    (8.3, 144.9)
     """
-    P = np.polynomial.polynomial
-    EI2v, EI3v = p.in_plane_rigidities()
-    a2 = P.polyint(res2[2] / EI2v)                   # alpha2(x), alpha2(0) = 0
-    a2L = float(P.polyval(p.L2, a2))
-    a3 = P.polyint(res3[2] / EI3v)
-    a3[0] += a2L
-    a3m = float(P.polyval(p.L3, P.polyint(a3))) / p.L3
-    s2, c2 = math.sin(theta2), math.cos(theta2)
-    mb2 = -res2[0] / (g * c2) if abs(c2) > 1e-12 else -res2[1] / (g * s2)
-    N2 = -g * P.polysub(c2 * mb2, s2 * P.polymul(mb2, a2))  # -g m_b (cos - alpha sin)
-    t3 = theta2 - theta3 + a3m
-    m3 = np.array([p.rho3 * p.L3 + p.Mtip, -p.rho3])
-    N3 = -g * math.cos(t3) * m3
-    return N2, N3, (a2L, a3m)
+
+    def __init__(self, params: ArmParameters, theta2: float, theta3: float, gravity: float):
+        from scipy.integrate import solve_ivp
+
+        p, g = params, float(gravity)
+        EI2v, EI3v = p.in_plane_rigidities()
+        self.params, self.theta2, self.theta3, self.gravity = p, float(theta2), float(theta3), g
+        m3 = p.rho3 * p.L3 + p.Mtip
+        links = ((p.L2, p.rho2, p.Mc + m3, EI2v), (p.L3, p.rho3, p.Mtip, EI3v))
+
+        def rhs(rho, L, lump, EIv):
+            return lambda x, y: [y[1] / EIv, -g * (rho * (L - x) + lump) * math.sin(y[0])]
+
+        def shoot(M0, dense=False):
+            sols, th, M = [], self.theta2, M0
+            for k, (L, rho, lump, EIv) in enumerate(links):
+                s = solve_ivp(rhs(rho, L, lump, EIv), (0.0, L), [th, M], method="DOP853", rtol=1e-13, atol=1e-15,
+                              dense_output=dense)
+                sols.append(s)
+                th, M = s.y[0, -1] - (self.theta3 if k == 0 else 0.0), s.y[1, -1]
+            return M, sols
+
+        (_, _, M2lin), _ = link_resultants(p, self.theta2, self.theta3, g)
+        scale = max(abs(float(M2lin[0])), g * (p.rho2 * p.L2 + p.Mc + m3) * (p.L2 + p.L3) * 1e-3)
+        a, fa = float(M2lin[0]), shoot(float(M2lin[0]))[0]
+        b = a * (1.0 + 1e-3) + 1e-3 * scale
+        fb = shoot(b)[0]
+        for _ in range(60):
+            if abs(fb) <= 1e-13 * scale:
+                break
+            if fb == fa:
+                break
+            a, fa, b = b, fb, b - fb * (b - a) / (fb - fa)
+            fb = shoot(b)[0]
+        if not abs(fb) <= 1e-10 * scale:
+            raise ValueError(f"gravity = {g!r} m/s^2 at theta2 = {self.theta2!r}, theta3 = {self.theta3!r} rad: the "
+                             "static sag's shooting did not converge (a sag far beyond the linearization's range)")
+        _, sols = shoot(b, dense=True)
+        self._sols = sols
+        self._links = links
+        th2L = float(sols[0].y[0, -1])
+        #: the elbow's and the tip's in-plane turn by the sag [rad] (positive: down for a level arm)
+        self.elbow_turn = th2L - self.theta2
+        self.tip_turn = float(sols[1].y[0, -1]) - (self.theta2 - self.theta3)
+        xs2, xs3 = np.linspace(0.0, p.L2, 801), np.linspace(0.0, p.L3, 801)
+        z2, z3 = (np.trapezoid if hasattr(np, "trapezoid") else np.trapz)(np.cos(sols[0].sol(xs2)[0]), xs2), \
+            (np.trapezoid if hasattr(np, "trapezoid") else np.trapz)(np.cos(sols[1].sol(xs3)[0]), xs3)
+        z0 = p.L2 * math.cos(self.theta2) + p.L3 * math.cos(self.theta2 - self.theta3)
+        #: the tip's drop below its unloaded height [m] (trapezoid rule on 800 intervals per link)
+        self.tip_drop = float(z0 - z2 - z3)
+
+    def state(self, link: int, x) -> tuple[np.ndarray, np.ndarray]:
+        """``(theta, M)`` [rad, N m] on link 2 or 3 at arc lengths x [m] (the ODE's dense solution)."""
+        th, M = self._sols[link - 2].sol(np.atleast_1d(np.asarray(x, dtype=float)))
+        return th, M
+
+    def mass_beyond(self, link: int, x) -> np.ndarray:
+        """m_b(x) [kg]: the mass beyond arc length x on link 2 or 3."""
+        L, rho, lump, _ = self._links[link - 2]
+        return rho * (L - np.asarray(x, dtype=float)) + lump
+
+    def polynomial(self, link: int, fun, *, scale: float) -> np.ndarray:
+        """Ascending power coefficients in x of ``fun(x, theta, M)`` on a link, to :data:`SAG_FIT_TOL` of ``scale``.
+
+        The lowest even Chebyshev degree (6 .. :data:`SAG_MAX_DEGREE`) whose interpolant matches ``fun``
+        on 97 check points; ValueError if none does.
+        """
+        C = np.polynomial.chebyshev
+        L = self._links[link - 2][0]
+        xt = np.linspace(0.0, L, 97)
+        ft = fun(xt, *self.state(link, xt))
+        tol = SAG_FIT_TOL * max(float(scale), float(np.abs(ft).max()), 1e-300)
+        for deg in range(6, SAG_MAX_DEGREE + 1, 2):
+            u = np.cos(np.pi * (np.arange(deg + 1) + 0.5) / (deg + 1))
+            x = 0.5 * L * (u + 1.0)
+            c = C.chebfit(u, fun(x, *self.state(link, x)), deg)
+            pz = C.cheb2poly(c)                                # in u = 2x/L - 1
+            out = np.zeros(pz.size)
+            for k, ck in enumerate(pz):
+                for j in range(k + 1):
+                    out[j] += ck * math.comb(k, j) * (2.0 / L) ** j * (-1.0) ** (k - j)
+            if np.abs(np.polynomial.polynomial.polyval(xt, out) - ft).max() <= tol:
+                return out
+        raise ValueError(f"the sagged link {link}'s coefficient misses {SAG_FIT_TOL:g} of its scale at Chebyshev degree "
+                         f"{SAG_MAX_DEGREE} (a sag far beyond the linearization's range)")
 
 
 class CoupledGravityFrequencyEquation(FrequencyEquation):
@@ -447,25 +550,48 @@ class CoupledGravityFrequencyEquation(FrequencyEquation):
         EI2v, EI3v = p.in_plane_rigidities()
         pc2, qc2, rc2 = 0.5 * M2, -0.5 * M2, -0.5 * V2
         pc3, rc3 = 0.5 * M3, -0.5 * V3
-        if sag:  # curved reference, k0 = M / EIv, and the links' turn by the sag (docs/model.md 12.4)
-            pc2 = pc2 - p.EI2 * M2 / EI2v
-            qc2 = qc2 + p.GJ2 * M2 / EI2v
-            pc3 = pc3 - p.EI3 * M3 / EI3v
-            N2, N3, self.sag_rotation = _sagged_preloads(p, theta2, theta3, g, (N2, V2, M2), (N3, V3, M3))
+        self.sagged = None
+        if sag:  # the exact linearization about the exact sag (docs/model.md 12.4)
+            if EI2v != p.EI2 or EI3v != p.EI3:
+                raise ValueError(f"sag=True needs round (or square) sections, EI2v = EI2 and EI3v = EI3 (got EI2v = "
+                                 f"{EI2v!r}, EI2 = {p.EI2!r}, EI3v = {EI3v!r}, EI3 = {p.EI3!r}): the terms of order g^2 "
+                                 "that make the linearization exact are derived for them (docs/model.md 12.4); use "
+                                 "coupling=True without the sag")
+            st = self.sagged = SaggedState(p, theta2, theta3, g)
+            W = g * (p.rho2 * p.L2 + p.Mc + p.rho3 * p.L3 + p.Mtip)   # the weight: scale of N
+            Msc = W * (p.L2 + p.L3)
+            polys = []
+            for link, EI, EIv, GJ in ((2, p.EI2, EI2v, p.GJ2), (3, p.EI3, EI3v, 0.0)):
+                M = st.polynomial(link, lambda x, th, M: M, scale=Msc)
+                mb = (lambda lk: (lambda x: st.mass_beyond(lk, x)))(link)
+                if link == 2:  # N + (GJ - EIv) k0^2
+                    fN = lambda x, th, M, mb=mb, GJ=GJ, EIv=EIv: -g * mb(x) * np.cos(th) + (GJ - EIv) * (M / EIv) ** 2  # noqa: E731,E501
+                else:          # N - M k0 (link 3's rigid twist, reduced: docs/model.md 12.4)
+                    fN = lambda x, th, M, mb=mb, EIv=EIv: -g * mb(x) * np.cos(th) - M * M / EIv  # noqa: E731
+                polys.append((M, np.polynomial.polynomial.polyder(M), st.polynomial(link, fN, scale=W)))
+            (M2, V2, N2), (M3, V3, N3) = polys
+            self.resultants = ((N2, V2, M2), (N3, V3, M3))
+            pc2, qc2, rc2 = 0.5 * M2 - p.EI2 * M2 / EI2v, -0.5 * M2 + p.GJ2 * M2 / EI2v, -0.5 * V2
+            pc3, rc3 = -0.5 * M3, -0.5 * V3        # 0.5 M3 - EI3 M3 / EI3v with EI3 = EI3v
+            f3 = 0.0                                # p3'' - r3' = -(M3'' - V3') / 2 = 0 exactly
+        else:
+            f3 = float(2 * pc3[2] - rc3[1])
         self.coupling2 = (pc2, qc2, rc2)
         self.coupling3 = (pc3, rc3)
         try:
             self.member2 = CoupledBendingTorsionMember(p.EI2, p.GJ2, p.rho2, p.b2, p.L2, N=N2, p=pc2, q=qc2, r=rc2)
-            self.member3 = PreloadedBendingMember(p.EI3, p.rho3, p.L3, N0=float(N3[0]), N1=float(N3[1]))
+            self.member3 = PreloadedBendingMember(p.EI3, p.rho3, p.L3, N=N3)
         except ValueError as err:
             raise ValueError(f"gravity = {g!r} m/s^2 at theta2 = {float(theta2)!r} rad is too large: {err}") from None
-        self.N2 = (float(N2[0]), float(N2[0] + N2[1] * p.L2))
-        self.N3 = (float(N3[0]), float(N3[0] + N3[1] * p.L3))
-        # link 3's rigid-twist load: y3'''' ... + T3 f3 = rho w^2 y3, f3 = p3'' - r3' (constant)
-        self._f3 = float(2 * pc3[2] - rc3[1])
-        self._p3 = lambda x: pc3[0] + pc3[1] * x + pc3[2] * x * x  # noqa: E731
-        self._p3d = lambda x: pc3[1] + 2 * pc3[2] * x  # noqa: E731
-        self._r3 = lambda x: rc3[0] + rc3[1] * x  # noqa: E731
+        P_ = np.polynomial.polynomial
+        self.N2 = (float(P_.polyval(0.0, N2)), float(P_.polyval(p.L2, N2)))
+        self.N3 = (self.member3.N0, self.member3.NL)
+        # link 3's rigid-twist load: y3'''' ... + T3 f3 = rho w^2 y3, f3 = p3'' - r3' (a constant or 0)
+        self._f3 = f3
+        pd3 = P_.polyder(pc3)
+        self._p3 = lambda x: P_.polyval(x, pc3)  # noqa: E731
+        self._p3d = lambda x: P_.polyval(x, pd3)  # noqa: E731
+        self._r3 = lambda x: P_.polyval(x, rc3)  # noqa: E731
         super().__init__(params, theta2, theta3, joint, torsion=True)
         # layout: link 2 (6), link 3 (4), T3, [theta1]
         self.ia = slice(0, 6)

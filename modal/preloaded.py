@@ -92,6 +92,30 @@ def _series_coefficients(nu: np.ndarray, beta: np.ndarray, q: np.ndarray, n_term
     return a
 
 
+def _series_coefficients_poly(c: np.ndarray, q: np.ndarray, n_terms: int) -> np.ndarray:
+    """As :func:`_series_coefficients` for a polynomial preload: ``w'''' = (P(z) w')' + q w``, ``P = sum_j c_j z^j``.
+
+    ``c`` has shape S + (J,) (ascending coefficients in z), ``q`` broadcasts to S. The coefficient of
+    z^n in ``(P w')'`` is ``sum_j c_j (n + 1)(n + 2 - j) a_(n+2-j)``, so
+    ``a_(n+4) (n+1)(n+2)(n+3)(n+4) = sum_j c_j (n+1)(n+2-j) a_(n+2-j) + q a_n`` (j <= n + 1); with J <= 2
+    this is :func:`_series_coefficients`' recurrence. Returns S + (4, n_terms).
+    """
+    c = np.asarray(c, dtype=float)
+    shape = c.shape[:-1]
+    J = c.shape[-1]
+    q = np.broadcast_to(q, shape)[..., None]
+    cj = [c[..., j, None] for j in range(J)]
+    a = np.zeros(shape + (4, n_terms))
+    for i in range(4):
+        a[..., i, i] = 1.0 / math.factorial(i)
+    for n in range(n_terms - 4):
+        acc = q * a[..., n]
+        for j in range(min(J, n + 2)):
+            acc = acc + cj[j] * ((n + 1) * (n + 2 - j)) * a[..., n + 2 - j]
+        a[..., n + 4] = acc / ((n + 1) * (n + 2) * (n + 3) * (n + 4))
+    return a
+
+
 def _series_values(a: np.ndarray, z: np.ndarray, n_deriv: int) -> np.ndarray:
     """``F[..., d, i]``: d-th z-derivative of solution i at z, from coefficients ``a[..., i, k]``.
 
@@ -126,7 +150,7 @@ def _inertia_2x2(D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class PreloadedBendingMember:
-    """A bending member with the axial preload ``N(x) = N0 + N1 x``: exact bases, dynamic stiffness, J0.
+    """A bending member with the axial preload ``N(x) = N0 + N1 x`` (or any polynomial): exact bases, stiffness, J0.
 
     ``EI w'''' - (N w')' = rho w^2 w`` on ``0 <= x <= L`` (tension positive). With ``N0 = N1 = 0``
     the bases are those of :func:`modal.basis.bending_basis` (Krylov series; ``cos, sin,
@@ -141,16 +165,21 @@ class PreloadedBendingMember:
         Mass per length [kg/m], > 0.
     L : float
         Length [m], > 0.
-    N0 : float
-        Axial force at x = 0 [N], tension positive.
+    N0 : float, optional
+        Axial force at x = 0 [N], tension positive (required unless ``N`` is given).
     N1 : float, optional
         Its slope dN/dx [N/m] (a link's own weight gives ``rho g cos``).
+    N : sequence of float, optional
+        Instead of N0, N1: the preload as ascending polynomial coefficients in x [N, N/m, N/m^2, ...]
+        of any degree (the local series carry polynomial coefficients exactly; a linear N goes through
+        the (N0, N1) arithmetic).
 
     Raises
     ------
     ValueError
-        For a non-positive EI, rho or L, a non-finite preload, or ``max|N| L^2 / EI`` above
-        :data:`PRELOAD_LIMIT` (near buckling; the count's bound is proven below it).
+        For a non-positive EI, rho or L, a non-finite preload, both or neither of N0 and N, or
+        ``max|N| L^2 / EI`` above :data:`PRELOAD_LIMIT` (near buckling; the count's bound is proven
+        below it).
 
     Examples
     --------
@@ -163,15 +192,32 @@ class PreloadedBendingMember:
     (1, 1, 4, 4)
     """
 
-    def __init__(self, EI: float, rho: float, L: float, *, N0: float, N1: float = 0.0):
+    def __init__(self, EI: float, rho: float, L: float, *, N0: float | None = None, N1: float = 0.0, N=None):
         for name, v in (("EI", EI), ("rho", rho), ("L", L)):
             check_positive(name, v)
-        check_finite("N0", N0)
-        check_finite("N1", N1)
         self.EI, self.rho, self.L = float(EI), float(rho), float(L)
-        self.N0, self.N1 = float(N0), float(N1)
-        self.NL = self.N0 + self.N1 * self.L
-        n_max = max(abs(self.N0), abs(self.NL))
+        if (N0 is None) == (N is None):
+            raise ValueError(f"give the preload either as N0 (and N1) or as N coefficients, got N0 = {N0!r}, N = {N!r}")
+        if N is not None:
+            c = np.atleast_1d(np.asarray(N, dtype=float))
+            if c.ndim != 1 or c.size == 0 or not np.all(np.isfinite(c)):
+                raise ValueError(f"N = {N!r} must be a finite 1-D sequence of polynomial coefficients")
+            c = np.trim_zeros(c, "b") if np.any(c) else np.zeros(1)
+        else:
+            check_finite("N0", N0)
+            check_finite("N1", N1)
+            c = np.array([float(N0), float(N1)])
+        #: ascending polynomial coefficients of N(x) [N, N/m, ...]
+        self.Nc = c
+        self._linear = c.size <= 2
+        self.N0 = float(c[0])
+        self.N1 = float(c[1]) if c.size > 1 else 0.0
+        if self._linear:
+            self.NL = self.N0 + self.N1 * self.L
+            n_max = max(abs(self.N0), abs(self.NL))
+        else:
+            self.NL = float(np.polynomial.polynomial.polyval(self.L, c))
+            n_max = float(np.abs(np.polynomial.polynomial.polyval(np.linspace(0.0, self.L, 201), c)).max())
         ratio = n_max * self.L**2 / self.EI
         if ratio > PRELOAD_LIMIT:
             raise ValueError(
@@ -182,8 +228,10 @@ class PreloadedBendingMember:
 
     # ------------------------------------------------------------------ helpers
     def N(self, x) -> np.ndarray:
-        """The axial force ``N0 + N1 x`` [N] at points x [m]."""
-        return self.N0 + self.N1 * np.asarray(x, dtype=float)
+        """The axial force ``N0 + N1 x`` (or the polynomial ``N``) [N] at points x [m]."""
+        if self._linear:
+            return self.N0 + self.N1 * np.asarray(x, dtype=float)
+        return np.polynomial.polynomial.polyval(np.asarray(x, dtype=float), self.Nc)
 
     def wavenumber(self, omega) -> np.ndarray:
         """``lambda = (rho omega^2 / EI)^(1/4)`` [1/m] (the unloaded member's)."""
@@ -201,8 +249,11 @@ class PreloadedBendingMember:
     # ------------------------------------------------------------------ the series basis
     def _series_coef(self, lam: np.ndarray) -> np.ndarray:
         L, EI = self.L, self.EI
-        return _series_coefficients(np.full(lam.shape, self.N0 * L**2 / EI), self.N1 * L**3 / EI, (lam * L) ** 4,
-                                    _N_SERIES)
+        if self._linear:
+            return _series_coefficients(np.full(lam.shape, self.N0 * L**2 / EI), self.N1 * L**3 / EI, (lam * L) ** 4,
+                                        _N_SERIES)
+        cz = self.Nc * L ** (np.arange(self.Nc.size) + 2.0) / EI
+        return _series_coefficients_poly(np.broadcast_to(cz, lam.shape + cz.shape), (lam * L) ** 4, _N_SERIES)
 
     def _series_basis(self, lam: np.ndarray, x: np.ndarray, n_deriv: int) -> np.ndarray:
         """(m, p, n_deriv, 4): ``B_j^(d)(x)`` with ``B_j^(d)(0) = delta_jd``."""
@@ -223,8 +274,13 @@ class PreloadedBendingMember:
         EI = self.EI
         l2 = lam[:, None] ** 2
         nu = self.N(xn)[None, :] / (EI * l2)  # (m, M+1)
-        beta = self.N1 / (EI * lam**3)
-        a = _series_coefficients(nu[:, :M], beta[:, None], 1.0, _N_LOCAL)
+        if self._linear:
+            beta = self.N1 / (EI * lam**3)
+            a = _series_coefficients(nu[:, :M], beta[:, None], 1.0, _N_LOCAL)
+        else:  # N(x0 + z / lambda) / (EI lambda^2), in z, on each segment
+            s = np.broadcast_to((1.0 / lam)[:, None], (lam.size, M))
+            cz = _poly_shift(self.Nc, np.broadcast_to(xn[None, :M], (lam.size, M)), s) * (s**2 / EI)[..., None]
+            a = _series_coefficients_poly(cz, 1.0, _N_LOCAL)
         zh = np.broadcast_to((lam * h)[:, None], (lam.size, M))
         Phi = _series_values(a, zh, 4)  # (m, M, d, i): state at the segment's end per unit Cauchy datum i
         return a, Phi, nu

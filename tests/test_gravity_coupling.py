@@ -52,19 +52,8 @@ def _ritz(p, theta2, theta3, joint, g, *, sag=False, n=18, nq=64):
     EI2v, EI3v = p.in_plane_rigidities()
     N2, N3 = R["N2"], R["N3"]
     pin = isinstance(joint, PinnedSpring)
-    if sag:  # the links turned by the sag: alpha2 = int M2/EI2v, link 3 at its mean turn
-        xs, ws = Leg.leggauss(40)
-        def alpha2(x):
-            t = 0.5 * (xs + 1.0)
-            return np.array([0.5 * xx * np.sum(ws * R["M2"](t * xx)) / EI2v for xx in np.atleast_1d(x)])
-        a2L = alpha2(p.L2)[0]
-        u = 0.5 * (xs + 1.0) * p.L3
-        a3 = a2L + np.array([0.5 * xx * np.sum(ws * R["M3"](0.5 * (xs + 1.0) * xx)) / EI3v for xx in u])
-        a3m = 0.5 * np.sum(ws * a3)
-        s2, c2 = math.sin(theta2), math.cos(theta2)
-        N2 = lambda x: -g * R["mb2"](x) * (c2 - s2 * alpha2(x))  # noqa: E731
-        c23 = math.cos(theta2 - theta3 + a3m)
-        N3 = lambda x: -g * c23 * (p.rho3 * (p.L3 - x) + p.Mtip)  # noqa: E731
+    if sag:
+        return _ritz_sagged(p, theta2, theta3, joint, g, n=n, nq=nq)
     t, wq = Leg.leggauss(nq)
     u = 0.5 * (t + 1.0)
 
@@ -116,6 +105,114 @@ def _ritz(p, theta2, theta3, joint, g, *, sag=False, n=18, nq=64):
     Mm = q(y2, w2 * p.rho2, y2) + q(t2, w2 * p.b2, t2) + q(y3, w3 * p.rho3, y3)
     for vec, mass in ((end(iy2, p.L2, p.L2, 0), p.Mc), (end(iy2, p.L2, p.L2, 1), p.Ic), (end(it2, p.L2, p.L2, 0), p.Jc(theta3)),
                       (end(iy3, p.L3, p.L3, 0), p.Mtip), (end(iy3, p.L3, p.L3, 1), p.Itip)):
+        Mm += mass * np.outer(vec, vec)
+    cons = [end(iy2, p.L2, 0.0, 0), end(iy2, p.L2, 0.0, 1), end(it2, p.L2, 0.0, 0),
+            end(iy3, p.L3, 0.0, 0) - end(iy2, p.L2, p.L2, 0),
+            end(iy3, p.L3, 0.0, 1) - c * end(iy2, p.L2, p.L2, 1) + s * end(it2, p.L2, p.L2, 0)]
+    if pin:
+        e = np.zeros(size); e[ith] = 1.0
+        K += joint.K1 * np.outer(e, e); Mm += p.J1 * np.outer(e, e)
+        cons[1] = cons[1] - math.sin(theta2) * e
+        if joint.root_twist:
+            cons[2] = cons[2] - math.cos(theta2) * e
+    Z = scipy.linalg.null_space(np.array(cons))
+    return scipy.linalg.eigh(Z.T @ K @ Z, Z.T @ Mm @ Z, eigvals_only=True)
+
+
+def _elastica(p, theta2, theta3, g):
+    """The exact in-plane sag by scipy's solve_bvp (independent of modal.gravity.SaggedState's shooting):
+    theta' = M / EIv, M' = -g m_b sin(theta) on both links (arc length s over 0..L2+L3, the elbow's jump
+    -theta3 in theta, M continuous, M = 0 at the tip). Returns callables theta(link, x), M(link, x)."""
+    from scipy.integrate import solve_bvp
+    EI2v, EI3v = p.in_plane_rigidities()
+    L2, L3 = p.L2, p.L3
+    mb2 = lambda x: p.rho2 * (L2 - x) + p.Mc + p.rho3 * L3 + p.Mtip  # noqa: E731
+    mb3 = lambda x: p.rho3 * (L3 - x) + p.Mtip  # noqa: E731
+    # the two links mapped onto one interval t in [0, 1]: link 2 at x = t L2, link 3 at x = t L3
+    def f(t, y):
+        th2, M2, th3, M3 = y
+        return np.vstack([L2 * M2 / EI2v, -L2 * g * mb2(t * L2) * np.sin(th2),
+                          L3 * M3 / EI3v, -L3 * g * mb3(t * L3) * np.sin(th3)])
+    def bc(ya, yb):
+        return np.array([ya[0] - theta2, yb[1] - ya[3], ya[2] - (yb[0] - theta3), yb[3]])
+    t = np.linspace(0.0, 1.0, 41)
+    y0 = np.vstack([np.full_like(t, theta2), np.zeros_like(t), np.full_like(t, theta2 - theta3), np.zeros_like(t)])
+    sol = solve_bvp(f, bc, t, y0, tol=1e-11, bc_tol=1e-12, max_nodes=100000)
+    assert sol.status == 0, sol.message
+    def theta(link, x):
+        return sol.sol(np.asarray(x) / (L2 if link == 2 else L3))[0 if link == 2 else 2]
+    def M(link, x):
+        return sol.sol(np.asarray(x) / (L2 if link == 2 else L3))[1 if link == 2 else 3]
+    return theta, M, (lambda link, x: mb2(x) if link == 2 else mb3(x))
+
+
+def _ritz_sagged(p, theta2, theta3, joint, g, *, n=18, nq=64):
+    """Rayleigh-Ritz on the exact second-order energy about the exact sag, written unreduced (docs/model.md 12.4):
+    on each link, with k0 = M/EIv, N = -g m_b cos(theta), V = -g m_b sin(theta),
+    1/2 int [EI (y'' - k0 T)^2 + GJ (T' + k0 y')^2 + N y'^2 - V y' T + M (T y'' - y' T') - M k0 (y'^2 + T^2)],
+    link 3 torsion-rigid: T3(x) = T3(0) - int_0^x k0 y3' (zero twist strain), the joint and elbow kinematics as
+    constraints; kinetic energy of Eq. (37). Returns the eigenvalues w^2 (ascending)."""
+    theta, Mf, mb = _elastica(p, theta2, theta3, g)
+    EI2v, EI3v = p.in_plane_rigidities()
+    pin = isinstance(joint, PinnedSpring)
+    t, wq = Leg.leggauss(nq)
+    u = 0.5 * (t + 1.0)
+
+    def vals(L, x, d, order=2):
+        xi = 2 * np.asarray(x) / L - 1
+        out = np.empty((np.size(x), n + 1))
+        for k in range(n + 1):
+            if k < order:
+                c = np.zeros(k + 1); c[k] = 1.0
+            else:
+                c = np.zeros(k - order + 1); c[-1] = 1.0
+                c = Leg.legint(c, order, lbnd=-1)
+            out[:, k] = Leg.legval(xi, Leg.legder(c, d) if d else c) * (2 / L) ** d
+        return out
+
+    nb = n + 1
+    iy2, it2, iy3 = slice(0, nb), slice(nb, 2 * nb), slice(2 * nb, 3 * nb)
+    ith = 3 * nb
+    size = 3 * nb + (1 if pin else 0)
+    x2, x3 = u * p.L2, u * p.L3
+    w2, w3 = wq * p.L2 / 2, wq * p.L3 / 2
+
+    def emb(sl, A):
+        out = np.zeros((A.shape[0], size)); out[:, sl] = A; return out
+
+    end = lambda sl, L, x, d: emb(sl, vals(L, [x], d, 1 if sl is it2 else 2))[0]  # noqa: E731
+    c, s = math.cos(theta3), math.sin(theta3)
+    y2, y2x, y2xx = (emb(iy2, vals(p.L2, x2, d)) for d in range(3))
+    t2, t2x = (emb(it2, vals(p.L2, x2, d, 1)) for d in range(2))
+    y3, y3x, y3xx = (emb(iy3, vals(p.L3, x3, d)) for d in range(3))
+    T3e = s * end(iy2, p.L2, p.L2, 1) + c * end(it2, p.L2, p.L2, 0)
+    # link 3's twist: T3e - int_0^x k0 y3', by Gauss on [0, x] at every quadrature point
+    k03 = lambda x: Mf(3, x) / EI3v  # noqa: E731
+    I3 = np.zeros((nq, size))
+    for i, xi in enumerate(x3):
+        sx = 0.5 * (t + 1.0) * xi
+        I3[i] = (0.5 * xi * wq * k03(sx)) @ emb(iy3, vals(p.L3, sx, 1))
+    t3 = T3e[None, :] - I3
+    t3x = -(k03(x3)[:, None] * y3x)
+    K = np.zeros((size, size))
+    q = lambda A, wgt, B: (A * wgt[:, None]).T @ B  # noqa: E731
+    for (L, xq, wl, y, yx, yxx, T, Tx, EI, EIv, GJ, link) in (
+            (p.L2, x2, w2, y2, y2x, y2xx, t2, t2x, p.EI2, EI2v, p.GJ2, 2),
+            (p.L3, x3, w3, y3, y3x, y3xx, t3, t3x, p.EI3, EI3v, 0.0, 3)):
+        th, M = theta(link, xq), Mf(link, xq)
+        k0 = M / EIv
+        N, V = -g * mb(link, xq) * np.cos(th), -g * mb(link, xq) * np.sin(th)
+        b = yxx - k0[:, None] * T
+        K += q(b, wl * EI, b) + q(yx, wl * N, yx) - 0.5 * (q(yx, wl * V, T) + q(T, wl * V, yx))
+        K += 0.5 * (q(T, wl * M, yxx) + q(yxx, wl * M, T)) - 0.5 * (q(yx, wl * M, Tx) + q(Tx, wl * M, yx))
+        K -= q(yx, wl * M * k0, yx) + q(T, wl * M * k0, T)
+        if GJ:
+            a = Tx + k0[:, None] * yx
+            K += q(a, wl * GJ, a)
+    Mm = q(y2, w2 * p.rho2, y2) + q(t2, w2 * p.b2, t2) + q(y3, w3 * p.rho3, y3)
+    for vec, mass in ((end(iy2, p.L2, p.L2, 0), p.Mc), (end(iy2, p.L2, p.L2, 1), p.Ic),
+                      (end(it2, p.L2, p.L2, 0), p.Jc(theta3)), (end(iy3, p.L3, p.L3, 0), p.Mtip),
+                      (end(iy3, p.L3, p.L3, 1), p.Itip)):
         Mm += mass * np.outer(vec, vec)
     cons = [end(iy2, p.L2, 0.0, 0), end(iy2, p.L2, 0.0, 1), end(it2, p.L2, 0.0, 0),
             end(iy3, p.L3, 0.0, 0) - end(iy2, p.L2, p.L2, 0),
@@ -256,12 +353,13 @@ def test_member_clamped_count_against_collocation():
 
 def test_free_joint_keeps_the_rigid_turn_with_the_coupling():
     """K1 = 0 with the complete root kinematics: the whole arm turned about the vertical stores no energy with the
-    coupling (12.3), so the exact solver returns a rigid mode at 0 and the next ones equal the Ritz solution's
-    (whose lowest eigenvalue is 0 to round-off); the preload alone gives the turn a spurious stiffness."""
+    coupling (12.3), and about the exact sag (12.4: the unreduced energy on the sagged links, in the Ritz witness),
+    so the exact solver returns a rigid mode at 0 and the next ones equal the Ritz solution's (whose lowest
+    eigenvalue is 0 to round-off); the preload alone gives the turn a spurious stiffness."""
     j = PinnedSpring(K1=0.0, root_twist=True)
-    for th2, th3 in ((2.2, -0.3), (2.6, -1.0)):
-        m = solve_modes(P, theta2=th2, theta3=th3, joint=j, n_modes=4, gravity=G, coupling=True)
-        w2 = _ritz(P, th2, th3, j, G)
+    for th2, th3, sag in ((2.2, -0.3, False), (2.6, -1.0, False), (2.2, -0.3, True), (2.6, -1.0, True)):
+        m = solve_modes(P, theta2=th2, theta3=th3, joint=j, n_modes=4, gravity=G, coupling=True, sag=sag)
+        w2 = _ritz(P, th2, th3, j, G, sag=sag)
         assert m.omega[0] == 0.0 and abs(w2[0]) < 1e-6 * w2[1]
         np.testing.assert_allclose(m.omega[1:], np.sqrt(w2[1:4]), rtol=1e-7)
         pre = solve_modes(P, theta2=th2, theta3=th3, joint=j, n_modes=1, gravity=G).omega[0]
@@ -275,8 +373,9 @@ FE_CLAMPED_F1 = {0: 0.762, 90: -4.568, -90: 4.499}
 @pytest.mark.parametrize("theta3_deg", [0, 90, -90])
 def test_coupling_moves_the_shift_towards_the_fe(theta3_deg):
     """The moment terms' sign against the FE witness: at 90 deg up/down the coupling moves the preload's
-    clamped f1 shift towards the FE's; with the sag (the curvature and the links' turn) the shift is within
-    0.16 point of the FE at all three angles (measured 0.15 / 0.08 / 0.04)."""
+    clamped f1 shift towards the FE's; linearized about the exact sag the shift is within 0.01 point of the
+    FE's (Richardson 32/64, itself converged to about 7e-4 point) at all three angles (measured 0.000 / 0.001 /
+    0.000; the first-order sag of the previous model was 0.15 / 0.08 / 0.04 off)."""
     th3 = math.radians(theta3_deg)
     kw = dict(theta2=math.pi / 2, theta3=th3, joint=C, n_modes=1)
     off = solve_modes(P, **kw).omega[0]
@@ -285,7 +384,7 @@ def test_coupling_moves_the_shift_towards_the_fe(theta3_deg):
     fe = FE_CLAMPED_F1[theta3_deg]
     if theta3_deg:
         assert abs(cpl - fe) < abs(pre - fe)
-    assert abs(sag - fe) < 0.16
+    assert abs(sag - fe) < 0.01
 
 
 def test_bad_options():
