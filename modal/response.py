@@ -232,6 +232,9 @@ def output_matrix(fields: FieldSet, gauges: Gauges | None = None) -> np.ndarray:
 def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
     """Exact static outputs per unit input (no truncation), shape (7, 5).
 
+    For a gravity mode set (``solve_modes(..., gravity=g)``) the static solution of the preloaded
+    (and coupled, sagged) energy: :func:`modal.gravity_statics.gravity_static_gain`.
+
     Raises
     ------
     ValueError
@@ -241,6 +244,10 @@ def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
     if isinstance(modes.joint, PinnedSpring) and modes.joint.K1 == 0.0:
         raise ValueError("K1 = 0.0 is not allowed for a static gain: a free joint has no static equilibrium "
                          "under load (K1 must be > 0)")
+    if getattr(eq, "gravity", 0.0):  # gravity's preload (modal.gravity): the exact spectral Ritz statics
+        from .gravity_statics import gravity_static_gain
+
+        return gravity_static_gain(modes, gauges)
     loads = input_loads(modes.params, theta2=modes.theta2, theta3=modes.theta3, joint=modes.joint)
     return output_matrix(forced_fields(eq, 0.0, loads), gauges)
 
