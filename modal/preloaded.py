@@ -42,6 +42,7 @@ How (docs/model.md, "Gravity preload"):
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -538,11 +539,26 @@ def _poly_shift(c: np.ndarray, x0: np.ndarray, s: np.ndarray) -> np.ndarray:
     n = c.size
     x0 = np.asarray(x0, dtype=float)[..., None]
     s = np.asarray(s, dtype=float)[..., None]
-    out = np.zeros(np.broadcast_shapes(x0.shape[:-1], s.shape[:-1]) + (n,))
-    for i in range(n):  # c_i (x0 + s z)^i = c_i sum_j C(i, j) x0^(i-j) s^j z^j
-        for j in range(i + 1):
-            out[..., j] += c[i] * math.comb(i, j) * x0[..., 0] ** (i - j) * s[..., 0] ** j
-    return out
+    shape = np.broadcast_shapes(x0.shape[:-1], s.shape[:-1])
+    if n <= 3:
+        out = np.zeros(shape + (n,))
+        for i in range(n):  # c_i (x0 + s z)^i = c_i sum_j C(i, j) x0^(i-j) s^j z^j
+            for j in range(i + 1):
+                out[..., j] += c[i] * math.comb(i, j) * x0[..., 0] ** (i - j) * s[..., 0] ** j
+        return out
+    # higher degree: sum_i c_i C(i, j) x0^(i-j), one contraction over i for every j, times s^j
+    B = _binomial_table(n) * c[:, None]                       # B[i, j] = c_i C(i, j)
+    X = x0 ** np.arange(n)                                     # S + (n,)
+    idx = np.arange(n)[:, None] - np.arange(n)[None, :]        # i - j
+    Xs = np.where(idx >= 0, X[..., np.clip(idx, 0, None)], 0.0)  # S + (n, n)
+    out = np.einsum("...ij,ij->...j", Xs, B)
+    return np.broadcast_to(out, shape + (n,)) * s ** np.arange(n)
+
+
+@functools.lru_cache(maxsize=None)
+def _binomial_table(n: int) -> np.ndarray:
+    """``C(i, j)`` for i, j < n (0 above the diagonal)."""
+    return np.array([[math.comb(i, j) if j <= i else 0 for j in range(n)] for i in range(n)], dtype=float)
 
 
 def _poly_der(c: np.ndarray) -> np.ndarray:
@@ -727,17 +743,56 @@ class CoupledBendingTorsionMember:
                     out = out + ci * f(k - i)
             return out
 
-        for k in range(n_terms - 4):
-            if k + 2 < n_terms and k + 2 >= 2:
+        if max(v.shape[-1] for v in cf.values()) <= 3:   # low degree: the term-by-term loop is cheaper
+            for k in range(n_terms - 4):
+                if k + 2 < n_terms and k + 2 >= 2:
+                    Cc[..., k + 2] = (conv(co["T2"], Y2, k) + conv(co["T1"], Y1, k)
+                                      + co["T0"][..., 0] * Cc[..., k]) / ((k + 1) * (k + 2))
+                A[..., k + 4] = (conv(co["Y2"], Y2, k) + conv(co["Y1"], Y1, k)
+                                 + conv(co["YT0"], lambda j: Cc[..., j], k) + conv(co["YT1"], T1, k)
+                                 + conv(co["YT2"], T2, k) + co["Y0"][..., 0] * A[..., k]) / (
+                    (k + 1) * (k + 2) * (k + 3) * (k + 4))
+            for k in range(n_terms - 4, n_terms - 2):
                 Cc[..., k + 2] = (conv(co["T2"], Y2, k) + conv(co["T1"], Y1, k) + co["T0"][..., 0] * Cc[..., k]) / (
-                    (k + 1) * (k + 2))
-            A[..., k + 4] = (conv(co["Y2"], Y2, k) + conv(co["Y1"], Y1, k) + conv(co["YT0"], lambda j: Cc[..., j], k)
-                             + conv(co["YT1"], T1, k) + conv(co["YT2"], T2, k) + co["Y0"][..., 0] * A[..., k]) / (
-                (k + 1) * (k + 2) * (k + 3) * (k + 4))
-        # the last two T terms
-        for k in range(n_terms - 4, n_terms - 2):
-            Cc[..., k + 2] = (conv(co["T2"], Y2, k) + conv(co["T1"], Y1, k) + co["T0"][..., 0] * Cc[..., k]) / (
-                (k + 1) * (k + 2)) if k + 2 < n_terms else 0.0
+                    (k + 1) * (k + 2)) if k + 2 < n_terms else 0.0
+            return A, Cc
+        # higher degree (the sagged links): the convolutions of each recurrence as one windowed product
+        # with the reversed, zero-padded coefficients; the sequences F = (DY2, DY1, Cc, DT1, DT2),
+        # DY2[j] = (j+1)(j+2) A[j+2], DY1[j] = (j+1) A[j+1], DT1[j] = (j+1) Cc[j+1], DT2[j] = (j+1)(j+2) Cc[j+2],
+        # are kept as they fill
+        names = ("Y2", "Y1", "YT0", "YT1", "YT2")
+        Jm = max(cf[k].shape[-1] for k in names + ("T2", "T1"))
+
+        def padded_rev(k):
+            v = cf[k][..., ::-1]
+            return np.concatenate([np.zeros(v.shape[:-1] + (Jm - v.shape[-1],)), v], axis=-1)
+
+        RY = np.stack([padded_rev(k) for k in names], axis=-2)             # S + (5, Jm)
+        RT = np.stack([padded_rev(k) for k in ("T2", "T1")], axis=-2)      # S + (2, Jm)
+        F = np.zeros(shape + (5, 6, n_terms))
+        for j in range(2):
+            F[..., 0, :, j] = (j + 1) * (j + 2) * A[..., j + 2]
+        for j in range(3):
+            F[..., 1, :, j] = (j + 1) * A[..., j + 1]
+        F[..., 2, :, :2] = Cc[..., :2]
+        F[..., 3, :, 0] = Cc[..., 1]
+        y0, t0 = co["Y0"][..., 0], co["T0"][..., 0]
+        for k in range(n_terms - 2):
+            m = min(Jm, k + 1)
+            w = F[..., :, :, k - m + 1:k + 1]                                   # S + (5, 6, m)
+            Cc[..., k + 2] = (np.einsum("...psk,...pk->...s", w[..., :2, :, :], RT[..., Jm - m:])
+                              + t0 * Cc[..., k]) / ((k + 1) * (k + 2))
+            F[..., 2, :, k + 2] = Cc[..., k + 2]
+            F[..., 4, :, k] = (k + 1) * (k + 2) * Cc[..., k + 2]
+            if k + 1 < n_terms:
+                F[..., 3, :, k + 1] = (k + 2) * Cc[..., k + 2]
+            if k + 4 < n_terms:
+                w = F[..., :, :, k - m + 1:k + 1]
+                A[..., k + 4] = (np.einsum("...psk,...pk->...s", w, RY[..., Jm - m:]) + y0 * A[..., k]) / (
+                    (k + 1) * (k + 2) * (k + 3) * (k + 4))
+                if k + 2 < n_terms:
+                    F[..., 0, :, k + 2] = (k + 3) * (k + 4) * A[..., k + 4]
+                F[..., 1, :, k + 3] = (k + 4) * A[..., k + 4]
         return A, Cc
 
     @staticmethod
