@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
 import math
 import typing
 
@@ -49,6 +50,24 @@ from ._modal import (
     solve_vertical_modes,
 )
 from .engine import N_INPUTS, N_OUTPUTS, ModalEngine, _coefficients, _Layout
+
+
+def _import_gravity_modules() -> None:
+    """Import now the modal modules that modal imports only once gravity's stiffness is asked for.
+
+    A built FMU's package is named by its build tag; a process that ran an earlier extraction of the same
+    build (since deleted, as fmpy's simulate_fmu does) keeps that package in sys.modules with its old
+    folder, where a late import would find nothing. (modal.gravity_statics may not exist in every tree.)
+    """
+    base = solve_modes.__module__.rsplit(".", 1)[0]
+    for name in ("gravity", "gravity_statics", "vertical_loads"):
+        try:
+            importlib.import_module(f"{base}.{name}")
+        except ModuleNotFoundError:
+            pass
+
+
+_import_gravity_modules()
 
 __all__ = ["Spec3D", "Engine3D", "InPlaneMotion", "InPlaneLoads", "N_INPUTS_3D", "N_OUTPUTS_3D", "VERTICAL_OFFSET_IN",
            "VERTICAL_OFFSET_OUT", "OUTPUTS_3D", "Arm3DStepper"]
@@ -126,8 +145,15 @@ class _PairModes:
 
 @functools.lru_cache(maxsize=512)
 def _vertical_node(params: ArmParameters, theta3: float, shoulder, elbow, n_v: int, gauges: Gauges,
-                   static_correction: bool):
-    modes = solve_vertical_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_v)
+                   static_correction: bool, gravity: float = 0.0, theta2: float | None = None):
+    """The vertical modes and model of one node: of theta3 alone without gravity's stiffness (theta2 None),
+    else the preloaded modes (``solve_vertical_modes(..., gravity=, theta2=)``), whose exact static correction
+    ``modal.vertical_loads.vertical_forced_fields`` gives with the preload."""
+    if gravity:
+        modes = solve_vertical_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_v,
+                                     gravity=gravity, theta2=theta2)
+    else:
+        modes = solve_vertical_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_v)
     G2, G3 = inplane_gyroscopic(modes)
     return modes, VerticalLoadModel(modes, gauges=gauges, static_correction=static_correction), G2, G3
 
@@ -148,6 +174,13 @@ class Spec3D:
     torsion : bool
     gauges : Gauges
     static_correction : bool
+    gravity : float, optional
+        Gravitational acceleration [m/s^2] of the modes' gravity stiffness. 0 (default): the modes about the
+        unloaded arm (gravity, if any, only loads them: the linear sag). Above 0: the modes about the weights'
+        static state, the vertical plane with the links' axial preload (``solve_vertical_modes(...,
+        gravity=g, theta2=theta2)``, now of theta2 and theta3) and the horizontal one with the preload, the
+        bending-torsion coupling and the sag's geometry (``solve_modes(..., gravity=g, sag=True)``), both
+        with their exact static correction. The stepper's ``g`` must then be the same.
     """
 
     params: ArmParameters
@@ -159,6 +192,7 @@ class Spec3D:
     torsion: bool = True
     gauges: Gauges = dataclasses.field(default_factory=Gauges)
     static_correction: bool = True
+    gravity: float = 0.0
 
     n_inputs: typing.ClassVar[int] = N_INPUTS_3D
     n_outputs: typing.ClassVar[int] = N_OUTPUTS_3D
@@ -173,11 +207,17 @@ class Spec3D:
 
     def solve_node(self, theta2: float, theta3: float) -> tuple[_PairModes, np.ndarray]:
         """Both subsystems' modes at (theta2, theta3) and the packed joint model with Gamma."""
-        h = solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_horizontal,
-                        torsion=self.torsion)
+        if self.gravity:
+            h = solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_horizontal,
+                            torsion=self.torsion, gravity=self.gravity, sag=True)
+            v, vm, G2, G3 = _vertical_node(self.params, float(theta3), self.shoulder, self.elbow, self.n_vertical,
+                                           self.gauges, self.static_correction, float(self.gravity), float(theta2))
+        else:
+            h = solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_horizontal,
+                            torsion=self.torsion)
+            v, vm, G2, G3 = _vertical_node(self.params, float(theta3), self.shoulder, self.elbow, self.n_vertical,
+                                           self.gauges, self.static_correction)
         hm = ModalModel(h, gauges=self.gauges, static_correction=self.static_correction)
-        v, vm, G2, G3 = _vertical_node(self.params, float(theta3), self.shoulder, self.elbow, self.n_vertical,
-                                       self.gauges, self.static_correction)
         nh, nv = self.n_horizontal, self.n_vertical
         n = nh + nv
         B = np.zeros((n, N_INPUTS_3D))
@@ -503,6 +543,9 @@ class Arm3DStepper:
                  shared: bool = True):
         from .engine import Joint1Motion
 
+        if spec.gravity and spec.gravity != g:
+            raise ValueError(f"g = {g!r} m/s^2 is not allowed with spec.gravity = {spec.gravity!r} m/s^2: the modes' "
+                             "gravity stiffness and the weights' load must have the same g")
         self.spec = spec
         self.second_order = bool(second_order)
         self.g = float(g)

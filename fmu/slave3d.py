@@ -10,6 +10,7 @@ checks of its parameters and inputs, the model build, the step and the FMU state
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from functools import partial
@@ -185,6 +186,8 @@ class FlexArm3DBase(FlexArmHorizontalBase):
                       n_horizontal=int(g("n_modes")), n_vertical=int(g("n_modes_vertical")),
                       torsion=bool(g("torsion")), gauges=gauges, static_correction=static)
         self._g = float(g("g")) if gravity else 0.0
+        if gravity and bool(g("gravity_stiffness")) and self._g > 0.0:  # the modes about the weights' static state
+            spec = dataclasses.replace(spec, gravity=self._g)
         self._second_order = bool(g("tip_second_order"))
         return spec, float(g("damping_ratio")), float(g("config_grid_step")), int(g("joint_motion"))
 

@@ -235,9 +235,18 @@ def variable_table(params=None) -> tuple[Variable, ...]:
         rows.append(_real(name, "parameter", unit, float(values[name]), desc, TINY if positive else lo))
     rows += [
         Variable("gravity", "Boolean", "parameter", "fixed", "exact", None, None, None, False,
-                 "Gravity g along -z: the weights load the vertical plane and the arm starts at rest in its sag "
-                 "(false: the paper's tables; their geometric stiffness is not modelled)"),
+                 "Gravity g along -z: the weights load the vertical plane and the arm starts at rest in its sag; "
+                 "with gravity_stiffness = true they also stiffen or soften both planes' modes (false: the paper's "
+                 "tables)"),
         _real("g", "parameter", "m/s2", 9.81, "Gravitational acceleration (used with gravity = true)", 0.0),
+        Variable("gravity_stiffness", "Boolean", "parameter", "fixed", "exact", None, None, None, True,
+                 "With gravity = true: the modes are those about the weights' static state (true, the default: the "
+                 "vertical plane with the links' axial preload, the horizontal one with the preload, the "
+                 "bending-torsion coupling and the sag's geometry, both with their exact static correction; the "
+                 "weights shift f1 by several percent on servo joints, more than the linear model's other errors, "
+                 "and the frequencies of a vertical plane then follow theta2 too) or about the unloaded arm with "
+                 "the weights as a load only (false: the linear sag, cheaper, as FlexArm3DNative computes it; that "
+                 "FMU accepts only false with gravity = true). No effect with gravity = false"),
         Variable("n_modes", "Integer", "parameter", "fixed", "exact", None, 1, MAX_MODES, 4,
                  "Number of horizontal system modes in the model"),
         Variable("n_modes_vertical", "Integer", "parameter", "fixed", "exact", None, 1, MAX_MODES, 4,

@@ -212,7 +212,7 @@ def _compare_with_stepper(fmu3d, sv, spec, *, g, joint_motion, rows, dt, zeta):
 def test_fmu_equals_the_stepper_for_a_coordinated_move_with_torques_tip_force_and_gravity(fmu3d):
     dt, n, zeta = 1e-3, 500, 0.02
     sv = {"joint1": 1, "K1": 100.0, "joint2": 1, "K2": 300.0, "joint3": 1, "K3": 150.0, "gravity": True,
-          "n_modes": 5, "n_modes_vertical": 5, "damping_ratio": zeta}
+          "gravity_stiffness": False, "n_modes": 5, "n_modes_vertical": 5, "damping_ratio": zeta}
     spec = Spec3D(P, PinnedSpring(K1=100.0), SpringHinge(K=300.0), SpringHinge(K=150.0), n_horizontal=5,
                   n_vertical=5)
     Y, ref = _compare_with_stepper(fmu3d, sv, spec, g=9.81, joint_motion=0, rows=_scenario(n, dt, False), dt=dt,
@@ -278,7 +278,7 @@ def test_vertical_outputs_equal_modals_exact_vertical_response(fmu3d, gravity):
     ref, h, v = _vertical_reference(th2, th3, SpringHinge(K=150.0), SpringHinge(K=80.0), PinnedSpring(K1=100.0),
                                     4, 6, zeta, u_v, g)
     sv = {"theta1": th1, "theta2": th2, "theta3": th3, "K2": 150.0, "K3": 80.0, "n_modes": 4,
-          "n_modes_vertical": 6, "damping_ratio": zeta, "gravity": gravity, "tip_second_order": False}
+          "n_modes_vertical": 6, "damping_ratio": zeta, "gravity": gravity, "gravity_stiffness": False, "tip_second_order": False}
     names = list(ref) + [f"fv{k}" for k in range(1, 7)] + ["f1", "f4", "fv7"]
     with Slave(fmu3d, sv) as s:
         Y = [s.get(*names)]
@@ -484,7 +484,8 @@ def _drive(s, n, k0=0):
 
 
 def test_state_round_trips_are_bit_exact(fmu3d, unzipped3d):
-    with Slave(fmu3d, {"damping_ratio": 0.01, "gravity": True, "K2": 300.0}, unzipdir=unzipped3d) as s:
+    with Slave(fmu3d, {"damping_ratio": 0.01, "gravity": True, "gravity_stiffness": False, "K2": 300.0},
+               unzipdir=unzipped3d) as s:
         _drive(s, 300)
         st = s.fmu.getFMUstate()
         t_saved = s.time
@@ -505,7 +506,7 @@ def test_state_round_trips_are_bit_exact(fmu3d, unzipped3d):
 
 # --- reference files ---------------------------------------------------------------------------------
 REF_START = {"joint1": 1, "K1": 100.0, "joint2": 1, "K2": 200.0, "joint3": 1, "K3": 100.0, "gravity": True,
-             "g": 9.81, "n_modes": 4, "n_modes_vertical": 4, "damping_ratio": 0.02, "static_correction": True,
+             "g": 9.81, "gravity_stiffness": False, "n_modes": 4, "n_modes_vertical": 4, "damping_ratio": 0.02, "static_correction": True,
              "tip_second_order": False}  # the reference is the linear model (modal alone)
 REF_ANGLES = {"theta1": 0.2, "theta2": 1.2, "theta3": 0.5}
 REF_COLUMNS = ("tip_x", "tip_y", "tip_z", "tip_horizontal", "tip_outward", "tip_vertical", "strain_link2_h",

@@ -53,7 +53,7 @@ def _table(moves, T, spin=0.0):
 
 CASES = {
     "move_gravity": ({"joint1": 1, "K1": 100.0, "joint2": 1, "K2": 300.0, "joint3": 1, "K3": 150.0, "gravity": True,
-                      "n_modes": 4, "n_modes_vertical": 4, "damping_ratio": 0.02},
+                      "gravity_stiffness": False, "n_modes": 4, "n_modes_vertical": 4, "damping_ratio": 0.02},
                      dict(moves={"theta1": (0.3, 0.2), "theta2": (1.2, 0.15), "theta3": (0.5, -0.2)}, T=0.25)),
     "spin": ({"joint1": 0, "joint2": 1, "K2": 300.0, "joint3": 1, "K3": 100.0, "damping_ratio": 0.005, "n_modes": 4,
               "n_modes_vertical": 4},

@@ -59,7 +59,7 @@ def _rows(times, *, moves, T, spin=0.0):
 CASES = {
     # a coordinated 3-joint move with gravity, joint torques and a 3-D tip force, three spring joints, 5 + 5 modes
     "move_gravity": ({"joint1": 1, "K1": 100.0, "joint2": 1, "K2": 300.0, "joint3": 1, "K3": 150.0,
-                      "gravity": True, "n_modes": 5, "n_modes_vertical": 5, "damping_ratio": 0.02},
+                      "gravity": True, "gravity_stiffness": False, "n_modes": 5, "n_modes_vertical": 5, "damping_ratio": 0.02},
                      dict(moves={"theta1": (0.3, 0.2), "theta2": (1.2, 0.15), "theta3": (0.5, -0.2)}, T=0.25)),
     # joint 1 spinning at 1 rad/s while theta3 moves (the coupled step: inter-plane Coriolis, centrifugal, frames)
     "spin": ({"joint1": 0, "joint2": 1, "K2": 300.0, "joint3": 1, "K3": 100.0, "damping_ratio": 0.005,
@@ -316,7 +316,7 @@ def test_fmu_state_round_trips_exactly_also_serialized_into_another_instance(fmu
     dt, n = 1e-3, 300
     u = _rows(np.arange(n) * dt, **CASES["spin"][1])
     dts = np.full(n, dt)
-    sv = dict(_start("spin", u[0]), gravity=True, joint1=1, K1=200.0)
+    sv = dict(_start("spin", u[0]), gravity=True, gravity_stiffness=False, joint1=1, K1=200.0)
     with Slave3(fmu3, sv) as a, Slave3(fmu3, {"damping_ratio": 0.3}, instance_name="fresh") as b:
         _run(a, u[:100], dts[:100])
         state = a.fmu.getFMUState()

@@ -112,7 +112,7 @@ def _agreement(Y, ref):
 CASES = {
     # (a) coordinated 3-joint move in samples mode with torques, a 3-D tip force and gravity
     "samples_gravity": ({"joint1": 1, "K1": 100.0, "joint2": 1, "K2": 300.0, "joint3": 1, "K3": 150.0,
-                         "gravity": True, "n_modes": 5, "n_modes_vertical": 5, "damping_ratio": 0.02},
+                         "gravity": True, "gravity_stiffness": False, "n_modes": 5, "n_modes_vertical": 5, "damping_ratio": 0.02},
                         dict(moves={"theta1": (0.3, 0.2), "theta2": (1.2, 0.15), "theta3": (0.5, -0.2)}, T=0.25,
                              rates=False)),
     # (b) rates mode
@@ -287,7 +287,8 @@ def _drive(s, n, k0=0):
 
 
 def test_state_round_trips_are_bit_exact(native, unzipped):
-    with Slave(native, {"damping_ratio": 0.01, "gravity": True, "K2": 300.0}, unzipdir=unzipped[0]) as s:
+    with Slave(native, {"damping_ratio": 0.01, "gravity": True, "gravity_stiffness": False, "K2": 300.0},
+               unzipdir=unzipped[0]) as s:
         _drive(s, 300)
         st = s.fmu.getFMUstate()
         t_saved = s.time
@@ -323,7 +324,7 @@ def test_wine_runs_the_win64_dll_like_the_linux64_binary(native, unzipped):
     rows = _rows(n, dt, **kw)
     V = read_variables(native)
     steps = np.array([[r[k] for k in v3.INPUTS] for r in rows[1:]])
-    start = dict(start, gravity=True, **{k: rows[0][k] for k in v3.INPUTS})
+    start = dict(start, gravity=True, gravity_stiffness=False, **{k: rows[0][k] for k in v3.INPUTS})
     cmds = host_script(V, start_values=start, inputs=list(v3.INPUTS), outputs=OUT, steps=steps)
     lin = run_c_host(cmds, library=f"{udir}/binaries/linux64/{MODEL_NAME_3D}.so", unzipdir=udir)
     win = run_wine_host(cmds, library=f"{udir}/binaries/win64/{MODEL_NAME_3D}.dll", unzipdir=udir)

@@ -108,7 +108,7 @@ IMPLEMENTED = frozenset(
 #: Variable names that fmi2_flexarm3d.c implements; the 3-D table must have exactly these.
 IMPLEMENTED_3D = frozenset(
     _v3.INPUTS + _v3.OUTPUTS + _v3.ARM_PARAMETER_FIELDS
-    + ("joint1", "K1", "joint2", "K2", "joint3", "K3", "joint_motion", "gravity", "g", "n_modes", "n_modes_vertical",
+    + ("joint1", "K1", "joint2", "K2", "joint3", "K3", "joint_motion", "gravity", "g", "gravity_stiffness", "n_modes", "n_modes_vertical",
        "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear", "gauge_r2_shear",
        "static_correction", "torsion", "tip_second_order", "config_grid_step", "energy"))
 #: The seven modal outputs (modal.response.OUTPUT_NAMES), which the C code writes as one consecutive block.

@@ -343,6 +343,13 @@ static int build_spec(Instance *c, fa3_spec *spec, double *zeta, double *step, i
                  freebuf);
         return -1;
     }
+    if (gravity && c->v[FA_VR_gravity_stiffness] != 0.0) { /* the Python FlexArm3D's default; not built here */
+        snprintf(err, FA_ERRLEN,
+                 "gravity_stiffness = true is not allowed with gravity = true in FlexArm3DNative: this FMU has no "
+                 "gravity stiffness (the modes about the weights' static state); set gravity_stiffness = false "
+                 "(the weights as a load on the unloaded arm's modes: the linear sag) or use the FlexArm3D FMU");
+        return -1;
+    }
     stat = c->v[FA_VR_static_correction] != 0.0;
     if (stat && nfree)
         logmsg(c, fmi2Warning,
