@@ -5,7 +5,11 @@ each link), forces and couples on the elbow body, the joint-3 rotor, the shoulde
 body, and the two joint torques. Its generalized force on a set of in-plane fields is its virtual
 work (:func:`vertical_generalized_force`), and :func:`vertical_forced_fields` solves the in-plane
 boundary-value problem under it exactly (homogeneous link solutions plus polynomial particular
-solutions), at omega = 0 (statics) or at a forcing frequency (undamped amplitudes).
+solutions), at omega = 0 (statics) or at a forcing frequency (undamped amplitudes). On a
+:class:`~modal.vertical.PreloadedVerticalFrequencyEquation` (gravity's axial preload, docs/model.md
+10.9) the links are beam-columns ``EI w(4) - (N w')' - rho w^2 w = p`` and the distributed loads'
+particular solutions are theirs (an entire power series at omega = 0, a closed form above), so the
+static correction of the preloaded modes is exact too; gravity off is the unpreloaded code, unchanged.
 
 The loads of the arm's rigid-body motion and of gravity (:func:`inplane_unit_loads`,
 :func:`gravity_load`): the rigid in-plane acceleration of the arm with joint rates ``w2, w3`` and
@@ -349,7 +353,8 @@ def vertical_forced_fields(eq: VerticalFrequencyEquation, omega: float, loads) -
     Parameters
     ----------
     eq : VerticalFrequencyEquation
-        The configuration.
+        The configuration; a :class:`~modal.vertical.PreloadedVerticalFrequencyEquation` gives the
+        preloaded problem's solutions (a :class:`PreloadedVerticalLoadedFieldSet`).
     omega : float
         Forcing circular frequency [rad/s], >= 0: 0 for statics (every spring hinge with K > 0),
         else not a natural frequency.
@@ -377,6 +382,12 @@ def vertical_forced_fields(eq: VerticalFrequencyEquation, omega: float, loads) -
     >>> L = p.L2 + p.L3   # u_tip = int_0^L2 (L - x)/EA2 + int_0^L3 (L3 - x)/EA3
     >>> ref = (L * p.L2 - p.L2**2 / 2) / p.EA2 + p.L3**2 / 2 / p.EA3
     >>> bool(abs(f.tip_displacement[0, 0] / ref - 1.0) < 1e-12)
+    True
+    >>> from modal.vertical import PreloadedVerticalFrequencyEquation
+    >>> hang = PreloadedVerticalFrequencyEquation(p, 0.0, Clamped(), Clamped(), gravity=9.81, theta2=math.pi)
+    >>> tip = [vertical_forced_fields(e, 0.0, [VerticalLoad(tip_force=(0.0, 1.0))]).tip_displacement[0, 1]
+    ...        for e in (eq, hang)]
+    >>> bool(tip[1] < tip[0])   # hanging, the weights' tension stiffens the arm
     True
     """
     if not isinstance(eq, VerticalFrequencyEquation):

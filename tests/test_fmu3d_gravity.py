@@ -190,3 +190,55 @@ def test_sag_with_gravity_stiffness_against_the_exudyn_static_sag(theta2, theta3
             err[gs] = np.linalg.norm(np.array([y["sag_x"], y["sag_y"], y["sag_z"]]) - fe) / np.linalg.norm(fe)
         assert err[g] < tol, (g, err)
         assert err[0.0] > lin_min, (g, err)   # the linear sag is off by more (so the check can tell them apart)
+
+
+def _pulse_errors(name, g, elements_per_link=32):
+    """|3-D tip (dynamic part) - FE| / FE peak for the tau2 / tau3 pulse about the sag, linear sag and gravity
+    stiffness; the FE (fe_reference.arm3d.simulate_arm3d with gravity) starts at rest in its static sag."""
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    if str(root / "benchmarks") not in sys.path:
+        sys.path.insert(0, str(root / "benchmarks"))
+    import arm3d_fe as bench
+    from fe_reference.arm3d import simulate_arm3d
+
+    case = bench.cases()[name]
+    fe = simulate_arm3d(P, theta2=case.theta2, theta3=case.theta3, joint2=case.joint2, joint3=case.joint3,
+                        gravity=True, g=g, t_end=case.t_end, step=bench.STEP, elements_per_link=elements_per_link)
+    t = fe.t
+    dt = t[1] - t[0]
+    tau2 = np.zeros_like(t) if case.tau2 is None else np.array([case.tau2(x) for x in t], dtype=float).ravel()
+    tau3 = np.zeros_like(t) if case.tau3 is None else np.array([case.tau3(x) for x in t], dtype=float).ravel()
+    ref = np.stack([fe.tip_horizontal, fe.tip_radial, fe.tip_vertical], axis=1)
+    ref = ref - ref[0]
+    out = {}
+    for gs in (0.0, g):
+        s = Arm3DStepper(Spec3D(P, Clamped(), case.shoulder, case.elbow, n_horizontal=20, n_vertical=20, gravity=gs),
+                         0.0, case.theta2, case.theta3, g=g, shared=False)
+        rows = [s.outputs()]
+        for k in range(t.size - 1):
+            rows.append(s.step(dt, theta1=0.0, theta2=case.theta2, theta3=case.theta3, tau2=tau2[k], tau3=tau3[k]))
+        lin = np.array([[r["tip_horizontal"], r["tip_outward"], r["tip_vertical"]] for r in rows])
+        lin = lin - lin[0]
+        out[gs] = float(np.linalg.norm(lin - ref, axis=1).max() / np.linalg.norm(ref, axis=1).max())
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, tol", [("tau2 pulse", 0.015), ("tau3 pulse", 0.04)])
+def test_joint_pulses_about_the_sag_against_the_exudyn_arm(name, tol):
+    """Servo shoulder (tau2) / elbow (tau3) K = 100, theta2 = 90 deg, theta3 = 60 / 30 deg, half-sine 1 N m 20 ms
+    (benchmarks/arm3d_fe.py's cases) about the sag at g/10, 3-D tip, 20 + 20 modes, FE 32 elements, 0.5 ms.
+
+    Measured (% of the FE's peak): tau2 gravity stiffness 0.94, linear sag 0.86 (gravity off: 0.38); tau3 2.85
+    and 3.23 (gravity off 1.07, most of it the FE's own error on the 51 Hz mode: 16 elements give 5.4 / 5.6).
+    At g: tau2 10.7 / 7.0, tau3 22.6 / 26.5. The pulses are not helped the way the static sag is: the
+    part of the difference that grows linearly with g is the sagged geometry of the vertical plane (the links'
+    static curvature coupling their bending and stretching, and their turn; the vertical modes carry the
+    preload about the undeformed links, docs/model.md 10.9), which neither FMU variant has. The bounds are the
+    measured values plus the FE's mesh error (about 0.5 point for tau2, 1 point for tau3 at 32 elements)."""
+    err = _pulse_errors(name, 0.981)
+    assert err[0.981] < tol, err
+    assert abs(err[0.981] - err[0.0]) < 0.01, err   # the preload's share of a pulse at g/10 is small
