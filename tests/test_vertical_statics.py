@@ -225,3 +225,39 @@ def test_load_model_static_outputs_with_the_preload_are_the_exact_sag_and_gravit
     f = vertical_forced_fields(plain, 0.0, [ld])
     assert type(f) is VerticalLoadedFieldSet
     assert len(VERTICAL_INPUTS) == 13
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("theta2, theta3, shoulder, elbow", [(0.0, 0.5, S(K=100.0), S(K=100.0)),
+                                                              (2.8, -0.4, S(K=100.0), C)], ids=["stand-s/s", "hang-s/c"])
+def test_tip_compliance_with_the_preload_equals_the_exudyn_preloaded_arm(theta2, theta3, shoulder, elbow):
+    """The exudyn arm loaded only along its links (fe_reference.gravity.build_gravity_model(preload_only=True): the
+    axial preload of 10.9 and no bending, 32 elements) under a small extra tip force (0.01 N along the outward
+    horizontal and along the vertical, one Newton solve each from the preloaded state): its 2 x 2 tip compliance
+    in the plane equals the exact preloaded statics. Measured 3.1e-4 (standing) and 1.6e-4 (hanging) against 22 %
+    and 21 % for the unpreloaded statics; the FE's own spread: 16 vs 32 elements 5e-5, the asymmetry of its
+    compliance 2e-4 (the tip force's nonlinearity), hence 1e-3. (About the real sag, the weights bending the arm,
+    the same compliance is 7-8 % off the FE's at g, the unpreloaded 22 %: the sagged geometry, not modelled.)"""
+    from fe_reference.gravity import build_gravity_model, solve_static_sag, static_response
+    from modal.arm3d import tip_in_plane
+
+    p = ArmParameters.preset()
+    m = build_gravity_model(p, theta2=theta2, theta3=theta3, shoulder=shoulder, elbow=elbow, g=G0, preload_only=True,
+                            elements_per_link=32, plane="vertical")
+    solve_static_sag(m)
+    q0 = m.static_state[0]
+    F = 0.01
+    idx = m.node_coordinates(m.nodes3[-1])
+    fe = np.array([(static_response(m, f) - q0)[idx][:2] for f in ([F, 0.0, 0.0], [0.0, F, 0.0])])
+    b3 = theta2 - theta3
+    sb, cb = math.sin(b3), math.cos(b3)
+    got = {}
+    for name, eq in (("preloaded", PreloadedVerticalFrequencyEquation(p, theta3, shoulder, elbow, gravity=G0,
+                                                                       theta2=theta2)),
+                     ("plain", VerticalFrequencyEquation(p, theta3, shoulder, elbow))):
+        loads = [VerticalLoad(tip_force=(fr * sb + fz * cb, -fr * cb + fz * sb)) for fr, fz in ((F, 0.0), (0.0, F))]
+        tips = vertical_forced_fields(eq, 0.0, loads).tip_displacement
+        got[name] = np.array([tip_in_plane(theta2, theta3, u, w) for u, w in tips])
+    err = {k: np.linalg.norm(v - fe) / np.linalg.norm(fe) for k, v in got.items()}
+    assert err["preloaded"] < 1e-3, err
+    assert err["plain"] > 0.1, err
