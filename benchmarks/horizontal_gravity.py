@@ -1,21 +1,19 @@
-"""Gravity in the horizontal subsystem: the shift of f1..f4 that the weights' axial preload gives (exact,
-``solve_modes(..., gravity=9.81)``), and to first order the lateral-torsional coupling under the in-plane
-bending moment and shear of the weights (docs/model.md section 12), against issue 14's FE shifts.
+"""Gravity in the horizontal subsystem: the shift of f1..f4 by the weights, analytic against the exudyn FE.
 
-Run:  .venv/bin/python benchmarks/horizontal_gravity.py  [--g 9.81] [--no-fe] [--meshes 32 64]
+Run:  .venv/bin/python benchmarks/horizontal_gravity.py  [--g 9.81] [--no-fe] [--meshes 32 64] [--out out]
 
-Part 1 (the mechanisms, analytic only): the preload alone, + coupling to first order, + coupling by Ritz on
-60 preloaded modes (the check of the exact coupled solver), the exact coupled solver, and with the sag.
-Part 2 (unless --no-fe): the exact analytic shifts (preload + coupling + sag, ``solve_modes(..., gravity=g,
-sag=True)``) against the exudyn gravity-linearized FE (``fe_reference.gravity.horizontal_shift_table``,
-Richardson 32/64, about 60 s): per joint and orientation the shift of f1..f4 in % for both and the difference in
-percentage points, and the largest difference per joint.
+Part 1 (the mechanisms, analytic only; docs/model.md section 12): the preload alone, + coupling to first order,
++ coupling by Ritz on 60 preloaded modes (the check of the exact coupled solver), the exact coupled solver, and
+linearized about the exact sag (``solve_modes(..., gravity=g, sag=True)``).
+Part 2 (unless --no-fe, about 4 minutes): the full analytic shifts against the exudyn gravity-linearized FE
+(``fe_reference.gravity.horizontal_shift_table``, Richardson 32/64): per joint 1 (clamped, K1 = 50, 100, 300)
+and orientation of link 3, theta3 in 10 deg steps, the shift of f1..f4 in % for both and the difference in
+percentage points, and the largest difference per joint. Writes ``OUT/gravity_shifts.txt`` and
+``OUT/gravity_shifts.png`` (f1..f4 against theta3, gravity off and on, link 3 up and down: model lines, FE
+markers).
 
-Columns: theta3 [deg] (positive: link 3 turned up), then the shifts in % of f1..f4: the preload alone
-(exact); preload + coupling to first order (the coupling's energy on the exact preloaded modes); preload +
-coupling by Rayleigh-Ritz on the 60 lowest preloaded modes (the coupling mixes bending and torsion modes,
-which first order misses); and the Ritz estimate's change from 30 to 60 modes. Pinned rows use the complete root kinematics (root_twist=True), as the
-3-D FE has it.
+Part 1's columns: theta3 [deg] (positive: link 3 turned up), then the shifts in % of f1..f4. Pinned rows use the
+complete root kinematics (root_twist=True), as the 3-D FE has it.
 """
 
 from __future__ import annotations
@@ -103,6 +101,7 @@ def main(argv=None) -> None:
     ap.add_argument("--g", type=float, default=9.81, help="gravity [m/s^2]")
     ap.add_argument("--no-fe", action="store_true", help="skip the FE comparison (part 2)")
     ap.add_argument("--meshes", type=int, nargs=2, default=(32, 64), help="FE elements per link (coarse, fine)")
+    ap.add_argument("--out", default="out", help="directory for gravity_shifts.{txt,png} (default out)")
     a = ap.parse_args(argv)
     p = ArmParameters.preset()
     fmt = lambda v: " ".join(f"{x:+6.2f}" for x in v)  # noqa: E731
@@ -123,6 +122,8 @@ def main(argv=None) -> None:
     print(f"\npart 2: analytic (preload + coupling + sag) vs FE (Richardson {a.meshes[0]}/{a.meshes[1]}), "
           "theta2 = 90 deg; shift of f1..f4 in %, and analytic - FE in percentage points")
     summary = []
+    lines = []
+    f_model = np.zeros(t.f_on_richardson.shape)
     for ji, name in enumerate(t.joints):
         worst = np.zeros(4); worst_c = np.zeros(4)
         for oi, sign in enumerate((1, -1)):
@@ -134,13 +135,58 @@ def main(argv=None) -> None:
                     continue
                 fe = t.shift_richardson[ji, oi, ti]
                 e = analytic_shifts(p, math.pi / 2, math.radians(sign * th), joints[name], a.g)
+                f_model[ji, oi, ti] = t.f_off_richardson[ji, oi, ti] * (1.0 + e[2] / 100.0)
                 d, dc = e[2] - fe, e[1] - fe
                 worst = np.maximum(worst, np.abs(d)); worst_c = np.maximum(worst_c, np.abs(dc))
-                print(f"{sign * th:+5.0f}  | {fmt(fe)} | {fmt(e[2])} | {fmt(d)} | {fmt(dc)}")
+                row = f"{sign * th:+5.0f}  | {fmt(fe)} | {fmt(e[2])} | {fmt(d)} | {fmt(dc)}"
+                print(row); lines.append(f"{name:8s} " + row)
+        if 0.0 in t.theta3_deg:  # theta3 = 0 is one configuration: "down" repeats "up"
+            k0 = list(t.theta3_deg).index(0.0)
+            f_model[ji, 1, k0] = f_model[ji, 0, k0]
         summary.append((name, worst, worst_c))
-    print("\nlargest |analytic - FE| over theta3 = -90..90 [pp], f1..f4: with the sag | coupling only")
-    for name, w, wc in summary:
-        print(f"{name:8s} {fmt(w)} | {fmt(wc)}")
+    fmt4 = lambda v: " ".join(f"{x:7.4f}" for x in v)  # noqa: E731
+    tail = ["", "largest |analytic - FE| over theta3 = -90..90 [pp], f1..f4: with the sag | coupling only"]
+    tail += [f"{name:8s} {fmt4(w)} | {fmt(wc)}" for name, w, wc in summary]
+    print("\n".join(tail))
+    import os
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "gravity_shifts.txt"), "w") as fh:
+        fh.write("joint    theta3 | FE shift f1..f4 [%] | analytic | analytic - FE [pp] | coupling only - FE [pp]\n")
+        fh.write("\n".join(lines + tail) + "\n")
+    png = os.path.join(a.out, "gravity_shifts.png")
+    plot_shifts(t, f_model, png)
+    print(f"wrote {png} and {os.path.join(a.out, 'gravity_shifts.txt')}")
+
+
+def plot_shifts(t, f_model, path) -> None:
+    """f1..f4 [Hz] against |theta3|: gravity off, and on with link 3 up and down; the analytic model as lines,
+    the FE (Richardson) as markers; clamped and K1 = 100 columns."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cols = [0] + [t.joints.index(x) for x in t.joints if x == "K1=100"]
+    fig, axes = plt.subplots(4, len(cols), figsize=(5.4 * len(cols), 8.6), sharex=True, squeeze=False)
+    for c, j in enumerate(cols):
+        for i in range(4):
+            ax = axes[i, c]
+            ax.plot(t.theta3_deg, t.f_off_richardson[j, 0, :, i], "k-", lw=1.1, label="gravity off (FE; the model within 0.01 %)")
+            ax.plot(t.theta3_deg, f_model[j, 0, :, i], "C3-", lw=1.3, label="model, g on, link 3 up (+theta3)")
+            ax.plot(t.theta3_deg, f_model[j, 1, :, i], "C0--", lw=1.3, label="model, g on, link 3 down (-theta3)")
+            ax.plot(t.theta3_deg, t.f_on_richardson[j, 0, :, i], "C3o", ms=4, mfc="none", label="exudyn FE, up")
+            ax.plot(t.theta3_deg, t.f_on_richardson[j, 1, :, i], "C0s", ms=4, mfc="none", label="exudyn FE, down")
+            ax.set_ylabel(f"f{i + 1} [Hz]")
+            ax.grid(alpha=0.3)
+            if i == 0:
+                ax.set_title(f"joint 1 {t.joints[j]}, theta2 = 90 deg, g = {t.g:g} m/s^2", fontsize=9)
+                ax.legend(fontsize=6.5)
+        axes[-1, c].set_xlabel("|theta3| [deg]")
+    fig.suptitle("horizontal modes about the sag: exact linearization (lines) vs the exudyn FE (markers)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -19,9 +19,10 @@ out-of-plane bending y2, y3. The preload adds ``1/2 int N y'^2`` to the strain e
 - the modes are orthonormal in the unchanged Eq. (37) mass inner product, and the stiffness
   product gains ``int N2 y2i' y2j' + int N3 y3i' y3j'``.
 
-Not included (docs/model.md 12): the lateral-torsional coupling of the links under the in-plane
-bending moment and shear of the weights (``int M T y''`` and its boundary terms), and the static
-sag of the configuration.
+This is ``gravity=`` alone. The lateral-torsional coupling under the weights' in-plane moment and
+shear (``coupling=True``) and the linearization about the exact static sag (``sag=True``) are
+:class:`CoupledGravityFrequencyEquation` below, with :class:`SaggedState` the sag itself
+(docs/model.md 12.3, 12.4).
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ from .preloaded import CoupledBendingTorsionMember, PreloadedBendingMember
 from .vertical import MAX_GRAVITY, _link_preloads
 
 __all__ = ["GravityFrequencyEquation", "GravityFieldSet", "GravityModeSet", "solve_gravity_modes", "MAX_GRAVITY",
-           "CoupledGravityFrequencyEquation", "CoupledGravityFieldSet", "CoupledGravityModeSet", "link_resultants"]
+           "CoupledGravityFrequencyEquation", "CoupledGravityFieldSet", "CoupledGravityModeSet", "link_resultants",
+           "SaggedState", "SAG_MAX_DEGREE", "SAG_FIT_TOL"]
 
 
 def _check_gravity(gravity: object) -> float:
@@ -264,8 +266,10 @@ def solve_gravity_modes(
         shear (exact: :class:`CoupledGravityFrequencyEquation`; needs torsion). Default False: the
         axial preload alone.
     sag : bool, optional
-        Also linearize about the sagged configuration to first order in g (the links' in-plane
-        curvature M/EIv; implies the coupling). Default False.
+        Linearize about the exact (nonlinear) static sag instead of the unloaded configuration:
+        the resultants, the links' in-plane curvature and the terms of order g^2 of the exact
+        second-order energy (:class:`SaggedState`, docs/model.md 12.4; implies the coupling; needs
+        EI2v = EI2 and EI3v = EI3). Default False. This is the complete model.
 
     Returns
     -------
@@ -503,8 +507,10 @@ class CoupledGravityFrequencyEquation(FrequencyEquation):
     N2, coupling ``p = M2/2, q = -M2/2, r = -V2/2``); link 3 a preloaded beam-column whose
     rigid twist ``T3 = sin(theta3) y2'(L2) + cos(theta3) T2(L2)`` (link 3's own torsion is not
     modelled) loads it through ``T3 int (p3 y3'' + r3 y3')``. With ``sag=True`` the links are the
-    sagged (curved) ones to first order: in-plane curvature ``k0 = M/EIv`` adds
-    ``p += -EI k0, q += GJ k0`` (docs/model.md 12.4). Unknowns: 6 coefficients of link 2, 4 of
+    exactly sagged (curved) ones of :class:`SaggedState`: N, V, M on the sagged geometry, the
+    in-plane curvature ``k0 = M/EIv`` (``p += -EI k0, q += GJ k0``), and the g^2 terms
+    ``(GJ2 - EI2v) k0^2`` in link 2's and ``-M3 k03`` in link 3's axial force (docs/model.md 12.4),
+    all as polynomials fitted to 1e-12. Unknowns: 6 coefficients of link 2, 4 of
     link 3, T3, and theta1 for the pinned joint; rows (docs/model.md 12.3): the root rows
     unchanged, the elbow's (E1), (E2), (E3') moment, (E4') shear, (E5') torque and T3's
     definition, the tip's moment and shear.
@@ -520,7 +526,7 @@ class CoupledGravityFrequencyEquation(FrequencyEquation):
     gravity : float
         [m/s^2], > 0.
     sag : bool, optional
-        Include the static sag's curvature to first order (default False).
+        Linearize about the exact static sag (default False); needs EI2v = EI2 and EI3v = EI3.
 
     Examples
     --------
