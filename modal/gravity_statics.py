@@ -31,7 +31,6 @@ import functools
 import math
 
 import numpy as np
-import scipy.linalg
 
 from ._validation import check_int_in_range
 from .joints import PinnedSpring
@@ -380,7 +379,8 @@ def gravity_static_fields(eq, loads, *, degree: int = DEFAULT_DEGREE) -> Gravity
     rows.append(y3f[0, i0] - y2f[0, iL])
     rows.append(y3f[1, i0] - eq.c * y2f[1, iL] + (eq.s * t2f[0, iL] if lay.torsion else 0.0))
     C = np.array(rows)
-    Z = scipy.linalg.null_space(C)
+    _, sv, vh = np.linalg.svd(C)              # the null space of C (numpy only: no scipy inside an FMU)
+    Z = vh[int(np.sum(sv > 1e-12 * sv[0])):].T
     # the loads' work
     x2, x3 = 0.5 * (t + 1.0) * p.L2, 0.5 * (t + 1.0) * p.L3
     w2, w3 = 0.5 * p.L2 * wq, 0.5 * p.L3 * wq
@@ -396,13 +396,13 @@ def gravity_static_fields(eq, loads, *, degree: int = DEFAULT_DEGREE) -> Gravity
         F[:, j] = f
     Kr = Z.T @ K @ Z
     try:
-        cho = scipy.linalg.cho_factor(Kr)
+        Lc = np.linalg.cholesky(Kr)
     except np.linalg.LinAlgError:
         raise ValueError(
             f"gravity = {eq.gravity!r} m/s^2 at theta2 = {float(eq.theta2)!r} rad, theta3 = {float(eq.theta3)!r} rad "
             f"with joint={eq.joint!r} has no stable static equilibrium: the preloaded stiffness is not positive "
             "definite (stiffen the joint or choose angles at which the links hang)") from None
-    V = Z @ scipy.linalg.cho_solve(cho, Z.T @ F)     # (m, n_loads)
+    V = Z @ np.linalg.solve(Lc.T, np.linalg.solve(Lc, Z.T @ F))     # (m, n_loads)
     y2 = Bb @ V[lay.y2]
     t2 = Bt @ V[lay.t2] if lay.torsion else np.zeros((1, len(loads)))
     y3 = Bb @ V[lay.y3]
