@@ -62,6 +62,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import importlib
 import math
 import typing
 
@@ -76,6 +77,21 @@ from ._modal import (
     PinnedSpring,
     solve_modes,
 )
+
+
+def _import_gravity_modules() -> None:
+    """Import now the modal modules that ``solve_modes`` imports only once gravity is asked for.
+
+    A built FMU's package is named by its build tag; a process that ran an earlier extraction of the same
+    build (since deleted, as fmpy's simulate_fmu does) keeps that package in sys.modules with its old
+    folder, where a late import would find nothing.
+    """
+    base = solve_modes.__module__.rsplit(".", 1)[0]
+    for name in ("gravity", "gravity_statics"):
+        importlib.import_module(f"{base}.{name}")
+
+
+_import_gravity_modules()
 
 __all__ = [
     "Joint1Motion",
@@ -138,6 +154,12 @@ class ModelSpec:
     torsion : bool
     gauges : Gauges
     static_correction : bool
+    gravity : float, optional
+        Gravitational acceleration [m/s^2]. 0 (default): no gravity, the model exactly as without this
+        field. Above 0: the modes about the weights' sagged equilibrium (``solve_modes(..., gravity=,
+        sag=True)``: the preload, the bending-torsion coupling and the sag's geometry; needs torsion) and
+        the exact static correction of that model (:mod:`modal.gravity_statics`). The weights' own static
+        deflection is the equilibrium the coordinates are measured from: it is not an output.
     """
 
     params: ArmParameters
@@ -146,6 +168,7 @@ class ModelSpec:
     torsion: bool = True
     gauges: Gauges = dataclasses.field(default_factory=Gauges)
     static_correction: bool = True
+    gravity: float = 0.0
 
     #: Number of model inputs (``modal.response.INPUT_NAMES``) and outputs (``OUTPUT_NAMES``).
     n_inputs: typing.ClassVar[int] = N_INPUTS
@@ -155,14 +178,21 @@ class ModelSpec:
         """The packing of a node's model vector (see :meth:`solve_node`)."""
         return _Layout(self.n_modes)
 
+    def solve(self, theta2: float, theta3: float):
+        """The modes at (theta2, theta3) [rad] (with gravity: about the sag, ``solve_modes(..., sag=True)``)."""
+        if self.gravity:
+            return solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_modes,
+                               torsion=self.torsion, gravity=self.gravity, sag=True)
+        return solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_modes,
+                           torsion=self.torsion)
+
     def solve_node(self, theta2: float, theta3: float) -> tuple[object, np.ndarray]:
         """The modes at (theta2, theta3) [rad] and their packed model ``[omega | B | C | D | eta(L2)]``.
 
         The modes object only needs ``inner_product(other)`` (Eq. (37) cross products), which the
         grid uses for sign alignment and the state transfer.
         """
-        modes = solve_modes(self.params, theta2=theta2, theta3=theta3, joint=self.joint, n_modes=self.n_modes,
-                            torsion=self.torsion)
+        modes = self.solve(theta2, theta3)
         model = ModalModel(modes, gauges=self.gauges, static_correction=self.static_correction)
         eta = modes.eta([self.params.L2])[:, 0]
         return modes, np.concatenate([modes.omega, model.B.ravel(), model.C.ravel(), model.D.ravel(), eta])
@@ -820,8 +850,7 @@ class ModalEngine:
         cell = self.grid.cell(*self.cell_index)
         k = (2 if self._s[0] > 0.5 else 0) + (1 if self._s[1] > 0.5 else 0)
         corner = self.grid.node(*cell._keys[k]).modes
-        old = solve_modes(old_spec.params, theta2=t2, theta3=t3, joint=old_spec.joint, n_modes=self.n,
-                          torsion=old_spec.torsion)
+        old = old_spec.solve(t2, t3)
         d = np.diag(old.inner_product(corner)) * cell.sigma(k)
         signs = np.where(d < 0.0, -1.0, 1.0)
         new = ModalEngine(spec, t2, t3, damping_ratio=self.zeta, grid_step=self.grid_step)

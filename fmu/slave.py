@@ -17,6 +17,7 @@ Outputs are never NaN: an instance without a model reports 0.0.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from functools import partial
@@ -303,6 +304,10 @@ class FlexArmHorizontalBase(Fmi2Slave):
                 f"{name} = {x!r} m is not allowed: it must be finite and >= 0")
         if name == "config_grid_step":
             return None if var.min <= x <= var.max else self._range_msg(name, x, var.min, var.max)
+        if name == "g":
+            return None if (math.isfinite(x) and 0.0 < x <= _vars.MAX_GRAVITY) else (
+                f"g = {x!r} m/s2 is not allowed: it must be > 0 and <= {_vars.MAX_GRAVITY:g} m/s2 (gravity = false "
+                "switches gravity off)")
         return None
 
     #: The joint-1 type parameter and how the theta2 message names the pinned joint 1.
@@ -369,11 +374,30 @@ class FlexArmHorizontalBase(Fmi2Slave):
         if not (sv.min <= step <= sv.max):
             raise ValueError(self._range_msg("config_grid_step", step, sv.min, sv.max))
         jt = PinnedSpring(K1=float(K1), root_twist=root_twist) if joint == 1 else Clamped()
+        gravity = self._gravity(joint, K1, torsion)
         if static and joint == 1 and K1 == 0.0:
             self.log("static_correction is not available with a free joint (K1 = 0): the model runs without it",
                      Fmi2Status.warning)
-        spec = ModelSpec(params, jt, int(n_modes), torsion, gauges, static)
+        spec = ModelSpec(params, jt, int(n_modes), torsion, gauges, static, gravity=gravity)
         return spec, float(zeta), float(step), int(motion)
+
+    def _gravity(self, joint: int, K1: float, torsion: bool) -> float:
+        """The gravitational acceleration of the model (0.0 with gravity = false), checked against the
+        other parameters (raises ValueError naming them)."""
+        if not bool(self._param("gravity")):
+            return 0.0
+        g = self._param("g")
+        msg = self._static_problem("g", g)
+        if msg is not None:
+            raise ValueError(msg)
+        if not torsion:
+            raise ValueError("gravity = true is not allowed with torsion = false: the weights' in-plane moment couples "
+                             "link 2's bending with its twist, so the gravity model needs torsion = true")
+        if joint == 1 and K1 == 0.0:
+            raise ValueError("gravity = true is not allowed with a free joint (joint = 1, K1 = 0): a free joint has no "
+                             "static equilibrium under load, and the gravity model's static correction needs one; "
+                             "give the servo a stiffness K1 > 0, clamp the joint (joint = 0), or set gravity = false")
+        return float(g)
 
     def _input_problem(self, vr: int) -> str | None:
         """A message if input ``vr``'s current value is not accepted, else None."""
@@ -535,6 +559,9 @@ class FlexArmHorizontalBase(Fmi2Slave):
             eng = self._engine
         try:
             m = self._motion
+            before = None
+            if self._spec.gravity and (t2 != eng.t2 or t3 != eng.t3):  # a move may meet an unstable node
+                before = (m.get_state(), eng.get_state())
             if self._motion_mode == 0:
                 ld = m.samples(t1, t2, t3, step_size)
             else:
@@ -542,7 +569,11 @@ class FlexArmHorizontalBase(Fmi2Slave):
             if ld.impulse != 0.0:  # the jump happened in the model of the last step: before moving
                 eng.impulse(ld.impulse, ld.elapsed)
             if t2 != eng.t2 or t3 != eng.t3:
-                eng.set_configuration(t2, t3)
+                if before is not None:
+                    if not self._move_with_gravity(eng, m, t2, t3, before, current_time):
+                        return False
+                else:
+                    eng.set_configuration(t2, t3)
                 self._config_changed()
                 if eng.grid.messages:
                     self._drain()
@@ -553,6 +584,22 @@ class FlexArmHorizontalBase(Fmi2Slave):
             return False
         self._time = current_time + step_size
         return True
+
+    def _move_with_gravity(self, eng, motion, t2, t3, before, current_time) -> bool:
+        """Move the configuration of a gravity model; where the weights' preload makes a node on the way
+        statically unstable (or too large for a link), restore the step's start (``before``: the joint
+        motion's and the engine's states) and discard the step."""
+        try:
+            eng.set_configuration(t2, t3)
+            return True
+        except ValueError as exc:  # solve_modes' own message: the preload, the angles, the joint
+            reason = str(exc)
+        motion.set_state(before[0])
+        eng.set_state(before[1])
+        self.log(f"step discarded: with gravity = true the model cannot move from theta2 = {eng.t2!r}, theta3 = "
+                 f"{eng.t3!r} rad to theta2 = {t2!r}, theta3 = {t3!r} rad at t = {current_time!r} s: {reason} "
+                 "(the state is kept at the step's start)", Fmi2Status.discard)
+        return False
 
     def _step_allowed(self, step_size) -> bool:
         """Slow path of :meth:`do_step`: log why the step is discarded, or build a missing model."""
@@ -584,9 +631,15 @@ class FlexArmHorizontalBase(Fmi2Slave):
             joint = self._spec.joint
             K1 = float(self._param("K1"))
             if isinstance(joint, PinnedSpring) and K1 != joint.K1:  # other modes: a new grid here, the state projected
-                spec = ModelSpec(self._spec.params, PinnedSpring(K1=K1, root_twist=joint.root_twist), self._spec.n_modes,
-                                 self._spec.torsion, self._spec.gauges, self._spec.static_correction)
-                self._engine = self._engine.retuned(spec)
+                spec = dataclasses.replace(self._spec, joint=PinnedSpring(K1=K1, root_twist=joint.root_twist))
+                try:
+                    self._engine = self._engine.retuned(spec)
+                except ValueError as exc:  # e.g. a preload the new K1 cannot hold: the model keeps the old K1
+                    self._v[self._index["K1"]] = joint.K1
+                    self.log(f"step discarded: the modes for K1 = {K1!r} N.m/rad cannot be built at theta2 = "
+                             f"{self._engine.t2!r}, theta3 = {self._engine.t3!r} rad: {exc} (the model keeps "
+                             f"K1 = {joint.K1!r})", Fmi2Status.discard)
+                    return False
                 self._spec = spec
                 self._config_changed()
         return True

@@ -27,6 +27,7 @@ __all__ = [
     "POSITIVE_FIELDS",
     "JOINT1_MOTION",
     "TINY",
+    "MAX_GRAVITY",
     "variable_table",
     "unit_definitions",
     "annotate_model_description",
@@ -48,6 +49,8 @@ OUTPUTS = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "
 MAX_MODES = 30
 #: Values of the ``joint1_motion`` parameter.
 JOINT1_MOTION = {0: "samples", 1: "rates"}
+#: Largest gravitational acceleration ``g`` accepted [m/s^2] (``modal.gravity.MAX_GRAVITY``).
+MAX_GRAVITY = 100.0
 #: Smallest positive double: the declared ``min`` of quantities that must be > 0 (FMI bounds are inclusive).
 TINY = 2.2250738585072014e-308
 #: ``ArmParameters`` fields, each an FMU parameter of the same name (declaration order).
@@ -282,6 +285,15 @@ def variable_table(params=None) -> tuple[Variable, ...]:
               "(bilinear in between; the initial configuration is a node)", 1e-4, 0.1),
         _real("energy", "local", "J", None,
               "Mechanical energy of the modal state, sum(q'^2 + w^2 q^2)/2 (kinetic + strain of the kept modes)"),
+        Variable("gravity", "Boolean", "parameter", "fixed", "exact", None, None, None, False,
+                 "Linearize about the arm's sag under its own weight (gravity g along -z): the modes and the exact "
+                 "static correction include the weights' axial preload, the bending-torsion coupling under their "
+                 "in-plane moment and the sag's geometry; the outputs are measured from that sagged equilibrium "
+                 "(the sag itself is in the vertical plane, not an output here). Needs torsion = true, and K1 > 0 "
+                 "with the pinned-spring joint. Default false: the paper's gravity-free model, whose tables it "
+                 "reproduces"),
+        _real("g", "parameter", "m/s2", 9.81,
+              f"Gravitational acceleration, used with gravity = true (> 0, <= {MAX_GRAVITY:g})", TINY, MAX_GRAVITY),
     ]
     return tuple(rows)
 

@@ -23,7 +23,7 @@ OUTPUTS = ["tip_deflection", "theta1_elastic", "strain_link2", "strain_link3", "
            "tip_z", "tip_velocity", "tip_acceleration"] + [f"f{k}" for k in range(1, 31)]
 PARAMS = (["joint", "K1", "joint1_motion"] + list(ArmParameters.field_names())
           + ["n_modes", "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear",
-             "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step"])
+             "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step", "gravity", "g"])
 SI_UNITS = {"1", "rad", "rad/s", "rad/s2", "m", "m/s", "m/s2", "N", "N.m", "N.m/rad", "N.m2", "Hz", "J", "kg",
             "kg/m", "kg.m", "kg.m2"}
 

@@ -104,7 +104,7 @@ IMPLEMENTED = frozenset(
     _vars.INPUTS + _vars.OUTPUTS + _vars.ARM_PARAMETER_FIELDS
     + ("joint", "K1", "n_modes", "damping_ratio", "gauge_x2", "gauge_r2", "gauge_x3", "gauge_r3", "gauge_x2_shear",
        "gauge_r2_shear", "static_correction", "torsion", "root_twist", "config_grid_step", "energy",
-       "joint1_motion"))
+       "joint1_motion", "gravity", "g"))
 #: Variable names that fmi2_flexarm3d.c implements; the 3-D table must have exactly these.
 IMPLEMENTED_3D = frozenset(
     _v3.INPUTS + _v3.OUTPUTS + _v3.ARM_PARAMETER_FIELDS

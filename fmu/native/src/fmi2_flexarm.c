@@ -469,7 +469,21 @@ static int static_problem(const Instance *c, int vr, double x, char *out)
                  (int)FA_VARIABLES[vr].min, (int)FA_VARIABLES[vr].max);
         return 1;
     }
+    if (vr == FA_VR_gravity) { /* the shared table's gravity model is the pythonfmu FMU's only */
+        if (x == 0.0) return 0;
+        snprintf(out, FA_ERRLEN,
+                 "gravity = true is not available in the native FMU: it has no gravity model (the weights' preload, "
+                 "coupling and sag are in the pythonfmu FlexArmHorizontal FMU, built with python -m fmu build-fmu); "
+                 "set gravity = false");
+        return 1;
+    }
     if (FA_VARIABLES[vr].type != FA_T_REAL) return 0;
+    if (vr == FA_VR_g) { /* accepted in its range (unused: gravity is always false here) */
+        if (isfinite(x) && x > 0.0 && x <= FA_VARIABLES[vr].max) return 0;
+        snprintf(out, FA_ERRLEN, "g = %s m/s2 is not allowed: it must be > 0 and <= %g m/s2 (gravity = false "
+                                 "switches gravity off)", r, FA_VARIABLES[vr].max);
+        return 1;
+    }
     if (vr == FA_VR_K1) {
         if (isfinite(x) && x >= 0.0) return 0;
         snprintf(out, FA_ERRLEN,
