@@ -33,7 +33,7 @@ import numpy as np
 
 from ._validation import check_bool, check_in_range, check_int_in_range
 from .basis import torsion_end_values
-from .frequency import FrequencyEquation, rod_member, wittrick_williams_count
+from .frequency import FrequencyEquation, check_configuration, rod_member, wittrick_williams_count
 from .joints import Joint, PinnedSpring
 from .modes import MAX_MODES, FieldSet, ModeSet, _build_modeset, _gauss, _roots
 from .parameters import ArmParameters
@@ -241,6 +241,8 @@ def solve_gravity_modes(
     guess: np.ndarray | None = None,
     coupling: bool = False,
     sag: bool = False,
+    shoulder=None,
+    elbow=None,
 ) -> GravityModeSet:
     """The ``n_modes`` lowest horizontal system modes with gravity's axial preload (``solve_modes(..., gravity=)``).
 
@@ -270,6 +272,10 @@ def solve_gravity_modes(
         the resultants, the links' in-plane curvature and the terms of order g^2 of the exact
         second-order energy (:class:`SaggedState`, docs/model.md 12.4; implies the coupling; needs
         EI2v = EI2 and EI3v = EI3). Default False. This is the complete model.
+    shoulder, elbow : Clamped or SpringHinge, optional
+        With ``sag=True``: joints 2 and 3 in the plane (default rigid). A servo spring turns
+        statically by the weights' moment over K; the modes are those at the turned angles (the
+        mode set's ``theta2``, ``theta3`` are these static angles).
 
     Returns
     -------
@@ -296,7 +302,8 @@ def solve_gravity_modes(
     check_bool("coupling", coupling)
     check_bool("sag", sag)
     if coupling or sag:
-        eq = CoupledGravityFrequencyEquation(params, theta2, theta3, joint, torsion=torsion, gravity=gravity, sag=sag)
+        eq = CoupledGravityFrequencyEquation(params, theta2, theta3, joint, torsion=torsion, gravity=gravity, sag=sag,
+                                             shoulder=shoulder, elbow=elbow)
         cls = CoupledGravityModeSet
     else:
         eq = GravityFrequencyEquation(params, theta2, theta3, joint, torsion=torsion, gravity=gravity)
@@ -396,15 +403,19 @@ class SaggedState:
     ----------
     params : ArmParameters
     theta2, theta3 : float
-        [rad].
+        Commanded angles [rad].
     gravity : float
         [m/s^2], > 0.
+    shoulder, elbow : Clamped or SpringHinge, optional
+        Joints 2 and 3 in the plane (default rigid). A servo spring K turns by the weights' moment
+        there over K: the root tangent is ``theta2 + M(0)/K2`` and the elbow's jump
+        ``-theta3 + M(L2)/K3`` (:attr:`theta2_static`, :attr:`theta3_static`).
 
     Raises
     ------
     ValueError
-        If the shooting does not converge (a sag far beyond the linearization's use) or a fit misses
-        its tolerance.
+        For a free hinge (K = 0: no static equilibrium), if the shooting does not converge (a sag
+        far beyond the linearization's use) or a fit misses its tolerance.
 
     Examples
     --------
@@ -414,12 +425,27 @@ class SaggedState:
     (8.3, 144.9)
     """
 
-    def __init__(self, params: ArmParameters, theta2: float, theta3: float, gravity: float):
+    def __init__(self, params: ArmParameters, theta2: float, theta3: float, gravity: float, *, shoulder=None,
+                 elbow=None):
         from scipy.integrate import solve_ivp
+
+        from .joints import Clamped, SpringHinge
 
         p, g = params, float(gravity)
         EI2v, EI3v = p.in_plane_rigidities()
         self.params, self.theta2, self.theta3, self.gravity = p, float(theta2), float(theta3), g
+        flex = []
+        for name, j in (("shoulder", shoulder), ("elbow", elbow)):
+            if j is None or isinstance(j, Clamped):
+                flex.append(0.0)
+            elif isinstance(j, SpringHinge):
+                if not j.K > 0.0:
+                    raise ValueError(f"{name} = {j!r} is not allowed with the sag: a free hinge (K = 0) has no static "
+                                     "equilibrium under the weights (K must be > 0)")
+                flex.append(1.0 / j.K)
+            else:
+                raise TypeError(f"{name} must be None, Clamped() or SpringHinge(K), got {j!r}")
+        c2, c3 = flex          # joint compliances [rad/(N m)]
         m3 = p.rho3 * p.L3 + p.Mtip
         links = ((p.L2, p.rho2, p.Mc + m3, EI2v), (p.L3, p.rho3, p.Mtip, EI3v))
 
@@ -427,12 +453,12 @@ class SaggedState:
             return lambda x, y: [y[1] / EIv, -g * (rho * (L - x) + lump) * math.sin(y[0])]
 
         def shoot(M0, dense=False):
-            sols, th, M = [], self.theta2, M0
+            sols, th, M = [], self.theta2 + c2 * M0, M0
             for k, (L, rho, lump, EIv) in enumerate(links):
                 s = solve_ivp(rhs(rho, L, lump, EIv), (0.0, L), [th, M], method="DOP853", rtol=1e-13, atol=1e-15,
                               dense_output=dense)
                 sols.append(s)
-                th, M = s.y[0, -1] - (self.theta3 if k == 0 else 0.0), s.y[1, -1]
+                th, M = s.y[0, -1] - (self.theta3 - c3 * s.y[1, -1] if k == 0 else 0.0), s.y[1, -1]
             return M, sols
 
         (_, _, M2lin), _ = link_resultants(p, self.theta2, self.theta3, g)
@@ -454,7 +480,13 @@ class SaggedState:
         self._sols = sols
         self._links = links
         th2L = float(sols[0].y[0, -1])
-        #: the elbow's and the tip's in-plane turn by the sag [rad] (positive: down for a level arm)
+        M0, Me = float(sols[0].y[1, 0]), float(sols[0].y[1, -1])
+        #: the joints' static angles [rad]: link 2's root tangent and the elbow's relative angle (the commanded
+        #: ones with rigid joints)
+        self.theta2_static = self.theta2 + c2 * M0
+        self.theta3_static = self.theta3 - c3 * Me
+        #: the elbow's and the tip's in-plane turn by the sag [rad] (positive: down for a level arm), joints' turns
+        #: included
         self.elbow_turn = th2L - self.theta2
         self.tip_turn = float(sols[1].y[0, -1]) - (self.theta2 - self.theta3)
         xs2, xs3 = np.linspace(0.0, p.L2, 801), np.linspace(0.0, p.L3, 801)
@@ -538,8 +570,11 @@ class CoupledGravityFrequencyEquation(FrequencyEquation):
     """
 
     def __init__(self, params: ArmParameters, theta2: float, theta3: float, joint: Joint, *, torsion: bool = True,
-                 gravity: float, sag: bool = False):
+                 gravity: float, sag: bool = False, shoulder=None, elbow=None):
         g = _check_gravity(gravity)
+        if (shoulder is not None or elbow is not None) and sag is not True:
+            raise ValueError(f"shoulder = {shoulder!r}, elbow = {elbow!r}: the in-plane joints' static turns act only "
+                             "with sag=True")
         check_in_range("theta2", theta2, 0.0, math.pi, unit="rad")
         check_in_range("theta3", theta3, -math.pi, math.pi, unit="rad")
         if not isinstance(params, ArmParameters):
@@ -563,7 +598,7 @@ class CoupledGravityFrequencyEquation(FrequencyEquation):
                                  f"{EI2v!r}, EI2 = {p.EI2!r}, EI3v = {EI3v!r}, EI3 = {p.EI3!r}): the terms of order g^2 "
                                  "that make the linearization exact are derived for them (docs/model.md 12.4); use "
                                  "coupling=True without the sag")
-            st = self.sagged = SaggedState(p, theta2, theta3, g)
+            st = self.sagged = SaggedState(p, theta2, theta3, g, shoulder=shoulder, elbow=elbow)
             W = g * (p.rho2 * p.L2 + p.Mc + p.rho3 * p.L3 + p.Mtip)   # the weight: scale of N
             Msc = W * (p.L2 + p.L3)
             polys = []
@@ -598,6 +633,13 @@ class CoupledGravityFrequencyEquation(FrequencyEquation):
         self._p3 = lambda x: P_.polyval(x, pc3)  # noqa: E731
         self._p3d = lambda x: P_.polyval(x, pd3)  # noqa: E731
         self._r3 = lambda x: P_.polyval(x, rc3)  # noqa: E731
+        if self.sagged is not None:  # the kinematics at the joints' static angles
+            theta2, theta3 = self.sagged.theta2_static, self.sagged.theta3_static
+            try:
+                check_configuration(params, theta2, theta3, joint, True)
+            except ValueError as err:
+                raise ValueError(f"the joints' static turn under gravity = {g!r} m/s^2 takes the arm out of range "
+                                 f"(static theta2 = {theta2!r}, theta3 = {theta3!r} rad): {err}") from None
         super().__init__(params, theta2, theta3, joint, torsion=True)
         # layout: link 2 (6), link 3 (4), T3, [theta1]
         self.ia = slice(0, 6)

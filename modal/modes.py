@@ -415,6 +415,8 @@ def solve_modes(
     gravity: float = 0.0,
     coupling: bool = False,
     sag: bool = False,
+    shoulder=None,
+    elbow=None,
 ) -> ModeSet:
     """The ``n_modes`` lowest horizontal system modes of the arm at one configuration.
 
@@ -446,8 +448,12 @@ def solve_modes(
         With gravity: add the links' bending-torsion coupling under the weights' in-plane moment
         (exact, docs/model.md 12.3). Default False.
     sag : bool, optional
-        With gravity: linearize about the sagged configuration to first order (12.4; implies the
-        coupling). Default False.
+        With gravity: linearize about the exact static sag (12.4; implies the coupling). Default
+        False.
+    shoulder, elbow : Clamped or SpringHinge, optional
+        With ``sag=True``: joints 2 and 3 in the plane (default rigid, ``None``). A servo spring
+        turns statically by the weights' moment over K, and the modes are those at the turned
+        angles (:class:`modal.gravity.SaggedState`).
 
     Returns
     -------
@@ -477,10 +483,11 @@ def solve_modes(
         from .gravity import solve_gravity_modes
 
         return solve_gravity_modes(params, theta2=theta2, theta3=theta3, joint=joint, n_modes=n_modes,
-                                   torsion=torsion, guess=guess, gravity=gravity, coupling=coupling, sag=sag)
-    if coupling is not False or sag is not False:
-        raise ValueError(f"coupling = {coupling!r}, sag = {sag!r}: these options act only with gravity > 0 "
-                         f"(gravity = {gravity!r} m/s^2)")
+                                   torsion=torsion, guess=guess, gravity=gravity, coupling=coupling, sag=sag,
+                                   shoulder=shoulder, elbow=elbow)
+    if coupling is not False or sag is not False or shoulder is not None or elbow is not None:
+        raise ValueError(f"coupling = {coupling!r}, sag = {sag!r}, shoulder = {shoulder!r}, elbow = {elbow!r}: these "
+                         f"options act only with gravity > 0 (gravity = {gravity!r} m/s^2)")
     eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
     rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
     return _build_modeset(eq, _roots(eq, n_modes, 1 if rigid else 0, guess))

@@ -394,3 +394,32 @@ def test_bad_options():
         solve_modes(P, theta2=1.0, theta3=0.0, joint=C, coupling=True)
     with pytest.raises(TypeError, match="sag"):
         solve_modes(P, theta2=1.0, theta3=0.0, joint=C, gravity=G, sag=1)
+
+
+def test_servo_joints_static_turns_and_their_limits():
+    """The in-plane joints' static turns (SaggedState): theta2_static - theta2 = M(0)/K2 and theta3 - theta3_static =
+    M(L2)/K3 with the elastica's own moments; K -> 1e9 joins the rigid joints (to 1e-7 rad and 1e-6 in f); a free
+    hinge and the joints without the sag are refused by name."""
+    from modal import SpringHinge
+    from modal.gravity import SaggedState
+    th2, th3 = 1.4, 0.5
+    s = SaggedState(P, th2, th3, G, shoulder=SpringHinge(K=80.0), elbow=SpringHinge(K=120.0))
+    M0 = float(s.state(2, [0.0])[1][0]); Me = float(s.state(2, [P.L2])[1][0])
+    assert abs(s.theta2_static - th2 - M0 / 80.0) < 1e-12 and abs(th3 - s.theta3_static - Me / 120.0) < 1e-12
+    assert float(s.state(2, [0.0])[0][0]) == pytest.approx(s.theta2_static, abs=1e-14)
+    assert M0 > 1.0 and Me > 0.5                                               # a real turn (degrees)
+    r = SaggedState(P, th2, th3, G)
+    k = SaggedState(P, th2, th3, G, shoulder=SpringHinge(K=1e9), elbow=SpringHinge(K=1e9))
+    assert abs(k.theta2_static - th2) < 1e-7 and abs(k.theta3_static - th3) < 1e-7
+    assert abs(k.tip_drop - r.tip_drop) < 1e-7
+    kw = dict(theta2=th2, theta3=th3, joint=C, n_modes=3, gravity=G, sag=True)
+    np.testing.assert_allclose(solve_modes(P, shoulder=SpringHinge(K=1e9), elbow=SpringHinge(K=1e9), **kw).omega,
+                               solve_modes(P, **kw).omega, rtol=1e-6)
+    with pytest.raises(ValueError, match="shoulder"):
+        SaggedState(P, th2, th3, G, shoulder=SpringHinge(K=0.0))
+    with pytest.raises(ValueError, match="sag=True"):
+        CoupledGravityFrequencyEquation(P, th2, th3, C, gravity=G, elbow=SpringHinge(K=100.0))
+    with pytest.raises(ValueError, match="shoulder"):
+        solve_modes(P, theta2=th2, theta3=th3, joint=C, shoulder=SpringHinge(K=100.0))
+    with pytest.raises(TypeError, match="elbow"):
+        SaggedState(P, th2, th3, G, elbow=PinnedSpring(K1=1.0))
