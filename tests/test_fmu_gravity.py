@@ -226,3 +226,55 @@ def test_the_native_fmu_refuses_gravity_true_at_set_boolean(native):
     with Slave(native, {"g": 0.0}) as s:
         assert ("set g", fmi2Error) in s.init_statuses
         assert any("g = 0.0" in m and "<= 100" in m for m in s.errors()), s.messages
+
+
+def test_fmu_state_round_trip_with_gravity_is_bit_exact(unzipped):
+    with Slave(unzipped, {"gravity": True, "joint": 1, "K1": 100.0, "damping_ratio": 0.05}, unzipdir=unzipped) as s:
+        s.set(tau1=0.3)
+        for _ in range(10):
+            s.step(1e-3)
+        state = s.fmu.getFMUstate()
+        t = s.time
+        runs = []
+        for _ in range(2):
+            rows = []
+            for k in range(20):
+                s.set(tip_force=0.1 * k, theta3=math.pi / 6 + 1e-3 * k)
+                s.step(1e-3)
+                rows.append(s.get(*OUT7, "f1", "energy"))
+            runs.append(rows)
+            s.fmu.setFMUstate(state)
+            s.time = t
+        s.fmu.freeFMUstate(state)
+        assert runs[0] == runs[1] and s.errors() == []
+
+
+def _modules_after_a_run(fmu_path, tmp_path, start_values) -> list[str]:
+    """scipy modules a clean process holds after one simulate_fmu run of the FMU."""
+    import json
+    import os
+    import textwrap
+
+    out = tmp_path / "mods.json"
+    code = textwrap.dedent(f"""
+        import json, sys
+        from fmpy import simulate_fmu
+        simulate_fmu({str(fmu_path)!r}, stop_time=0.01, output=["f1"], start_values={start_values!r})
+        json.dump(sorted(m for m in sys.modules if m.split(".")[0] == "scipy"), open({str(out)!r}, "w"))
+    """)
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=300, cwd=tmp_path,
+                   env=dict(os.environ, OMP_NUM_THREADS="1"))
+    return json.loads(out.read_text())
+
+
+def test_the_gravity_statics_import_no_scipy(fmu_path, tmp_path):
+    """The FMU imports modal.gravity_statics at load (numpy only): gravity off still imports no scipy at all
+    (C hosts abort at exit once scipy.linalg is imported inside an FMU)."""
+    assert _modules_after_a_run(fmu_path, tmp_path, {"gravity": False}) == []
+
+
+@pytest.mark.xfail(strict=True, reason="modal.gravity.SaggedState solves the sag with scipy.integrate.solve_ivp, "
+                   "which imports scipy.linalg inside the FMU: a C host then crashes at exit in about 2 runs of 5 "
+                   "(measured with tests/test_fmu_c_host.py's host and gravity = true); numpy-only sag wanted")
+def test_with_gravity_the_fmu_imports_no_scipy_linalg(fmu_path, tmp_path):
+    assert "scipy.linalg" not in _modules_after_a_run(fmu_path, tmp_path, {"gravity": True})

@@ -30,6 +30,9 @@ CONFIGS = [
     (0.9, 0.3, Clamped(), 25.0),
 ]
 IDS = ["clamped", "pinned-twist-K100", "pinned-K50", "hanging-K300", "raised-g25"]
+#: the configurations whose 60 modes are solved (about 5 s each): clamped, pinned with root twist, hanging paper-pinned
+MODAL = [CONFIGS[0], CONFIGS[1], (2.2, -0.4, PinnedSpring(K1=300.0), G)]
+MODAL_IDS = ["clamped", "pinned-twist-K100", "hanging-pinned-K300"]
 
 #: further loads beside the five inputs: distributed, elbow and tip couples
 EXTRA_LOADS = [Load(q2=(0.3, -0.5), q3=(-0.2, 1.1)), Load(m2=0.7, elbow_torque=-0.2), Load(elbow_force=0.4,
@@ -69,7 +72,7 @@ def test_the_error_falls_exponentially_with_the_degree_to_round_off(theta2, thet
     assert cd < 1e-11
 
 
-@pytest.mark.parametrize("theta2, theta3, joint, g", CONFIGS, ids=IDS)
+@pytest.mark.parametrize("theta2, theta3, joint, g", MODAL, ids=MODAL_IDS)
 def test_the_modal_expansion_of_the_exact_modes_converges_to_it(theta2, theta3, joint, g):
     """sum_j phi_j (phi_j . f) / omega_j^2 over the coupled solver's modes: the tip deflection under every input
     within 1e-6 (relative to its largest value) at 60 modes, and the error falls at least 10x from 15 to 60 modes."""
@@ -92,7 +95,7 @@ def test_the_modal_expansion_of_the_exact_modes_converges_to_it(theta2, theta3, 
     assert np.all(rel[[0, 2, 3, 6]] < 1e-4)
 
 
-@pytest.mark.parametrize("theta2, theta3, joint, g", CONFIGS, ids=IDS)
+@pytest.mark.parametrize("theta2, theta3, joint, g", MODAL, ids=MODAL_IDS)
 def test_galerkin_orthogonality_in_the_solvers_energy_and_the_same_energy(theta2, theta3, joint, g):
     """K(phi_j, u) = phi_j . f for every mode, with the mode set's own stiffness_product (the energy the
     frequency solver uses); the statics' energy form on the modes is diag(omega^2) (the same energy)."""
