@@ -248,8 +248,8 @@ def test_against_the_exudyn_fe_about_its_sag(theta2, theta3, joint):
     """exudyn's nonlinear static solutions under +-2 mN horizontal tip forces about its own sag (central
     differences), at 32 and 64 elements per link, Richardson-extrapolated (O(h^2) measured: the error falls 4x):
     the tip compliance with gravity within 5e-6 of the Ritz, the gravity-free FE within 5e-6 of
-    modal.response.static_deflection (sign and scale of the comparison), and the gravity effect (on - off)
-    within 1 % of the Ritz's (the sag's changes are 1.7 % - 11 % of the compliance here)."""
+    modal.response.static_deflection (sign and scale of the comparison; measured <= 1.5e-6 both), and the gravity
+    effect (on - off) within 1e-3 of the Ritz's (measured <= 2e-5; the sag changes the compliance by 1.7 - 11 %)."""
     from fe_reference.gravity import build_gravity_model, solve_static_sag, static_response
 
     m = _modes(theta2, theta3, joint, G, 1)
@@ -268,4 +268,4 @@ def test_against_the_exudyn_fe_about_its_sag(theta2, theta3, joint):
     assert abs(fe[64, G] - ritz) < 0.3 * abs(fe[32, G] - ritz)         # the FE converges to the Ritz
     assert abs(rich[0.0] / off - 1.0) < 5e-6
     assert abs(rich[G] / ritz - 1.0) < 5e-6
-    assert abs((rich[G] - rich[0.0]) - (ritz - off)) < 1e-2 * abs(ritz - off)
+    assert abs((rich[G] - rich[0.0]) - (ritz - off)) < 1e-3 * abs(ritz - off)       # measured <= 2e-5
