@@ -897,6 +897,7 @@ def solve_vertical_modes(
     guess: np.ndarray | None = None,
     gravity: float = 0.0,
     theta2: float | None = None,
+    sag: bool = False,
 ) -> VerticalModeSet:
     """The ``n_modes`` lowest in-plane (vertical) system modes of the arm at one elbow angle.
 
@@ -931,12 +932,16 @@ def solve_vertical_modes(
     theta2 : float, optional
         Link 2's angle from the upward vertical [rad], 0..pi (0: link 2 standing, pi: hanging);
         required when ``gravity > 0``. Link 3 is at ``theta2 - theta3`` from the vertical.
+    sag : bool, optional
+        With gravity: the modes about the exact static sag instead (curved, prestressed links and
+        the servo joints' static turns; :func:`modal.vertical_sag.solve_vertical_sag_modes`,
+        docs/model.md 12.6). Default False.
 
     Returns
     -------
     VerticalModeSet
         With gravity a :class:`PreloadedVerticalModeSet` (its ``stiffness_matrix`` includes the
-        geometric stiffness).
+        geometric stiffness); with ``sag=True`` a :class:`modal.vertical_sag.SaggedVerticalModeSet`.
 
     Raises
     ------
@@ -966,6 +971,16 @@ def solve_vertical_modes(
     if theta2 is not None:
         check_in_range("theta2", theta2, 0.0, math.pi, unit="rad")
     check_in_range("gravity", gravity, 0.0, MAX_GRAVITY, unit="m/s^2")
+    if not isinstance(sag, bool):
+        raise TypeError(f"sag must be a bool, got {sag!r}")
+    if sag:
+        if not gravity > 0.0 or theta2 is None:
+            raise ValueError(f"sag=True needs gravity > 0 and theta2 (got gravity = {gravity!r} m/s^2, theta2 = "
+                             f"{theta2!r})")
+        from .vertical_sag import solve_vertical_sag_modes
+
+        return solve_vertical_sag_modes(params, theta2=theta2, theta3=theta3, shoulder=shoulder, elbow=elbow,
+                                        gravity=gravity, n_modes=int(n_modes))
     if gravity > 0.0:
         return _solve_preloaded(params, theta3, shoulder, elbow, int(n_modes), guess, gravity, theta2)
     eq = VerticalFrequencyEquation(params, theta3, shoulder, elbow)
