@@ -42,7 +42,7 @@ from .vertical import MAX_GRAVITY, _link_preloads
 
 __all__ = ["GravityFrequencyEquation", "GravityFieldSet", "GravityModeSet", "solve_gravity_modes", "MAX_GRAVITY",
            "CoupledGravityFrequencyEquation", "CoupledGravityFieldSet", "CoupledGravityModeSet", "link_resultants",
-           "SaggedState", "SAG_MAX_DEGREE", "SAG_FIT_TOL"]
+           "SaggedState", "SAG_DEGREE", "SAG_MAX_DEGREE", "SAG_FIT_TOL"]
 
 
 def _check_gravity(gravity: object) -> float:
@@ -377,6 +377,8 @@ def _particular_series(nu, beta, q, f, n_terms):
     return a
 
 
+#: Chebyshev degree of the sag's collocation on each link (theta and M converge to round-off well below it).
+SAG_DEGREE = 40
 #: Largest Chebyshev degree of the sagged links' coefficient functions (docs/model.md 12.4).
 SAG_MAX_DEGREE = 24
 #: Relative accuracy the sagged links' coefficient fits reach (checked against the ODE solution).
@@ -394,7 +396,8 @@ class SaggedState:
     the elbow), m_b the mass beyond x (the links' and the lumps'), M the weights' in-plane bending
     moment (continuous through the elbow, 0 at the tip), V = M' the in-plane shear along
     ``n = t x e_y`` and N the axial force (tension positive): exact dead-load resultants on the sagged
-    geometry. Solved by shooting on M(0) (DOP853 to 1e-13, secant iteration on the tip moment), then
+    geometry. Solved by Newton on a Chebyshev collocation of theta (degree :data:`SAG_DEGREE` per link, M
+    integrated exactly from the tip inwards; numpy only, so an FMU can run it in any host), then
     each link's theta, M, N as one Chebyshev interpolant of the lowest degree (<= :data:`SAG_MAX_DEGREE`)
     that reproduces the ODE solution to :data:`SAG_FIT_TOL`, handed on as ascending power
     coefficients in x (V = M' of the same polynomial, so M' = V holds exactly).
@@ -427,8 +430,6 @@ class SaggedState:
 
     def __init__(self, params: ArmParameters, theta2: float, theta3: float, gravity: float, *, shoulder=None,
                  elbow=None):
-        from scipy.integrate import solve_ivp
-
         from .joints import Clamped, SpringHinge
 
         p, g = params, float(gravity)
@@ -448,58 +449,90 @@ class SaggedState:
         c2, c3 = flex          # joint compliances [rad/(N m)]
         m3 = p.rho3 * p.L3 + p.Mtip
         links = ((p.L2, p.rho2, p.Mc + m3, EI2v), (p.L3, p.rho3, p.Mtip, EI3v))
-
-        def rhs(rho, L, lump, EIv):
-            return lambda x, y: [y[1] / EIv, -g * (rho * (L - x) + lump) * math.sin(y[0])]
-
-        def shoot(M0, dense=False):
-            sols, th, M = [], self.theta2 + c2 * M0, M0
-            for k, (L, rho, lump, EIv) in enumerate(links):
-                s = solve_ivp(rhs(rho, L, lump, EIv), (0.0, L), [th, M], method="DOP853", rtol=1e-13, atol=1e-15,
-                              dense_output=dense)
-                sols.append(s)
-                th, M = s.y[0, -1] - (self.theta3 - c3 * s.y[1, -1] if k == 0 else 0.0), s.y[1, -1]
-            return M, sols
-
-        (_, _, M2lin), _ = link_resultants(p, self.theta2, self.theta3, g)
-        scale = max(abs(float(M2lin[0])), g * (p.rho2 * p.L2 + p.Mc + m3) * (p.L2 + p.L3) * 1e-3)
-        a, fa = float(M2lin[0]), shoot(float(M2lin[0]))[0]
-        b = a * (1.0 + 1e-3) + 1e-3 * scale
-        fb = shoot(b)[0]
-        for _ in range(60):
-            if abs(fb) <= 1e-13 * scale:
-                break
-            if fb == fa:
-                break
-            a, fa, b = b, fb, b - fb * (b - a) / (fb - fa)
-            fb = shoot(b)[0]
-        if not abs(fb) <= 1e-10 * scale:
-            raise ValueError(f"gravity = {g!r} m/s^2 at theta2 = {self.theta2!r}, theta3 = {self.theta3!r} rad: the "
-                             "static sag's shooting did not converge (a sag far beyond the linearization's range)")
-        _, sols = shoot(b, dense=True)
-        self._sols = sols
         self._links = links
-        th2L = float(sols[0].y[0, -1])
-        M0, Me = float(sols[0].y[1, 0]), float(sols[0].y[1, -1])
+        # Chebyshev-Lobatto collocation of theta on each link; M by the exact statics from the tip inwards,
+        # M(x) = M(end) + g int_x^end m_b sin(theta); theta(x) = theta(0) + int_0^x M / EIv; Newton on theta.
+        D = SAG_DEGREE
+        Cb = np.polynomial.chebyshev
+        u = -np.cos(np.pi * np.arange(D + 1) / D)                      # -1 .. 1, both ends
+        Vinv = np.linalg.inv(Cb.chebvander(u, D))                      # nodal values -> coefficients
+        Iu = np.zeros((D + 2, D + 1))
+        for k in range(D + 1):
+            e = np.zeros(D + 1); e[k] = 1.0
+            Iu[:, k] = Cb.chebint(e, lbnd=-1.0)
+        Qu = Cb.chebvander(u, D + 1) @ Iu @ Vinv                       # int_{-1}^{u_i} on [-1, 1]
+        ops = []
+        for (L, rho, lump, EIv) in links:
+            Qf = 0.5 * L * Qu                                           # int_0^x
+            Qb = Qf[-1][None, :] - Qf                                   # int_x^L
+            x = 0.5 * L * (u + 1.0)
+            ops.append((Qf, Qb, g * (rho * (L - x) + lump), EIv))
+        n = D + 1
+        last = np.zeros(n); last[-1] = 1.0
+        first = np.zeros(n); first[0] = 1.0
+
+        def evaluate(th):
+            t2, t3 = th[:n], th[n:]
+            (Qf2, Qb2, w2, E2), (Qf3, Qb3, w3, E3) = ops
+            M3 = Qb3 @ (w3 * np.sin(t3))
+            M2 = Qb2 @ (w2 * np.sin(t2)) + M3[0]
+            r2 = t2 - (self.theta2 + c2 * M2[0] + Qf2 @ (M2 / E2))
+            r3 = t3 - (t2[-1] - self.theta3 + c3 * M2[-1] + Qf3 @ (M3 / E3))
+            # Jacobian of (r2, r3) in (t2, t3)
+            dM3 = Qb3 * (w3 * np.cos(t3))[None, :]                      # dM3/dt3
+            dM2_2 = Qb2 * (w2 * np.cos(t2))[None, :]                    # dM2/dt2
+            dM2_3 = np.outer(np.ones(n), dM3[0])                        # dM2/dt3 (through M3(0))
+            J = np.eye(2 * n)
+            J[:n, :n] -= c2 * np.outer(np.ones(n), dM2_2[0]) + (Qf2 / E2) @ dM2_2
+            J[:n, n:] -= c2 * np.outer(np.ones(n), dM2_3[0]) + (Qf2 / E2) @ dM2_3
+            J[n:, :n] -= np.outer(np.ones(n), last) + c3 * np.outer(np.ones(n), dM2_2[-1])
+            J[n:, n:] -= c3 * np.outer(np.ones(n), dM2_3[-1]) + (Qf3 / E3) @ dM3
+            return np.concatenate([r2, r3]), J, M2, M3
+
+        th = np.concatenate([np.full(n, self.theta2), np.full(n, self.theta2 - self.theta3)])
+        ok = False
+        for _ in range(100):
+            r, J, M2, M3 = evaluate(th)
+            nr = float(np.abs(r).max())
+            if nr <= 1e-14 * (1.0 + abs(self.theta2)):
+                ok = True
+                break
+            step = np.linalg.solve(J, r)
+            lam = 1.0
+            while lam > 1e-4:      # damped Newton: accept a step that reduces the residual
+                trial = th - lam * step
+                if float(np.abs(evaluate(trial)[0]).max()) < nr or nr < 1e-12:
+                    th = trial
+                    break
+                lam *= 0.5
+            else:
+                break
+        if not ok or not np.all(np.isfinite(th)):
+            raise ValueError(f"gravity = {g!r} m/s^2 at theta2 = {self.theta2!r}, theta3 = {self.theta3!r} rad: the "
+                             "static sag does not converge (a sag far beyond the linearization's range)")
+        r, J, M2, M3 = evaluate(th)
+        self._coef = [(Vinv @ th[:n], Vinv @ M2), (Vinv @ th[n:], Vinv @ M3)]
+        M0, Me = float(M2[0]), float(M2[-1])
         #: the joints' static angles [rad]: link 2's root tangent and the elbow's relative angle (the commanded
         #: ones with rigid joints)
         self.theta2_static = self.theta2 + c2 * M0
         self.theta3_static = self.theta3 - c3 * Me
         #: the elbow's and the tip's in-plane turn by the sag [rad] (positive: down for a level arm), joints' turns
         #: included
-        self.elbow_turn = th2L - self.theta2
-        self.tip_turn = float(sols[1].y[0, -1]) - (self.theta2 - self.theta3)
-        xs2, xs3 = np.linspace(0.0, p.L2, 801), np.linspace(0.0, p.L3, 801)
-        z2, z3 = (np.trapezoid if hasattr(np, "trapezoid") else np.trapz)(np.cos(sols[0].sol(xs2)[0]), xs2), \
-            (np.trapezoid if hasattr(np, "trapezoid") else np.trapz)(np.cos(sols[1].sol(xs3)[0]), xs3)
+        self.elbow_turn = float(th[n - 1]) - self.theta2
+        self.tip_turn = float(th[-1]) - (self.theta2 - self.theta3)
+        z = sum(float((ops[k][0] @ np.cos(th[k * n:(k + 1) * n]))[-1]) for k in range(2))
         z0 = p.L2 * math.cos(self.theta2) + p.L3 * math.cos(self.theta2 - self.theta3)
-        #: the tip's drop below its unloaded height [m] (trapezoid rule on 800 intervals per link)
-        self.tip_drop = float(z0 - z2 - z3)
+        #: the tip's drop below its unloaded height [m]
+        self.tip_drop = float(z0 - z)
 
     def state(self, link: int, x) -> tuple[np.ndarray, np.ndarray]:
-        """``(theta, M)`` [rad, N m] on link 2 or 3 at arc lengths x [m] (the ODE's dense solution)."""
-        th, M = self._sols[link - 2].sol(np.atleast_1d(np.asarray(x, dtype=float)))
-        return th, M
+        """``(theta, M)`` [rad, N m] on link 2 or 3 at arc lengths x [m] (the collocation's interpolants)."""
+        L = self._links[link - 2][0]
+        uu = 2.0 * np.atleast_1d(np.asarray(x, dtype=float)) / L - 1.0
+        ct, cm = self._coef[link - 2]
+        C = np.polynomial.chebyshev
+        return C.chebval(uu, ct), C.chebval(uu, cm)
 
     def mass_beyond(self, link: int, x) -> np.ndarray:
         """m_b(x) [kg]: the mass beyond arc length x on link 2 or 3."""
