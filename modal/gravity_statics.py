@@ -121,7 +121,7 @@ def _coupling_values(eq, x2: np.ndarray, x3: np.ndarray):
 
 
 def _energy_form(eq, y2, t2, y3, th1, n_quad_x):
-    """The strain-energy bilinear form of fields sampled as dicts, ``K(a, b)`` = (na, nb).
+    """The strain-energy bilinear form ``K(a, b)``, shape (na, nb), of two sets of sampled fields.
 
     ``y2``, ``t2``, ``y3``: pairs (a, b) of arrays (n_deriv, n_quad, n_fields) at link 2's and 3's
     Gauss nodes (y: derivatives 0..2, t: 0..1), with the end values appended as the last node

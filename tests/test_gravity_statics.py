@@ -269,3 +269,19 @@ def test_against_the_exudyn_fe_about_its_sag(theta2, theta3, joint):
     assert abs(rich[0.0] / off - 1.0) < 5e-6
     assert abs(rich[G] / ritz - 1.0) < 5e-6
     assert abs((rich[G] - rich[0.0]) - (ritz - off)) < 1e-3 * abs(ritz - off)       # measured <= 2e-5
+
+
+@pytest.mark.parametrize("torsion", [True, False], ids=["torsion", "no-torsion"])
+@pytest.mark.parametrize("joint", [Clamped(), PinnedSpring(K1=80.0)], ids=["clamped", "pinned"])
+def test_the_preload_only_mode_sets_too(torsion, joint):
+    """solve_modes(gravity=g) without coupling or sag (a GravityModeSet, torsion optional): the same statics
+    (no coupling terms, T2 dropped without torsion), against its 30-mode expansion (tip within 1e-7) and
+    Galerkin orthogonality in its stiffness product."""
+    m = solve_modes(P, theta2=1.2, theta3=0.4, joint=joint, n_modes=30, gravity=G, torsion=torsion)
+    loads = list(input_loads(P, theta2=m.theta2, theta3=m.theta3, joint=m.joint))
+    f = gravity_static_fields(m.equation, loads)
+    Q = np.stack([generalized_force(m, ld) for ld in loads], axis=1)
+    u = m.tip_deflection @ (Q / m.omega[:, None] ** 2)
+    assert np.abs(u - f.tip_deflection).max() < 1e-7 * np.abs(f.tip_deflection).max()
+    assert np.abs(m.stiffness_product(f) - Q).max() < 1e-8 * np.abs(Q).max()
+    assert np.array_equal(static_gain(m), gravity_static_gain(m))
