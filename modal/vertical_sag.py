@@ -34,6 +34,7 @@ import numpy as np
 
 from ._validation import check_in_range, check_int_in_range
 from .gravity import SaggedState
+from .frequency import chandrupatla
 from .joints import Clamped, SpringHinge
 from .modes import MAX_MODES, _gauss
 from .parameters import ArmParameters
@@ -247,8 +248,6 @@ class SaggedVerticalEquation:
 
     def roots(self, n_modes: int) -> np.ndarray:
         """The n_modes lowest circular frequencies [rad/s], bracketed by the count and polished (to a few 1e-11)."""
-        from scipy.optimize import brentq
-
         hi = self.frequency_scale()
         while self.count([hi])[0] < n_modes:
             hi *= 2.0
@@ -273,9 +272,11 @@ class SaggedVerticalEquation:
             d = 1.0 / np.sqrt(np.maximum(np.abs(np.diag(K)), 1e-300))   # one mesh and scaling per bracket
 
             def f(w, j=j, d=d, mesh=mesh):
-                return np.linalg.eigvalsh(d[:, None] * self._assemble(w, mesh)[0] * d[None, :])[j - 1]
+                return float(np.linalg.eigvalsh(d[:, None] * self._assemble(float(w), mesh)[0] * d[None, :])[j - 1])
 
-            out[j - 1] = brentq(f, lo, up, xtol=1e-15 * up, rtol=1e-15, maxiter=200)
+            fv = lambda x, rows, f=f: np.array([f(v) for v in np.atleast_1d(x)])  # noqa: E731
+            a_, b_ = np.array([lo]), np.array([up])
+            out[j - 1] = float(chandrupatla(fv, a_, b_, fv(a_, None), fv(b_, None), xtol=1e-15, maxiter=200)[0])
             lo_all, c_lo = out[j - 1] * (1.0 + 1e-12), j
         return out
 
