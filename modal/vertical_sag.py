@@ -38,20 +38,12 @@ from .frequency import chandrupatla
 from .joints import Clamped, SpringHinge
 from .modes import MAX_MODES, _gauss
 from .parameters import ArmParameters
+from .preloaded import _poly_shift
 
 __all__ = ["SaggedVerticalEquation", "SaggedVerticalModeSet", "solve_vertical_sag_modes"]
 
 _N_TERMS = 32          # terms of a segment's series (entries of h A below ~1.3: last term < 1e-30)
 _MIN_SEGMENTS = 4      # per link, whatever omega (the coefficients' variation)
-
-
-def _poly_shift(c: np.ndarray, x0: float, s: float) -> np.ndarray:
-    """Coefficients in z of ``P(x0 + s z)`` for ascending coefficients c."""
-    out = np.zeros(c.size)
-    for i, ci in enumerate(c):
-        for j in range(i + 1):
-            out[j] += ci * math.comb(i, j) * x0 ** (i - j) * s**j
-    return out
 
 
 class SaggedVerticalEquation:
@@ -125,8 +117,8 @@ class SaggedVerticalEquation:
         """Series coefficients S_k (nseg, K, 6, 6) of each segment's scaled transfer matrix in z in [0, 1]."""
         EI, EA, rho = lk["EI"], lk["EA"], lk["rho"]
         nseg = x0.size
-        c = np.array([_poly_shift(lk["k0"], float(x), h) for x in x0]) * h          # k0 h, in z
-        n = np.array([_poly_shift(lk["N"], float(x), h) for x in x0]) * (h * h / EI)  # N h^2 / EI
+        c = _poly_shift(lk["k0"], x0, h) * h                      # k0 h, in z, per segment
+        n = _poly_shift(lk["N"], x0, h) * (h * h / EI)            # N h^2 / EI
         q = rho * omega**2 * h**4 / EI
         a = EI / (EA * h * h)
         J = max(c.shape[1], n.shape[1])

@@ -43,6 +43,22 @@ def _resultants(p, theta2, theta3, g):
     return dict(N2=lambda x: -g * c2 * mb2(x), N3=lambda x: -g * c23 * mb3(x), M2=M2, M3=M3, V2=V2, V3=V3, mb2=mb2)
 
 
+def _basis(n, L, x, d, order=2):
+    """The Ritz witnesses' basis in xi = 2x/L - 1: 1, xi (bending only), and the order-fold integrals of the
+    Legendre polynomials (so that the strain, y'' or T', is a Legendre series: a well-conditioned stiffness);
+    d-th x-derivative at x, (len(x), n+1)."""
+    xi = 2 * np.asarray(x) / L - 1
+    out = np.empty((np.size(x), n + 1))
+    for k in range(n + 1):
+        if k < order:
+            c = np.zeros(k + 1); c[k] = 1.0
+        else:
+            c = np.zeros(k - order + 1); c[-1] = 1.0
+            c = Leg.legint(c, order, lbnd=-1)
+        out[:, k] = Leg.legval(xi, Leg.legder(c, d) if d else c) * (2 / L) ** d
+    return out
+
+
 def _ritz(p, theta2, theta3, joint, g, *, sag=False, n=18, nq=64):
     """Rayleigh-Ritz on the energy: U = 1/2 int EI y2''^2 + GJ T2'^2 + N2 y2'^2 + int (M2/2)(T2 y2'' - y2' T2')
     - (V2/2) T2 y2' (+ the sag's curvature -EI k0 T y'' + GJ k0 T' y') + 1/2 int EI3 y3''^2 + N3 y3'^2
@@ -57,20 +73,7 @@ def _ritz(p, theta2, theta3, joint, g, *, sag=False, n=18, nq=64):
     t, wq = Leg.leggauss(nq)
     u = 0.5 * (t + 1.0)
 
-    def vals(L, x, d, order=2):
-        """Basis in xi = 2x/L - 1: 1, xi (bending only), and the order-fold integrals of the Legendre
-        polynomials (so that the strain, y'' or T', is a Legendre series: a well-conditioned stiffness);
-        d-th x-derivative at x, (len(x), n+1)."""
-        xi = 2 * np.asarray(x) / L - 1
-        out = np.empty((np.size(x), n + 1))
-        for k in range(n + 1):
-            if k < order:
-                c = np.zeros(k + 1); c[k] = 1.0
-            else:
-                c = np.zeros(k - order + 1); c[-1] = 1.0
-                c = Leg.legint(c, order, lbnd=-1)
-            out[:, k] = Leg.legval(xi, Leg.legder(c, d) if d else c) * (2 / L) ** d
-        return out
+    vals = lambda L, x, d, order=2: _basis(n, L, x, d, order)  # noqa: E731
 
     nb = n + 1
     iy2, it2, iy3 = slice(0, nb), slice(nb, 2 * nb), slice(2 * nb, 3 * nb)
@@ -158,17 +161,7 @@ def _ritz_sagged(p, theta2, theta3, joint, g, *, n=18, nq=64):
     t, wq = Leg.leggauss(nq)
     u = 0.5 * (t + 1.0)
 
-    def vals(L, x, d, order=2):
-        xi = 2 * np.asarray(x) / L - 1
-        out = np.empty((np.size(x), n + 1))
-        for k in range(n + 1):
-            if k < order:
-                c = np.zeros(k + 1); c[k] = 1.0
-            else:
-                c = np.zeros(k - order + 1); c[-1] = 1.0
-                c = Leg.legint(c, order, lbnd=-1)
-            out[:, k] = Leg.legval(xi, Leg.legder(c, d) if d else c) * (2 / L) ** d
-        return out
+    vals = lambda L, x, d, order=2: _basis(n, L, x, d, order)  # noqa: E731
 
     nb = n + 1
     iy2, it2, iy3 = slice(0, nb), slice(nb, 2 * nb), slice(2 * nb, 3 * nb)
