@@ -59,6 +59,28 @@ def _basis(n, L, x, d, order=2):
     return out
 
 
+def _eigen(p, theta2, theta3, joint, K, Mm, end, slices, size):
+    """Both Ritz witnesses' common end: the bodies' inertia, the joint spring, the root and elbow kinematics as
+    constraints (a null space), and the eigenvalues w^2 of the reduced problem."""
+    iy2, it2, iy3, ith = slices
+    c, s = math.cos(theta3), math.sin(theta3)
+    for vec, mass in ((end(iy2, p.L2, p.L2, 0), p.Mc), (end(iy2, p.L2, p.L2, 1), p.Ic),
+                      (end(it2, p.L2, p.L2, 0), p.Jc(theta3)), (end(iy3, p.L3, p.L3, 0), p.Mtip),
+                      (end(iy3, p.L3, p.L3, 1), p.Itip)):
+        Mm = Mm + mass * np.outer(vec, vec)
+    cons = [end(iy2, p.L2, 0.0, 0), end(iy2, p.L2, 0.0, 1), end(it2, p.L2, 0.0, 0),
+            end(iy3, p.L3, 0.0, 0) - end(iy2, p.L2, p.L2, 0),
+            end(iy3, p.L3, 0.0, 1) - c * end(iy2, p.L2, p.L2, 1) + s * end(it2, p.L2, p.L2, 0)]
+    if isinstance(joint, PinnedSpring):
+        e = np.zeros(size); e[ith] = 1.0
+        K = K + joint.K1 * np.outer(e, e); Mm = Mm + p.J1 * np.outer(e, e)
+        cons[1] = cons[1] - math.sin(theta2) * e
+        if joint.root_twist:
+            cons[2] = cons[2] - math.cos(theta2) * e
+    Z = scipy.linalg.null_space(np.array(cons))
+    return scipy.linalg.eigh(Z.T @ K @ Z, Z.T @ Mm @ Z, eigvals_only=True)
+
+
 def _ritz(p, theta2, theta3, joint, g, *, sag=False, n=18, nq=64):
     """Rayleigh-Ritz on the energy: U = 1/2 int EI y2''^2 + GJ T2'^2 + N2 y2'^2 + int (M2/2)(T2 y2'' - y2' T2')
     - (V2/2) T2 y2' (+ the sag's curvature -EI k0 T y'' + GJ k0 T' y') + 1/2 int EI3 y3''^2 + N3 y3'^2
@@ -106,20 +128,7 @@ def _ritz(p, theta2, theta3, joint, g, *, sag=False, n=18, nq=64):
     X += np.outer(T3, l3)
     K += X + X.T
     Mm = q(y2, w2 * p.rho2, y2) + q(t2, w2 * p.b2, t2) + q(y3, w3 * p.rho3, y3)
-    for vec, mass in ((end(iy2, p.L2, p.L2, 0), p.Mc), (end(iy2, p.L2, p.L2, 1), p.Ic), (end(it2, p.L2, p.L2, 0), p.Jc(theta3)),
-                      (end(iy3, p.L3, p.L3, 0), p.Mtip), (end(iy3, p.L3, p.L3, 1), p.Itip)):
-        Mm += mass * np.outer(vec, vec)
-    cons = [end(iy2, p.L2, 0.0, 0), end(iy2, p.L2, 0.0, 1), end(it2, p.L2, 0.0, 0),
-            end(iy3, p.L3, 0.0, 0) - end(iy2, p.L2, p.L2, 0),
-            end(iy3, p.L3, 0.0, 1) - c * end(iy2, p.L2, p.L2, 1) + s * end(it2, p.L2, p.L2, 0)]
-    if pin:
-        e = np.zeros(size); e[ith] = 1.0
-        K += joint.K1 * np.outer(e, e); Mm += p.J1 * np.outer(e, e)
-        cons[1] = cons[1] - math.sin(theta2) * e
-        if joint.root_twist:
-            cons[2] = cons[2] - math.cos(theta2) * e
-    Z = scipy.linalg.null_space(np.array(cons))
-    return scipy.linalg.eigh(Z.T @ K @ Z, Z.T @ Mm @ Z, eigvals_only=True)
+    return _eigen(p, theta2, theta3, joint, K, Mm, end, (iy2, it2, iy3, ith), size)
 
 
 def _elastica(p, theta2, theta3, g):
@@ -203,21 +212,7 @@ def _ritz_sagged(p, theta2, theta3, joint, g, *, n=18, nq=64):
             a = Tx + k0[:, None] * yx
             K += q(a, wl * GJ, a)
     Mm = q(y2, w2 * p.rho2, y2) + q(t2, w2 * p.b2, t2) + q(y3, w3 * p.rho3, y3)
-    for vec, mass in ((end(iy2, p.L2, p.L2, 0), p.Mc), (end(iy2, p.L2, p.L2, 1), p.Ic),
-                      (end(it2, p.L2, p.L2, 0), p.Jc(theta3)), (end(iy3, p.L3, p.L3, 0), p.Mtip),
-                      (end(iy3, p.L3, p.L3, 1), p.Itip)):
-        Mm += mass * np.outer(vec, vec)
-    cons = [end(iy2, p.L2, 0.0, 0), end(iy2, p.L2, 0.0, 1), end(it2, p.L2, 0.0, 0),
-            end(iy3, p.L3, 0.0, 0) - end(iy2, p.L2, p.L2, 0),
-            end(iy3, p.L3, 0.0, 1) - c * end(iy2, p.L2, p.L2, 1) + s * end(it2, p.L2, p.L2, 0)]
-    if pin:
-        e = np.zeros(size); e[ith] = 1.0
-        K += joint.K1 * np.outer(e, e); Mm += p.J1 * np.outer(e, e)
-        cons[1] = cons[1] - math.sin(theta2) * e
-        if joint.root_twist:
-            cons[2] = cons[2] - math.cos(theta2) * e
-    Z = scipy.linalg.null_space(np.array(cons))
-    return scipy.linalg.eigh(Z.T @ K @ Z, Z.T @ Mm @ Z, eigvals_only=True)
+    return _eigen(p, theta2, theta3, joint, K, Mm, end, (iy2, it2, iy3, ith), size)
 
 
 CONFIGS = [  # theta2, theta3, joint, g, sag
