@@ -105,3 +105,13 @@ def test_bad_input_is_refused_by_name():
         SaggedVerticalEquation(P, 1.0, 0.0, Clamped(), Clamped(), gravity=0.0)
     assert isinstance(solve_vertical_modes(P, theta3=0.0, shoulder=Clamped(), elbow=Clamped(), gravity=G, theta2=1.0,
                                            sag=True, n_modes=1), SaggedVerticalModeSet)
+
+
+@pytest.mark.parametrize("theta2", [0.0, math.pi])
+@pytest.mark.parametrize("shoulder, elbow", [(Clamped(), Clamped()), (S(K=100.0), S(K=300.0))])
+def test_a_straight_column_does_not_sag_and_equals_the_preloaded_solver(theta2, shoulder, elbow):
+    """Standing or hanging straight (theta3 = 0) the weights bend nothing: the modes about the sag are the
+    preloaded ones of modal.vertical (10.9, a different construction), 6 modes to 1e-11."""
+    kw = dict(theta3=0.0, shoulder=shoulder, elbow=elbow, gravity=G, theta2=theta2, n_modes=6)
+    np.testing.assert_allclose(solve_vertical_modes(P, sag=True, **kw).omega, solve_vertical_modes(P, **kw).omega,
+                               rtol=1e-11)
