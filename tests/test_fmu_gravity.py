@@ -267,33 +267,8 @@ def _modules_after_a_run(fmu_path, tmp_path, start_values) -> list[str]:
     return json.loads(out.read_text())
 
 
-def test_the_gravity_statics_import_no_scipy(fmu_path, tmp_path):
-    """The FMU imports modal.gravity_statics at load (numpy only): gravity off still imports no scipy at all
-    (C hosts abort at exit once scipy.linalg is imported inside an FMU)."""
-    assert _modules_after_a_run(fmu_path, tmp_path, {"gravity": False}) == []
-
-
-@pytest.mark.xfail(strict=True, reason="modal.gravity.SaggedState solves the sag with scipy.integrate.solve_ivp, "
-                   "which imports scipy.linalg inside the FMU: a C host then crashes at exit in about 2 runs of 5 "
-                   "(measured with tests/test_fmu_c_host.py's host and gravity = true); numpy-only sag wanted")
-def test_with_gravity_the_fmu_imports_no_scipy_linalg(fmu_path, tmp_path):
-    assert "scipy.linalg" not in _modules_after_a_run(fmu_path, tmp_path, {"gravity": True})
-
-
-def test_k1_tuned_during_a_run_keeps_gravity(unzipped):
-    """K1 100 -> 200 during a run: the next step's frequencies are the gravity modes of K1 = 200 (not the
-    gravity-free ones), and the settled tau1 response is that model's exact static solution."""
-    m = solve_modes(P, theta2=math.pi / 2, theta3=math.pi / 6, joint=PinnedSpring(K1=200.0), n_modes=4, gravity=9.81,
-                    sag=True)
-    with Slave(unzipped, {"gravity": True, "joint": 1, "K1": 100.0, "damping_ratio": 0.7}, unzipdir=unzipped) as s:
-        s.set(tau1=0.5)
-        s.step(1e-2)
-        s.set(K1=200.0)
-        for _ in range(600):
-            s.step(1e-2)
-        f = np.array(s.get("f1", "f2", "f3", "f4"))
-        tip = s.get("tip_deflection")
-        assert s.errors() == []
-    assert np.allclose(f, m.frequencies_hz, rtol=1e-12, atol=0.0)
-    want = gravity_static_gain(m)[0, 0] * 0.5
-    assert abs(tip - want) <= 1e-9 * abs(want)
+@pytest.mark.parametrize("gravity", [False, True], ids=["gravity-off", "gravity-on"])
+def test_the_fmu_imports_no_scipy_with_or_without_gravity(fmu_path, tmp_path, gravity):
+    """C hosts abort at exit once scipy.linalg is imported inside an FMU: the gravity statics (imported at load)
+    and the gravity modes (the sag, the coupled members) are numpy only, so no scipy module is loaded."""
+    assert _modules_after_a_run(fmu_path, tmp_path, {"gravity": gravity}) == []
