@@ -165,10 +165,11 @@ def test_bad_combinations_are_refused_with_a_message(unzipped, start, words):
         assert all(math.isfinite(x) for x in s.get(*OUT7, "f1"))
 
 
-def test_a_preload_too_large_for_a_link_is_refused_at_initialization(unzipped):
+def test_a_gravity_the_model_cannot_hold_is_refused_at_initialization(unzipped):
+    """g = 100 on the raised arm (the sag beyond the linearization, or a preload beyond a link's limit: the
+    solver's own reason is logged): the step is discarded with a message naming g and the angles, no NaN."""
     with Slave(unzipped, {"gravity": True, "g": 100.0, "theta2": 0.3, "joint": 0}, unzipdir=unzipped) as s:
-        msgs = _discarded(s, "gravity = 100.0")
-        assert any("too large" in m for m in msgs), msgs
+        _discarded(s, "gravity = 100.0", "theta2 = 0.3")
         assert all(math.isfinite(x) for x in s.get(*OUT7, "f1"))
 
 
