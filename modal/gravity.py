@@ -310,15 +310,21 @@ def solve_gravity_modes(
         cls = GravityModeSet
     unstable = eq.unstable_count()
     free = isinstance(joint, PinnedSpring) and joint.K1 == 0.0 and joint.root_twist and cls is CoupledGravityModeSet
+    window = 0.02
+    if guess is None:  # seed with the gravity-free roots at the same angles: the weights move them by < 8 %
+        rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
+        guess = _roots(FrequencyEquation(params, eq.theta2, eq.theta3, joint, torsion=torsion), int(n_modes),
+                       1 if rigid else 0, None)
+        window = 0.08
     if free and unstable == 1:  # the rigid turn about the vertical: exactly neutral with the coupling (12.3)
-        return _build_modeset(eq, _roots(eq, int(n_modes), 1, guess), cls=cls)
+        return _build_modeset(eq, _roots(eq, int(n_modes), 1, guess, window=window), cls=cls)
     if unstable:
         raise ValueError(
             f"gravity = {eq.gravity!r} m/s^2 at theta2 = {float(theta2)!r} rad, theta3 = {float(theta3)!r} rad with "
             f"joint={joint!r} is statically unstable or neutral: the preload's geometric stiffness leaves "
             f"{unstable} mode(s) with omega^2 <= 0 (a joint too soft, or free, for what stands above it); "
             "stiffen the joint or choose angles at which the links hang")
-    return _build_modeset(eq, _roots(eq, int(n_modes), 0, guess), cls=cls)
+    return _build_modeset(eq, _roots(eq, int(n_modes), 0, guess, window=window), cls=cls)
 
 
 # ====================================================================== the in-plane moment's coupling (exact)

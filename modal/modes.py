@@ -493,13 +493,14 @@ def solve_modes(
     return _build_modeset(eq, _roots(eq, n_modes, 1 if rigid else 0, guess))
 
 
-def _roots(eq, n_modes: int, n_rigid: int, guess) -> np.ndarray:
+def _roots(eq, n_modes: int, n_rigid: int, guess, *, window: float = 0.02) -> np.ndarray:
     """The ``n_modes`` lowest circular frequencies of ``eq`` (a :class:`~modal.frequency.RootFinder`),
-    the first ``n_rigid`` of them the rigid modes at exactly 0."""
+    the first ``n_rigid`` of them the rigid modes at exactly 0; ``guess`` seeds brackets of relative
+    half-width ``window`` (each checked by the count; the cold search where a check fails)."""
     ks = np.arange(n_rigid + 1, n_modes + 1)
     omega = np.zeros(n_modes)
     if ks.size:
-        brackets = _seeded_brackets(eq, ks, guess) if guess is not None else None
+        brackets = _seeded_brackets(eq, ks, guess, window) if guess is not None else None
         if brackets is None:
             lo, hi, mk = eq.isolate(ks)
         else:
@@ -512,7 +513,7 @@ def _roots(eq, n_modes: int, n_rigid: int, guess) -> np.ndarray:
     return omega
 
 
-def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess) -> tuple | None:
+def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess, window: float = 0.02) -> tuple | None:
     g = np.asarray(guess, dtype=float).ravel()
     if g.size < ks.max() or not np.all(np.isfinite(g)) or np.any(g[ks - 1] <= 0):
         return None
@@ -520,7 +521,7 @@ def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess) -> tuple | No
     if np.any(np.diff(w) <= 0):
         return None
     gaps = np.minimum(np.diff(np.concatenate([[0.0], w])), np.diff(np.concatenate([w, [2 * w[-1]]])))
-    delta = np.minimum(0.02 * w, 0.3 * gaps)
+    delta = np.minimum(window * w, 0.3 * gaps)
     lo, hi = w - delta, w + delta
     J = eq.count(np.concatenate([lo, hi]))
     if np.array_equal(J[: ks.size], ks - 1) and np.array_equal(J[ks.size:], ks):
