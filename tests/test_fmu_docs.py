@@ -14,7 +14,8 @@ README = Path(__file__).resolve().parent.parent / "fmu" / "README.md"
 MODULES = ["fmu.engine", "fmu.variables", "fmu.slave", "fmu.build", "fmu.testing", "fmu.reference", "fmu.cli",
            "fmu._modal", "fmu.engine3d", "fmu.variables3d", "fmu.slave3d", "fmu.demo3d", "modal.arm3d",
            "modal.interplane", "modal.vertical_loads", "modal.preloaded", "modal.gravity", "fe_reference.arm3d",
-           "fe_reference.gravity", "fe_reference.harmonic", "flexarm.studies"]
+           "fe_reference.gravity", "fe_reference.harmonic", "flexarm.studies", "modal.gravity_statics",
+           "modal.vertical_sag"]
 
 
 def test_readme_variable_table_is_the_fmus():
