@@ -98,6 +98,27 @@ def _finite_float(text: str) -> float:
     return value
 
 
+#: The largest --gravity [m/s^2] (modal's MAX_GRAVITY; the solvers accept 0 < g <= 100).
+MAX_GRAVITY = 100.0
+
+
+def _gravity_value(text: str) -> float:
+    """``--gravity``: a finite number of m/s^2 in [0, MAX_GRAVITY] (0: off)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number (m/s^2)") from None
+    if not (math.isfinite(value) and 0.0 <= value <= MAX_GRAVITY):
+        raise argparse.ArgumentTypeError(f"{text} m/s^2 is out of range: it must lie in [0, {MAX_GRAVITY:g}] m/s^2 "
+                                         "(0: no gravity)")
+    return value
+
+
+def _gravity(args) -> float:
+    """The ``--gravity`` of ``args`` [m/s^2] (0 when the command has no such option)."""
+    return float(getattr(args, "gravity", 0.0) or 0.0)
+
+
 # ------------------------------------------------------------------ angles in degrees
 def _pinned_theta2_range_deg() -> tuple[float, float]:
     """The pinned joint's admitted theta2 range [deg], rounded inwards to 1e-6 deg."""
@@ -150,12 +171,19 @@ def _add_config(p: argparse.ArgumentParser, *, defaults: dict) -> None:
 def _add_vertical(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plane", choices=("horizontal", "vertical"), default="horizontal",
                    help="subsystem: horizontal (out-of-plane, joint 1) or vertical (in-plane, joints 2 and 3; "
-                        "theta2 only sets the drawing, --joint is not used)")
+                        "theta2 only sets the drawing unless --gravity is given; --joint is not used)")
     for k, where in ((2, "shoulder"), (3, "elbow")):
         p.add_argument(f"--{where}", choices=("clamped", "spring"), default="clamped",
                        help=f"vertical plane: joint-{k} ({where}) model, clamped or a spring hinge with K{k}")
         p.add_argument(f"--K{k}", type=_finite_float, default=None,
                        help=f"vertical plane, spring {where} only: servo gain K{k} [N m/rad] (default 100)")
+
+
+def _add_gravity(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--gravity", type=_gravity_value, default=0.0, metavar="G",
+                   help="gravitational acceleration [m/s^2], 0..100 (default 0: off, the model without gravity); "
+                        "above 0 the modes about the exact static sag, beside the gravity-off ones (theta2 from the "
+                        "upward vertical; --shoulder/--elbow then also set the horizontal plane's servo turns)")
 
 
 def _config(args):
@@ -182,19 +210,10 @@ def _modes_table(m) -> str:
     return "\n".join(lines)
 
 
-def _vertical_joints(args):
+def _planar_joints(args) -> tuple:
+    """Joints 2 and 3 from --shoulder/--elbow/--K2/--K3: Clamped() or SpringHinge(K) (K default 100)."""
     from modal import Clamped, SpringHinge
 
-    if getattr(args, "plane", "horizontal") != "vertical":
-        given = [o for o, v in (("--K2", args.K2), ("--K3", args.K3)) if v is not None]
-        given += [o for o, v in (("--shoulder", args.shoulder), ("--elbow", args.elbow)) if v != "clamped"]
-        if given:
-            raise ValueError(f"{', '.join(given)}: the joint-2/3 options apply to --plane vertical only")
-        return None
-    given = [o for o, v in (("--K1", args.K1), ("--root-twist", args.root_twist), ("--no-torsion", args.no_torsion))
-             if v not in (None, False)]
-    if given:
-        raise ValueError(f"{', '.join(given)}: the joint-1 and torsion options apply to the horizontal plane only")
     out = []
     for where, k, K in (("shoulder", 2, args.K2), ("elbow", 3, args.K3)):
         if getattr(args, where) == "clamped":
@@ -204,6 +223,29 @@ def _vertical_joints(args):
         else:
             out.append(SpringHinge(K=100.0 if K is None else K))
     return tuple(out)
+
+
+def _vertical_joints(args):
+    """The vertical plane's joints 2 and 3, or None for the horizontal plane (options checked for the plane)."""
+    g = _gravity(args)
+    if getattr(args, "plane", "horizontal") != "vertical":
+        if g > 0.0:
+            if args.no_torsion:
+                raise ValueError(f"--gravity = {g:g} m/s^2 and --no-torsion cannot be combined on the horizontal "
+                                 "plane: gravity's in-plane moment couples link 2's bending with its twist, so the "
+                                 "modes about the sag need torsion (leave out --no-torsion, or --gravity)")
+            return None
+        given = [o for o, v in (("--K2", args.K2), ("--K3", args.K3)) if v is not None]
+        given += [o for o, v in (("--shoulder", args.shoulder), ("--elbow", args.elbow)) if v != "clamped"]
+        if given:
+            raise ValueError(f"{', '.join(given)}: the joint-2/3 options apply to --plane vertical only, or to the "
+                             "horizontal plane with --gravity (the servo joints' static turns)")
+        return None
+    given = [o for o, v in (("--K1", args.K1), ("--root-twist", args.root_twist), ("--no-torsion", args.no_torsion))
+             if v not in (None, False)]
+    if given:
+        raise ValueError(f"{', '.join(given)}: the joint-1 and torsion options apply to the horizontal plane only")
+    return _planar_joints(args)
 
 
 def _solve_vertical(args, joints):
@@ -290,6 +332,350 @@ def _modes_record(args, m) -> dict:
     return rec
 
 
+# ------------------------------------------------------------------ gravity (--gravity G > 0)
+#: Units of the sag's fields in the JSON documents.
+SAG_UNITS = {"gravity": "m/s^2", "frequencies_hz_no_gravity": "Hz", "shift_pct": "%", "elbow_turn": "deg",
+             "tip_turn": "deg", "tip_drop": "m", "theta2_static": "deg", "theta3_static": "deg"}
+
+
+def _shift_pct(hz: np.ndarray, hz0: np.ndarray) -> np.ndarray:
+    """``100 (f / f0 - 1)`` [%], NaN where the gravity-off frequency is 0 (a rigid mode) or missing."""
+    hz, hz0 = np.asarray(hz, dtype=float), np.asarray(hz0, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(hz0 > 0.0, 100.0 * (hz / hz0 - 1.0), np.nan)
+
+
+def _nan_to_none(values) -> list:
+    """A (nested) list with NaN as None, for JSON."""
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim == 0:
+        return None if math.isnan(float(arr)) else float(arr)
+    return [_nan_to_none(v) for v in arr]
+
+
+def _sag_record(st) -> dict:
+    """The static sag of a :class:`modal.gravity.SaggedState` in the CLI's units (degrees, metres)."""
+    return {"elbow_turn": math.degrees(st.elbow_turn), "tip_turn": math.degrees(st.tip_turn), "tip_drop": st.tip_drop,
+            "theta2_static": math.degrees(st.theta2_static), "theta3_static": math.degrees(st.theta3_static)}
+
+
+def _sag_text(st, g: float, joints) -> str:
+    text = (f"static sag under g = {g:g} m/s^2: elbow turn {math.degrees(st.elbow_turn):+.4f} deg, tip turn "
+            f"{math.degrees(st.tip_turn):+.4f} deg (tangent turns from the upward vertical, positive: down for a link reaching along +x), tip drop {1e3 * st.tip_drop:.3f} mm")
+    if any(j.name == "spring" for j in joints):
+        text += (f"; the servo joints turn: static theta2 = {math.degrees(st.theta2_static):.4f} deg, theta3 = "
+                 f"{math.degrees(st.theta3_static):.4f} deg")
+    return text
+
+
+def _jrec(j) -> dict:
+    return {"model": j.name, "K": j.K if j.name == "spring" else None}
+
+
+def _joints_tag(joints) -> str:
+    return "_".join(j.name + (f"{j.K:g}" if j.name == "spring" else "") for j in joints)
+
+
+def _gravity_columns(hz, hz0) -> tuple[str, list[str]]:
+    """Header cells and per-mode cells: f, f at g = 0, shift %."""
+    head = f"{'f [Hz]':>12} {'f g=0 [Hz]':>12} {'shift [%]':>10}"
+    shift = _shift_pct(hz, hz0)
+    cells = [f"{f:>12.6f} {f0:>12.6f} " + (f"{s:>+10.4f}" if math.isfinite(s) else f"{'-':>10}")
+             for f, f0, s in zip(hz, hz0, shift)]
+    return head, cells
+
+
+def _solve_horizontal_gravity(args):
+    """The horizontal modes about the sag and the gravity-off ones at the commanded angles, and joints 2, 3."""
+    from modal import solve_modes
+
+    params, joint = _config(args)
+    _check_theta2("--theta2", args.theta2, args.joint)
+    _check_angle("--theta3", args.theta3, -180.0, 180.0)
+    joints = _planar_joints(args)
+    kw = dict(theta2=math.radians(args.theta2), theta3=math.radians(args.theta3), joint=joint, n_modes=args.n)
+    m = solve_modes(params, **kw, gravity=_gravity(args), sag=True, shoulder=joints[0], elbow=joints[1])
+    m0 = solve_modes(params, **kw)
+    if joint.name == "pinned" and not joint.root_twist:
+        print("flexarm: note: with gravity the pinned joint's complete kinematics is --root-twist (theta1 also "
+              "twists link 2)", file=sys.stderr)
+    return m, m0, joints
+
+
+def _cmd_modes_gravity(args) -> int:
+    """``modes --gravity G`` on the horizontal plane: the modes about the exact static sag."""
+    from unittest import mock
+
+    from . import figures
+
+    g = _gravity(args)
+    m, m0, joints = _solve_horizontal_gravity(args)
+    st = m.equation.sagged
+    if args.json:
+        rec = _modes_record(args, m)
+        rec["configuration"].update(gravity=g, shoulder=_jrec(joints[0]), elbow=_jrec(joints[1]))
+        rec["frequencies_hz_no_gravity"] = m0.frequencies_hz.tolist()
+        rec["shift_pct"] = _nan_to_none(_shift_pct(m.frequencies_hz, m0.frequencies_hz))
+        rec["sag"] = _sag_record(st)
+        rec["units"].update(SAG_UNITS, K="N m/rad")
+        rec["normalization"] += "; the modes about the static sag (gravity's preload, moment coupling and curvature)"
+        print(json.dumps(rec, indent=1))
+    else:
+        print(f"Horizontal system modes ({args.preset} preset) with gravity g = {g:g} m/s^2 about the exact static "
+              f"sag: {figures._describe(m0)}; shoulder {joints[0].name}, elbow {joints[1].name}")
+        print(_sag_text(st, g, joints))
+        print("(shapes mass-normalized by Eq. (37); f g=0: the same arm without gravity at the commanded angles)")
+        head, cells = _gravity_columns(m.frequencies_hz, m0.frequencies_hz)
+        print(f"{'mode':>4} {head} {'omega [rad/s]':>14} {'tip y3(L3)':>12} {'theta1':>10} {'T2(L2)':>10}")
+        tip, th1, tw = m.tip_deflection, m.theta1, m.eta([m.params.L2])[:, 0]
+        for j in range(m.n_modes):
+            print(f"{j + 1:>4} {cells[j]} {m.omega[j]:>14.6f} {tip[j]:>12.5f} {th1[j]:>10.5f} {tw[j]:>10.5f}")
+    describe = figures._describe
+    with mock.patch.object(figures, "_describe",
+                           lambda modes: f"{describe(modes)}, gravity g = {g:g} m/s^2 (about the static sag)"):
+        path = figures.plot_mode_shapes(m, Path(args.out) / f"modes_{args.joint}_t2_{args.theta2:g}_t3_{args.theta3:g}"
+                                                           f"_g_{g:g}.png")
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _solve_vertical_gravity(args, joints):
+    """The in-plane modes about the sag and the gravity-off ones (same joints, commanded theta3)."""
+    from modal import ArmParameters, solve_vertical_modes
+
+    _check_angle("--theta2", args.theta2, 0.0, 180.0)
+    _check_angle("--theta3", args.theta3, -180.0, 180.0)
+    params = ArmParameters.preset(args.preset)
+    kw = dict(theta3=math.radians(args.theta3), shoulder=joints[0], elbow=joints[1], n_modes=args.n)
+    m = solve_vertical_modes(params, **kw, gravity=_gravity(args), theta2=math.radians(args.theta2), sag=True)
+    return m, solve_vertical_modes(params, **kw)
+
+
+def _cmd_modes_vertical_gravity(args, joints) -> int:
+    """``modes --plane vertical --gravity G``: the in-plane modes about the exact static sag."""
+    from .figures import describe_vertical
+
+    g = _gravity(args)
+    m, m0 = _solve_vertical_gravity(args, joints)
+    st = m.equation.sagged
+    p = m.params
+    tip = m.fields(3, [p.L3])[:, :, 0]             # (u, w, psi) at the tip, link 3's sagged frame
+    if args.json:
+        rec = {
+            "configuration": {"plane": "vertical", "preset": args.preset, "shoulder": _jrec(joints[0]),
+                              "elbow": _jrec(joints[1]), "theta2": args.theta2, "theta3": args.theta3, "gravity": g},
+            "n_modes": m.n_modes,
+            "frequencies_hz": m.frequencies_hz.tolist(),
+            "omega": m.omega.tolist(),
+            "frequencies_hz_no_gravity": m0.frequencies_hz.tolist(),
+            "shift_pct": _nan_to_none(_shift_pct(m.frequencies_hz, m0.frequencies_hz)),
+            "sag": _sag_record(st),
+            "tip_displacement_axial": tip[:, 0].tolist(),
+            "tip_displacement_normal": tip[:, 1].tolist(),
+            "units": {"K": "N m/rad", "theta2": "deg", "theta3": "deg", "frequencies_hz": "Hz", "omega": "rad/s",
+                      "tip_displacement_axial": "m", "tip_displacement_normal": "m", "x2": "m", "x3": "m",
+                      "u2": "m", "w2": "m", "psi2": "rad", "u3": "m", "w3": "m", "psi3": "rad", **SAG_UNITS},
+            "normalization": "in-plane kinetic-energy inner product, modal mass 1; shapes per unit modal coordinate, "
+                             "u along and w normal to each link's sagged tangent (t0 = (sin theta, cos theta), "
+                             "n0 = (cos theta, -sin theta) in (x outward, z up)), psi the section's rotation",
+        }
+        if args.shapes:
+            x2, x3 = np.linspace(0.0, p.L2, args.shapes), np.linspace(0.0, p.L3, args.shapes)
+            f2, f3 = m.fields(2, x2), m.fields(3, x3)
+            rec["shapes"] = {"x2": x2.tolist(), "x3": x3.tolist(),
+                             "u2": f2[:, 0].tolist(), "w2": f2[:, 1].tolist(), "psi2": f2[:, 2].tolist(),
+                             "u3": f3[:, 0].tolist(), "w3": f3[:, 1].tolist(), "psi3": f3[:, 2].tolist()}
+        print(json.dumps(rec, indent=1))
+    else:
+        print(f"Vertical (in-plane) system modes ({args.preset} preset) with gravity g = {g:g} m/s^2 about the exact "
+              f"static sag: {describe_vertical(m0)}, theta2 = {args.theta2:g} deg")
+        print(_sag_text(st, g, joints))
+        print("(shapes mass-normalized; tip displacement along link 3's sagged normal and tangent; f g=0: the same "
+              "arm without gravity)")
+        head, cells = _gravity_columns(m.frequencies_hz, m0.frequencies_hz)
+        print(f"{'mode':>4} {head} {'omega [rad/s]':>14} {'tip w3(L3)':>12} {'tip u3(L3)':>12}")
+        for j in range(m.n_modes):
+            print(f"{j + 1:>4} {cells[j]} {m.omega[j]:>14.6f} {tip[j, 1]:>12.5f} {tip[j, 0]:>12.5f}")
+    title = (f"Vertical (in-plane) modes about the static sag, g = {g:g} m/s^2:\n{describe_vertical(m0)}, "
+             f"theta2 = {args.theta2:g} deg")
+    path = _plot_sagged_vertical(m, Path(args.out) / f"modes_vertical_{_joints_tag(joints)}_t2_{args.theta2:g}_t3_"
+                                                      f"{args.theta3:g}_g_{g:g}.png", title=title)
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _sagged_line(st, link: int, x: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points (len(x), 2) of a sagged link in (x outward, z up) from ``start``, and its tangent angles."""
+    theta = st.state(link, x)[0]
+    d = np.stack([np.sin(theta), np.cos(theta)], axis=1)
+    steps = 0.5 * (d[1:] + d[:-1]) * np.diff(x)[:, None]          # trapezoid: fine for a drawing
+    return start + np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)]), theta
+
+
+def _plot_sagged_vertical(m, path: Path, *, title: str, n_points: int = 201) -> Path:
+    """Draw each in-plane mode about the sag: the unloaded arm, the sagged arm and the mode ``u t0 + w n0``.
+
+    The sagged links are integrated from their tangent angles (``SaggedState.state``: theta from the
+    upward vertical, x outward and z up, so ``t0 = (sin theta, cos theta)``, ``n0 = (cos theta, -sin theta)``);
+    each mode's displacement is drawn scaled so that its largest is 15% of the arm's length.
+    """
+    from .figures import _pyplot, _save
+
+    plt = _pyplot()
+    st, p = m.equation.sagged, m.params
+    x2, x3 = np.linspace(0.0, p.L2, n_points), np.linspace(0.0, p.L3, n_points)
+    r2, th2 = _sagged_line(st, 2, x2, np.zeros(2))
+    r3, th3 = _sagged_line(st, 3, x3, r2[-1])
+    a2, a3 = st.theta2, st.theta2 - st.theta3                      # the commanded (unloaded) links
+    elbow0 = p.L2 * np.array([math.sin(a2), math.cos(a2)])
+    tip0 = elbow0 + p.L3 * np.array([math.sin(a3), math.cos(a3)])
+    f2, f3 = m.fields(2, x2), m.fields(3, x3)
+    span = p.L2 + p.L3
+    n = m.n_modes
+    cols = min(n, 2)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 4.2 * rows), squeeze=False)
+    for j in range(n):
+        ax = axes[j // cols][j % cols]
+        d = []
+        for f, th in ((f2, th2), (f3, th3)):
+            t0 = np.stack([np.sin(th), np.cos(th)], axis=1)
+            n0 = np.stack([np.cos(th), -np.sin(th)], axis=1)
+            d.append(f[j, 0][:, None] * t0 + f[j, 1][:, None] * n0)
+        amp = max(np.linalg.norm(d[0], axis=1).max(), np.linalg.norm(d[1], axis=1).max(), 1e-300)
+        k = 0.15 * span / amp
+        ax.plot([0, elbow0[0], tip0[0]], [0, elbow0[1], tip0[1]], color="0.85", lw=3, ls="--",
+                label="arm without gravity")
+        ax.plot(np.r_[r2[:, 0], r3[:, 0]], np.r_[r2[:, 1], r3[:, 1]], color="0.6", lw=4, solid_capstyle="round",
+                label="sagged arm")
+        for r, dd in ((r2, d[0]), (r3, d[1])):
+            q = r + k * dd
+            ax.plot(q[:, 0], q[:, 1], color="C0", lw=2, label="mode (u t0 + w n0)" if r is r2 else None)
+        ax.plot(*(r2[-1] + k * d[0][-1]), "s", color="C1", ms=8, label="elbow body")
+        ax.plot(*(r3[-1] + k * d[1][-1]), "o", color="C3", ms=7, label="tip mass")
+        ax.plot(0, 0, "k^", ms=10)
+        ax.set_aspect("equal")
+        ax.set_title(f"mode {j + 1}: {m.frequencies_hz[j]:.4f} Hz")
+        ax.set_xlabel("horizontal x [m]")
+        ax.set_ylabel("vertical z [m]")
+        ax.grid(alpha=0.3)
+        if j == 0:
+            ax.legend(fontsize=7, loc="best")
+    for j in range(n, rows * cols):
+        axes[j // cols][j % cols].axis("off")
+    fig.suptitle(title, fontsize=9)
+    return _save(fig, path)
+
+
+def _plot_sweep_gravity(angles, hz, hz0, path: Path, *, xlabel: str, title: str) -> Path:
+    """Frequencies against the swept angle with gravity (solid) and without (dashed, same colour)."""
+    from .figures import _plain_log_ticks, _pyplot, _save
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for k in range(hz.shape[1]):
+        ax.plot(angles, hz[:, k], color=f"C{k % 10}", label=f"f{k + 1}")
+        ax.plot(angles, hz0[:, k], "--", color=f"C{k % 10}", lw=1, label="without gravity" if k == 0 else None)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("Hz")
+    ax.set_yscale("log")
+    _plain_log_ticks(ax.yaxis)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)
+    return _save(fig, path)
+
+
+def _sweep_gravity(args, joints, *, plane: str) -> int:
+    """``sweep --gravity G``: the frequencies about the sag against theta3 or theta2, and the gravity-off ones."""
+    from modal import ArmParameters, solve_modes, solve_vertical_modes
+
+    from .figures import _describe, describe_vertical
+
+    g = _gravity(args)
+    skipped: list[float] = []
+    if plane == "horizontal":
+        params, joint = _config(args)
+        angles, skipped = _sweep_angles(args)
+        _note_skipped(skipped, angles.size)
+    else:
+        params = ArmParameters.preset(args.preset)
+        lo, hi = (0.0, 180.0) if args.angle == "theta2" else (-180.0, 180.0)
+        for opt, v in (("--start", args.start), ("--stop", args.stop)):
+            _check_angle(opt, v, lo, hi)
+        _check_angle("--theta2", args.theta2, 0.0, 180.0)
+        _check_angle("--theta3", args.theta3, -180.0, 180.0)
+        angles = np.linspace(args.start, args.stop, args.steps)
+    sags: dict[float, object] = {}
+
+    def solve(deg, guess, with_gravity):
+        th2 = math.radians(deg) if args.angle == "theta2" else math.radians(args.theta2)
+        th3 = math.radians(deg) if args.angle == "theta3" else math.radians(args.theta3)
+        if plane == "horizontal":
+            kw = dict(theta2=th2, theta3=th3, joint=joint, n_modes=args.n, guess=guess)
+            m = (solve_modes(params, **kw, gravity=g, sag=True, shoulder=joints[0], elbow=joints[1]) if with_gravity
+                 else solve_modes(params, **kw))
+        else:
+            kw = dict(theta3=th3, shoulder=joints[0], elbow=joints[1], n_modes=args.n)
+            m = (solve_vertical_modes(params, **kw, gravity=g, theta2=th2, sag=True) if with_gravity
+                 else solve_vertical_modes(params, **kw, guess=guess))
+        if with_gravity:
+            sags[deg] = m.equation.sagged
+        return m
+
+    hz, failures, last = _sweep_points(angles, args.n, lambda deg, guess: solve(deg, guess, True))
+    hz0, failures0, last0 = _sweep_points(angles, args.n, lambda deg, guess: solve(deg, guess, False))
+    key = args.angle + "_deg"
+    drop = [sags[float(a)].tip_drop if float(a) in sags else None for a in angles]
+    turn = [math.degrees(sags[float(a)].elbow_turn) if float(a) in sags else None for a in angles]
+    if args.json:
+        doc = ({key: angles.tolist()} if plane == "horizontal" else
+               {"plane": "vertical", "preset": args.preset, "shoulder": _jrec(joints[0]), "elbow": _jrec(joints[1]),
+                key: angles.tolist()})
+        doc.update({
+            "gravity": g,
+            "frequencies_hz": _nan_to_none(hz),
+            "frequencies_hz_no_gravity": _nan_to_none(hz0),
+            "shift_pct": _nan_to_none(_shift_pct(hz, hz0)),
+            "tip_drop": drop, "elbow_turn": turn,
+            "skipped_deg": skipped,
+            "failed": [{key: a, "gravity": g, "error": e} for a, e in failures]
+                      + [{key: a, "gravity": 0.0, "error": e} for a, e in failures0],
+            "units": {key: "deg", "frequencies_hz": "Hz", "K": "N m/rad", **SAG_UNITS},
+        })
+        print(json.dumps(doc))
+    else:
+        n = args.n
+        print(f"{args.angle + ' [deg]':>13} " + " ".join(f"{'f%d [Hz]' % (k + 1):>11}" for k in range(n)) + " "
+              + " ".join(f"{'f%d g=0' % (k + 1):>11}" for k in range(n)) + f" {'drop [mm]':>10}")
+        for a, row, row0, dr in zip(angles, hz, hz0, drop):
+            failed = " ".join([f"{'(failed)':>11}"] + [" " * 11] * (n - 1))
+            cells = " ".join(f"{v:>11.5f}" for v in row) if np.all(np.isfinite(row)) else failed
+            cells0 = " ".join(f"{v:>11.5f}" for v in row0) if np.all(np.isfinite(row0)) else failed
+            print(f"{a:>13.3f} {cells} {cells0} " + (f"{1e3 * dr:>10.3f}" if dr is not None else f"{'-':>10}"))
+    for a, e in failures:
+        print(f"flexarm: error at {args.angle} = {a:g} deg with gravity g = {g:g} m/s^2 (point skipped): {e}",
+              file=sys.stderr)
+    for a, e in failures0:
+        print(f"flexarm: error at {args.angle} = {a:g} deg without gravity: {e}", file=sys.stderr)
+    if last0 is not None:
+        if plane == "horizontal":
+            title = _describe(last0).split(", theta")[0]
+            name = f"sweep_{args.angle}_{args.joint}_g_{g:g}.png"
+        else:
+            title = "Vertical (in-plane): " + describe_vertical(last0).split(", theta3")[0]
+            name = f"sweep_vertical_{args.angle}_{_joints_tag(joints)}_g_{g:g}.png"
+        fixed = f"theta3 = {args.theta3:g}" if args.angle == "theta2" else f"theta2 = {args.theta2:g}"
+        title += f", {fixed} deg ({args.preset} preset): g = {g:g} m/s^2 about the sag (solid), without gravity (dashed)"
+        path = _plot_sweep_gravity(angles, hz, hz0, Path(args.out) / name, xlabel=f"{args.angle} [deg]", title=title)
+        print(f"wrote {path}", file=sys.stderr)
+    bad = len({a for a, _ in failures} | {a for a, _ in failures0})
+    if bad:
+        print(f"flexarm: {bad} of {angles.size} points failed; the others are above", file=sys.stderr)
+        return 1
+    return 0
+
+
 # ------------------------------------------------------------------ commands
 def cmd_modes(args) -> int:
     from .figures import _describe, plot_mode_shapes
@@ -299,6 +685,8 @@ def cmd_modes(args) -> int:
     joints = _vertical_joints(args)
     if joints is not None:
         return _cmd_modes_vertical(args, joints)
+    if _gravity(args) > 0.0:
+        return _cmd_modes_gravity(args)
     m = _solve(args)
     if args.json:
         print(json.dumps(_modes_record(args, m), indent=1))
@@ -314,6 +702,8 @@ def cmd_modes(args) -> int:
 def _cmd_modes_vertical(args, joints) -> int:
     from .figures import describe_vertical, plot_vertical_mode_shapes
 
+    if _gravity(args) > 0.0:
+        return _cmd_modes_vertical_gravity(args, joints)
     m = _solve_vertical(args, joints)
     if args.json:
         print(json.dumps(_vertical_record(args, m), indent=1))
@@ -442,15 +832,26 @@ def _sweep_angles(args) -> tuple[np.ndarray, list[float]]:
     return angles, skipped
 
 
+def _note_skipped(skipped: list[float], n_kept: int) -> None:
+    """The note on stderr for the theta2 the pinned joint refuses (nothing when none was skipped)."""
+    if skipped:
+        lo, hi = _pinned_theta2_range_deg()
+        shown = ", ".join(f"{a:g}" for a in skipped[:6]) + (", ..." if len(skipped) > 6 else "")
+        print(f"flexarm: note: skipped theta2 = {shown} deg ({len(skipped)} of {len(skipped) + n_kept} points): "
+              f"the pinned-spring joint needs theta2 in [{lo!r}, {hi!r}] deg (sin(theta2) >= 0.001)", file=sys.stderr)
+
+
 def _sweep_vertical(args, joints) -> int:
     """``sweep --plane vertical``: the in-plane frequencies against theta3 (theta2 does not enter)."""
     from modal import ArmParameters, solve_vertical_modes
 
     from .figures import describe_vertical, plot_frequency_sweep
 
+    if _gravity(args) > 0.0:
+        return _sweep_gravity(args, joints, plane="vertical")
     if args.angle != "theta3":
         raise ValueError(f"--angle = {args.angle}: the vertical (in-plane) modes do not depend on theta2 "
-                         "(no gravity); sweep --angle theta3")
+                         "(no gravity); sweep --angle theta3, or add --gravity G")
     for opt, v in (("--start", args.start), ("--stop", args.stop)):
         _check_angle(opt, v, -180.0, 180.0)
     _check_angle("--theta2", args.theta2, 0.0, 180.0)
@@ -519,13 +920,11 @@ def cmd_sweep(args) -> int:
     joints = _vertical_joints(args)
     if joints is not None:
         return _sweep_vertical(args, joints)
+    if _gravity(args) > 0.0:
+        return _sweep_gravity(args, _planar_joints(args), plane="horizontal")
     params, joint = _config(args)
     angles, skipped = _sweep_angles(args)
-    if skipped:
-        lo, hi = _pinned_theta2_range_deg()
-        shown = ", ".join(f"{a:g}" for a in skipped[:6]) + (", ..." if len(skipped) > 6 else "")
-        print(f"flexarm: note: skipped theta2 = {shown} deg ({len(skipped)} of {len(skipped) + angles.size} points): "
-              f"the pinned-spring joint needs theta2 in [{lo!r}, {hi!r}] deg (sin(theta2) >= 0.001)", file=sys.stderr)
+    _note_skipped(skipped, angles.size)
 
     def solve(deg, guess):
         th2 = math.radians(deg) if args.angle == "theta2" else math.radians(args.theta2)
@@ -621,6 +1020,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shapes", type=_int_at_least(2), default=0, metavar="N",
                    help="with --json: add the mode shapes y2, y3, T2 at N evenly spaced points per link (0: none)")
     _add_vertical(p)
+    _add_gravity(p)
     p.add_argument("--out", default="out", help="folder for the PNG")
     p.set_defaults(func=cmd_modes)
 
@@ -655,6 +1055,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=_int_at_least(1), default=181, help="number of angles from --start to --stop")
     p.add_argument("--json", action="store_true", help="print the sweep as JSON instead of a table")
     _add_vertical(p)
+    _add_gravity(p)
     p.add_argument("--out", default="out", help="folder for the PNG")
     p.set_defaults(func=cmd_sweep)
 
