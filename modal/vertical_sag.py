@@ -130,11 +130,9 @@ class SaggedVerticalEquation:
         A[:, 0, 3, 0] = -q; A[:, 0, 4, 1] = -q; A[:, 0, 5, 4] = -1.0
         S = np.zeros((nseg, _N_TERMS, 6, 6))
         S[:, 0] = np.eye(6)
-        for k in range(_N_TERMS - 1):
-            acc = np.zeros((nseg, 6, 6))
-            for j in range(min(J, k + 1)):
-                acc += A[:, j] @ S[:, k - j]
-            S[:, k + 1] = acc / (k + 1)
+        for k in range(_N_TERMS - 1):   # (k+1) S_(k+1) = sum_j A_j S_(k-j), one contraction over j
+            m = min(J, k + 1)
+            S[:, k + 1] = np.einsum("sjab,sjbc->sac", A[:, :m], S[:, k::-1][:, :m]) / (k + 1)
         return S
 
     def _segments(self, omega: float, lk: dict, M: int | None = None):
@@ -238,16 +236,26 @@ class SaggedVerticalEquation:
         m = p.rho2 * p.L2 + p.Mc + p.rho3 * p.L3 + p.Mtip
         return math.sqrt(3.0 * EI2v / ((p.L2 + p.L3) ** 3 * m))
 
-    def roots(self, n_modes: int) -> np.ndarray:
-        """The n_modes lowest circular frequencies [rad/s], bracketed by the count and polished (to a few 1e-11)."""
+    def roots(self, n_modes: int, *, guess=None, window: float = 0.08) -> np.ndarray:
+        """The n_modes lowest circular frequencies [rad/s], bracketed by the count and polished (to a few 1e-11).
+
+        ``guess`` (e.g. the gravity-free roots) seeds brackets of relative half-width ``window``; a seeded
+        bracket is used only where the count confirms it holds root j alone (count j - 1 and j at its ends).
+        """
         hi = self.frequency_scale()
         while self.count([hi])[0] < n_modes:
             hi *= 2.0
         out = np.empty(n_modes)
         c_hi = int(self.count([hi])[0])
         lo_all, c_lo = 0.0, 0
+        g = None if guess is None else np.asarray(guess, dtype=float).ravel()
         for j in range(1, n_modes + 1):
             lo, up, cl, cu = lo_all, hi, c_lo, c_hi
+            if g is not None and g.size >= j and g[j - 1] > 0.0:
+                a_, b_ = max(lo_all, g[j - 1] * (1.0 - window)), g[j - 1] * (1.0 + window)
+                ca, cb = (int(c) for c in self.count([a_, b_]))
+                if ca == j - 1 and cb == j:
+                    lo, up, cl, cu = a_, b_, ca, cb
             for _ in range(200):   # isolate root j: count(lo) = j - 1, count(up) = j
                 if cl == j - 1 and cu == j:
                     break
@@ -397,10 +405,14 @@ def solve_vertical_sag_modes(params: ArmParameters, *, theta2: float, theta3: fl
     """
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
     eq = SaggedVerticalEquation(params, theta2, theta3, shoulder, elbow, gravity=gravity)
+    st = eq.sagged
+    from .vertical import solve_vertical_modes   # the gravity-free roots at the static angles seed the brackets
+
+    seed = solve_vertical_modes(params, theta3=st.theta3_static, shoulder=shoulder, elbow=elbow, n_modes=int(n_modes))
     unstable = int(eq.count([1e-6 * eq.frequency_scale()])[0])
     if unstable:
         raise ValueError(f"gravity = {float(gravity)!r} m/s^2 at theta2 = {float(theta2)!r} rad, theta3 = "
                          f"{float(theta3)!r} rad with shoulder={shoulder!r}, elbow={elbow!r} is statically unstable "
                          f"about its sag: {unstable} mode(s) with omega^2 <= 0 (a spring hinge too soft for what it "
                          "holds up)")
-    return SaggedVerticalModeSet(eq, eq.roots(int(n_modes)))
+    return SaggedVerticalModeSet(eq, eq.roots(int(n_modes), guess=seed.omega))
