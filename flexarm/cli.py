@@ -372,6 +372,12 @@ def _jrec(j) -> dict:
     return {"model": j.name, "K": j.K if j.name == "spring" else None}
 
 
+def _joints_text(joints) -> str:
+    """``shoulder clamped, elbow spring K3 = 50 N m/rad``."""
+    return ", ".join(f"{where} " + (f"spring K{k} = {j.K:g} N m/rad" if j.name == "spring" else "clamped")
+                     for where, k, j in (("shoulder", 2, joints[0]), ("elbow", 3, joints[1])))
+
+
 def _joints_tag(joints) -> str:
     return "_".join(j.name + (f"{j.K:g}" if j.name == "spring" else "") for j in joints)
 
@@ -422,7 +428,7 @@ def _cmd_modes_gravity(args) -> int:
         print(json.dumps(rec, indent=1))
     else:
         print(f"Horizontal system modes ({args.preset} preset) with gravity g = {g:g} m/s^2 about the exact static "
-              f"sag: {figures._describe(m0)}; shoulder {joints[0].name}, elbow {joints[1].name}")
+              f"sag: {figures._describe(m0)}; {_joints_text(joints)}")
         print(_sag_text(st, g, joints))
         print("(shapes mass-normalized by Eq. (37); f g=0: the same arm without gravity at the commanded angles)")
         head, cells = _gravity_columns(m.frequencies_hz, m0.frequencies_hz)
