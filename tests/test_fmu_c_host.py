@@ -14,6 +14,7 @@ import sysconfig
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import fmpy
@@ -116,3 +117,42 @@ def test_c_host_gets_a_discard_and_a_message_for_bad_input(host):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "STATUS 2" in proc.stdout
     assert any(ln.startswith("LOG") and "tau1 = nan" in ln for ln in proc.stdout.splitlines())
+
+
+@pytest.fixture(scope="module")
+def gravity_host(host):
+    """The same host, with ``gravity = true`` set before initialization ends."""
+    d, guid = host
+    V = read_variables(built_fmu())
+    src = (d / "host.c").read_text()
+    src = src.replace("LOAD(fmi2Terminate)", "LOAD(fmi2Terminate) LOAD(fmi2SetBoolean)")
+    src = src.replace("fmi2SetReal(c, &vr_damp, 1, &damp);",
+                      "fmi2SetReal(c, &vr_damp, 1, &damp); { fmi2ValueReference vg = %d; fmi2Boolean on = fmi2True; "
+                      "fmi2SetBoolean(c, &vg, 1, &on); }" % V["gravity"].valueReference)
+    g = d / "gravity"
+    g.mkdir(exist_ok=True)
+    (g / "host.c").write_text(src)
+    inc = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run(["gcc", "-O1", "-I", str(inc), "-o", str(g / "host"), str(g / "host.c"), "-ldl"], check=True)
+    (g / "fmu").symlink_to(d / "fmu")
+    return g, guid
+
+
+def test_c_host_runs_the_gravity_fmu_and_exits_cleanly(gravity_host):
+    """With gravity on (the modes about the sag and their exact static correction, numpy only: no scipy is imported,
+    which would make a C host abort at exit) the host exits with 0 and the settled tip deflection under tau1 = 1 N m
+    equals modal's exact gravity static solution (ModalModel's static correction: modal.gravity_statics) to 1e-6,
+    which differs from the gravity-free closed form by more than 1e-3."""
+    from modal import PinnedSpring, solve_modes
+    from modal.response import ModalModel
+
+    proc = _run(gravity_host, "1.0", steps=400)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = dict(ln.split(" ", 1) for ln in proc.stdout.splitlines() if " " in ln)
+    assert lines["STATUS"] == "0"
+    p = ArmParameters.preset("paper")
+    m = solve_modes(p, theta2=math.pi / 2, theta3=math.pi / 6, joint=PinnedSpring(K1=100.0), n_modes=4, gravity=9.81,
+                    sag=True)
+    exact = float(ModalModel(m).static_outputs(np.array([1.0, 0.0]))[0])
+    assert abs(float(lines["TIP"]) / exact - 1) < 1e-6
+    assert abs(exact / closed_form_static_tip(1.0, 100.0, p.L2, p.L3, math.pi / 2, math.pi / 6) - 1) > 1e-3
