@@ -285,6 +285,23 @@ class SaggedVerticalModeSet:
     """In-plane modes about the sag: ``omega``, ``frequencies_hz`` and the fields u, w (local sagged frames).
 
     Mass-normalized: ``int rho (u_i u_j + w_i w_j)`` plus the bodies and hubs is the identity.
+
+    Parameters
+    ----------
+    eq : SaggedVerticalEquation
+    omega : array_like
+        Its roots [rad/s] (:meth:`SaggedVerticalEquation.roots`).
+
+    Examples
+    --------
+    >>> import math
+    >>> from modal import ArmParameters, Clamped, SpringHinge
+    >>> m = solve_vertical_sag_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.5,
+    ...                              shoulder=SpringHinge(K=100.0), elbow=Clamped(), gravity=9.81, n_modes=3)
+    >>> bool(np.allclose(m.mass_matrix, np.eye(3), atol=1e-9))
+    True
+    >>> m.fields(3, [0.52]).shape          # (u, w, psi) of each mode at link 3's tip
+    (3, 3, 1)
     """
 
     def __init__(self, eq: SaggedVerticalEquation, omega: np.ndarray):
