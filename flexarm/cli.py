@@ -8,6 +8,7 @@ when they run, so every other command, and ``--help``, works without them.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -391,6 +392,16 @@ def _gravity_columns(hz, hz0) -> tuple[str, list[str]]:
     return head, cells
 
 
+@contextlib.contextmanager
+def _in_degrees(args):
+    """Re-raise a solver's ValueError with the configuration as given (degrees, m/s^2) in front of it."""
+    try:
+        yield
+    except ValueError as exc:
+        raise ValueError(f"--theta2 = {args.theta2:g} deg, --theta3 = {args.theta3:g} deg, --gravity = "
+                         f"{_gravity(args):g} m/s^2: {exc}") from None
+
+
 def _solve_horizontal_gravity(args):
     """The horizontal modes about the sag and the gravity-off ones at the commanded angles, and joints 2, 3."""
     from modal import solve_modes
@@ -400,7 +411,8 @@ def _solve_horizontal_gravity(args):
     _check_angle("--theta3", args.theta3, -180.0, 180.0)
     joints = _planar_joints(args)
     kw = dict(theta2=math.radians(args.theta2), theta3=math.radians(args.theta3), joint=joint, n_modes=args.n)
-    m = solve_modes(params, **kw, gravity=_gravity(args), sag=True, shoulder=joints[0], elbow=joints[1])
+    with _in_degrees(args):
+        m = solve_modes(params, **kw, gravity=_gravity(args), sag=True, shoulder=joints[0], elbow=joints[1])
     m0 = solve_modes(params, **kw)
     if joint.name == "pinned" and not joint.root_twist:
         print("flexarm: note: with gravity the pinned joint's complete kinematics is --root-twist (theta1 also "
@@ -453,7 +465,8 @@ def _solve_vertical_gravity(args, joints):
     _check_angle("--theta3", args.theta3, -180.0, 180.0)
     params = ArmParameters.preset(args.preset)
     kw = dict(theta3=math.radians(args.theta3), shoulder=joints[0], elbow=joints[1], n_modes=args.n)
-    m = solve_vertical_modes(params, **kw, gravity=_gravity(args), theta2=math.radians(args.theta2), sag=True)
+    with _in_degrees(args):
+        m = solve_vertical_modes(params, **kw, gravity=_gravity(args), theta2=math.radians(args.theta2), sag=True)
     return m, solve_vertical_modes(params, **kw)
 
 
@@ -672,7 +685,7 @@ def _sweep_gravity(args, joints, *, plane: str) -> int:
             title = "Vertical (in-plane): " + describe_vertical(last0).split(", theta3")[0]
             name = f"sweep_vertical_{args.angle}_{_joints_tag(joints)}_g_{g:g}.png"
         fixed = f"theta3 = {args.theta3:g}" if args.angle == "theta2" else f"theta2 = {args.theta2:g}"
-        title += f", {fixed} deg ({args.preset} preset): g = {g:g} m/s^2 about the sag (solid), without gravity (dashed)"
+        title += f", {fixed} deg\n({args.preset} preset) g = {g:g} m/s^2 about the sag (solid), without gravity (dashed)"
         path = _plot_sweep_gravity(angles, hz, hz0, Path(args.out) / name, xlabel=f"{args.angle} [deg]", title=title)
         print(f"wrote {path}", file=sys.stderr)
     bad = len({a for a, _ in failures} | {a for a, _ in failures0})

@@ -164,6 +164,11 @@ def test_gravity_zero_is_the_option_left_out(argv, tmp_path, capsys):
     (["sweep", "--gravity", "9.81", "--no-torsion"], "--gravity = 9.81 m/s^2 and --no-torsion"),
     (["modes", "--shoulder", "spring"], "apply to --plane vertical only, or to the horizontal plane with --gravity"),
     (["modes", "--plane", "vertical", "--gravity", "9.81", "--theta2", "200"], "--theta2 = 200 deg"),
+    # configurations gravity makes statically unstable (or neutral), reported with the angles as given
+    (["modes", "--joint", "pinned", "--K1", "0", "--gravity", "9.81"],
+     "--theta2 = 90 deg, --theta3 = 30 deg, --gravity = 9.81 m/s^2: "),
+    (["modes", "--plane", "vertical", "--theta2", "0", "--shoulder", "spring", "--K2", "5", "--gravity", "9.81"],
+     "statically unstable"),
 ])
 def test_bad_gravity_input_exits_2(argv, message, tmp_path, capsys):
     try:      # a bad number is refused while parsing (argparse exits), a bad combination by the command
