@@ -422,8 +422,6 @@ def _solve_horizontal_gravity(args):
 
 def _cmd_modes_gravity(args) -> int:
     """``modes --gravity G`` on the horizontal plane: the modes about the exact static sag."""
-    from unittest import mock
-
     from . import figures
 
     g = _gravity(args)
@@ -448,12 +446,8 @@ def _cmd_modes_gravity(args) -> int:
         tip, th1, tw = m.tip_deflection, m.theta1, m.eta([m.params.L2])[:, 0]
         for j in range(m.n_modes):
             print(f"{j + 1:>4} {cells[j]} {m.omega[j]:>14.6f} {tip[j]:>12.5f} {th1[j]:>10.5f} {tw[j]:>10.5f}")
-    # the horizontal drawing is figures.plot_mode_shapes' own; only its title gains the gravity (it has no title option)
-    describe = figures._describe
-    with mock.patch.object(figures, "_describe",
-                           lambda modes: f"{describe(modes)}, gravity g = {g:g} m/s^2 (about the static sag)"):
-        path = figures.plot_mode_shapes(m, Path(args.out) / f"modes_{args.joint}_t2_{args.theta2:g}_t3_{args.theta3:g}"
-                                                           f"_g_{g:g}.png")
+    path = figures.plot_mode_shapes(m, Path(args.out) / f"modes_{args.joint}_t2_{args.theta2:g}_t3_{args.theta3:g}"
+                                                       f"_g_{g:g}.png", note=f"gravity g = {g:g} m/s^2 (about the static sag)")
     print(f"wrote {path}", file=sys.stderr)
     return 0
 

@@ -39,7 +39,7 @@ def _save(fig, path: str | Path) -> Path:
     return path
 
 
-def plot_mode_shapes(modes: ModeSet, path: str | Path, *, n_points: int = 101) -> Path:
+def plot_mode_shapes(modes: ModeSet, path: str | Path, *, n_points: int = 101, note: str | None = None) -> Path:
     """Draw each mode on the arm, the links laid out along one line (the paper's Figs. 4-5).
 
     As in the paper, the two links are unfolded into the horizontal plane, so the system
@@ -52,6 +52,10 @@ def plot_mode_shapes(modes: ModeSet, path: str | Path, *, n_points: int = 101) -
     modes : ModeSet
     path : str or Path
         PNG file to write.
+    n_points : int, optional
+        Points per link.
+    note : str, optional
+        Appended to the title (e.g. the gravity the modes are about).
 
     Returns
     -------
@@ -92,7 +96,7 @@ def plot_mode_shapes(modes: ModeSet, path: str | Path, *, n_points: int = 101) -
             ax.legend(fontsize=7, loc="best")
     for j in range(n, rows * cols):
         axes[j // cols][j % cols].axis("off")
-    fig.suptitle("Horizontal system modes: " + _describe(modes), fontsize=10)
+    fig.suptitle("Horizontal system modes: " + _describe(modes) + (f", {note}" if note else ""), fontsize=10)
     return _save(fig, path)
 
 
