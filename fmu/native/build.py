@@ -89,8 +89,10 @@ _LINK_SOURCE_TEXT = """\
    libm: the library then depends on libm itself and loads in a host that does not have libm (otherwise:
    "undefined symbol: sincos"). Valid C and C++; sources/CMakeLists.txt does not need it. */
 """
-#: Headers of this package shipped with the sources.
-C_HEADERS = ("flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h", "flexarm_linalg.h", "flexarm_vertical.h")
+#: Headers of this package shipped with the sources (fmi2_layer.h: the FMI 2.0 layer that fmi2_flexarm.c and
+#: fmi2_flexarm3d.c include).
+C_HEADERS = ("fmi2_layer.h", "flexarm_modal.h", "flexarm_engine.h", "flexarm_api.h", "flexarm_linalg.h",
+             "flexarm_vertical.h")
 #: Headers of the 3-D FMU.
 C_HEADERS_3D = C_HEADERS + ("flexarm_engine3d.h",)
 #: The FMI 3.0 variants' shared headers: the fmi2* -> fa2_* renames and the FMI 3.0 layer on the fa2_* functions.

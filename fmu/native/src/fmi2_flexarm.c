@@ -1,4 +1,5 @@
-/* FMI 2.0 co-simulation interface of FlexArmHorizontalNative: variables, validation, stepping, FMU state. */
+/* FMI 2.0 co-simulation interface of FlexArmHorizontalNative: the model's variables, validation, stepping and FMU
+   state on the FMI 2.0 layer that it shares with FlexArm3DNative (fmi2_layer.h). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -13,8 +14,6 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define BIG 1e300 /* inputs beyond this magnitude are refused */
-#define MAX_PENDING 16
 #define STATE_MAGIC 0x46414e31u /* "FAN1" */
 #define N_IN 7
 /* Elastic tip deflection, as a fraction of the arm's length L2 + L3, beyond which the FMU warns that the linear
@@ -24,143 +23,51 @@
 static const int IN_VR[N_IN] = {FA_VR_theta1, FA_VR_theta2, FA_VR_theta3, FA_VR_tau1, FA_VR_tip_force, FA_VR_omega1,
                                 FA_VR_alpha1};
 
-typedef struct {
-    double v[FA_N_VARS];
-    int initialized;
-    int has_error;
-    char error[FA_ERRLEN];
-    int npending;
-    char pending[MAX_PENDING][FA_ERRLEN];
-    double time;
-    int terminated;
-    int has_engine;
-    double origin[2];
-    int n;
-    double x[2 * FA_MAX_MODES];
-    double y[FA_N_OUTPUTS];
-    double t2, t3;
-    int ci, cj, has_dt;
-    double dt;
-    fa_motion motion;
-    int envelope_warned;
-    int has_d1, has_d2; /* theta1's input derivatives set for the next step */
-    double d1, d2;
+/* the FMI 2.0 layer's parameters (fmi2_layer.h) */
+#define FA2_FIRST_OUTPUT FA_VR_tip_deflection
+#define FA2_N_Y FA_N_OUTPUTS
+#define FA2_SPEC fa_spec
+#define FA2_SNAPSHOT_TAIL                                                                                            \
+    fa_motion motion;                                                                                                \
+    int envelope_warned;                                                                                             \
+    int has_d1, has_d2; /* theta1's input derivatives set for the next step */                                      \
+    double d1, d2;                                                                                                   \
     int tuned;
-} fa_snapshot;
-
-typedef struct {
-    unsigned magic;
-    char guid[64];
-    fa_snapshot s;
-} fa_state_blob;
-
-typedef struct {
-    fmi2CallbackFunctions cb;
-    char *name;
-    int logging_on;
-    /* the part of the instance that an FMU state captures */
-    double v[FA_N_VARS];
-    int initialized, has_error, npending;
-    char error[FA_ERRLEN];
-    char pending[MAX_PENDING][FA_ERRLEN];
-    double time;
-    int terminated; /* the last step was discarded: fmi2Terminated (a host such as fmpy then stops) */
-    fa_motion motion; /* the joint-1 reference motion (fmu.engine.Joint1Motion) */
-    int envelope_warned;
-    int has_d1, has_d2; /* fmi2SetRealInputDerivatives on theta1 for the next step: order 1 (rate), 2 (acceleration) */
-    double d1, d2;
-    int tuned;       /* a tunable parameter changed after initialization: applied at the next step */
-    int has_preview; /* the initialization-mode outputs were computed from preview_key */
-    double preview_key[FA_N_VARS];
-    /* derived */
-    fa_engine *engine;
-    fa_spec spec;
-    double zeta, grid_step;
-    int motion_mode; /* joint1_motion: 0 samples (or input derivatives), 1 inputs omega1 and alpha1 */
-    double envelope_limit;
-    double lim2[2];
-    double geom[2], fcache[FA_N_FREQS];
-    int t1valid;
+#define FA2_INSTANCE_FIELDS                                                                                          \
+    fa_motion motion; /* the joint-1 reference motion (fmu.engine.Joint1Motion) */                                  \
+    int has_d1, has_d2; /* fmi2SetRealInputDerivatives on theta1 for the next step: order 1 (rate), 2 (accel.) */   \
+    double d1, d2;                                                                                                   \
+    fa_engine *engine;                                                                                               \
+    double geom[2], fcache[FA_N_FREQS];                                                                              \
+    int t1valid;                                                                                                     \
     double t1cache[3];
-} Instance;
+#define FA2_MODEL(c) ((c)->engine)
+#define FA2_ENGINE(c) ((c)->engine)
+#define FA2_PINNED(spec) ((spec).pinned)
+#define FA2_VR_JOINT1 FA_VR_joint
+#define FA2_PINNED_JOINT "pinned-spring joint (joint = 1)"
 
-/* ------------------------------------------------------------------ logging and messages */
+#include "fmi2_layer.h"
 
-static void logmsg(Instance *c, fmi2Status status, const char *fmt, ...)
-{
-    char buf[2 * FA_ERRLEN];
-    const char *cat;
-    va_list ap;
-    if (!c || !c->cb.logger) return;
-    if (status == fmi2OK && !c->logging_on) return;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof(buf), fmt, ap);
-    va_end(ap);
-    switch (status) {
-    case fmi2Warning: cat = "logStatusWarning"; break;
-    case fmi2Discard: cat = "logStatusDiscard"; break;
-    case fmi2Error: cat = "logStatusError"; break;
-    case fmi2Fatal: cat = "logStatusFatal"; break;
-    default: cat = "logAll";
-    }
-    c->cb.logger(c->cb.componentEnvironment, c->name, status, cat, "%s", buf);
-}
+/* ------------------------------------------------------------------ the model's hooks: set-up and validation */
 
-static const char *unit_suffix(int vr, char *out)
-{
-    const char *u = FA_VARIABLES[vr].unit;
-    if (u && u[0] && strcmp(u, "1") != 0) sprintf(out, " %s", u);
-    else out[0] = 0;
-    return out;
-}
-
-static void range_msg(int vr, double value, double lo, double hi, const char *extra, char *out)
-{
-    char r[40], u[40];
-    fa_repr(value, r);
-    unit_suffix(vr, u);
-    snprintf(out, FA_ERRLEN, "%s = %s%s is out of range: it must lie in [%.6g, %.6g]%s%s", FA_VARIABLES[vr].name, r,
-             u, lo, hi, u, extra);
-}
-
-/* ------------------------------------------------------------------ instance set-up */
-
-static void set_defaults(Instance *c)
+static void model_defaults(Instance *c)
 {
     int k;
-    for (k = 0; k < FA_N_VARS; k++) c->v[k] = FA_VARIABLES[k].start;
-    c->initialized = c->has_error = c->npending = 0;
-    c->error[0] = 0;
-    c->time = 0.0;
-    c->terminated = 0;
     fa_motion_init(&c->motion, 0.0, 0.0, 0.0);
-    c->envelope_warned = 0;
     c->has_d1 = c->has_d2 = 0;
     c->d1 = c->d2 = 0.0;
-    c->tuned = 0;
-    c->has_preview = 0;
-    c->motion_mode = 0;
-    c->envelope_limit = 0.0;
-    fa_engine_free(c->engine);
-    c->engine = NULL;
-    c->lim2[0] = 0.0;
-    c->lim2[1] = M_PI;
+    free_model(c);
     c->t1valid = 0;
     c->geom[0] = c->geom[1] = 0.0;
     for (k = 0; k < FA_N_FREQS; k++) c->fcache[k] = 0.0;
 }
 
-static void reject(Instance *c, const char *msg)
+static void free_model(Instance *c)
 {
-    if (c->npending < MAX_PENDING) {
-        snprintf(c->pending[c->npending], FA_ERRLEN, "%s", msg);
-    }
-    c->npending++;
-    if (c->npending > MAX_PENDING) c->npending = MAX_PENDING;
-    logmsg(c, fmi2Error, "%s", msg);
+    fa_engine_free(c->engine);
+    c->engine = NULL;
 }
-
-static int param_i(const Instance *c, int vr) { return (int)c->v[vr]; }
 
 /* Validate the parameters into a spec (slave._build_spec); 0, or -1 with the message. */
 static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, int *motion, char *err)
@@ -169,7 +76,7 @@ static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, in
                                          FA_VR_Ic, FA_VR_Itip, FA_VR_J1, FA_VR_EI2, FA_VR_EI3, FA_VR_GJ2,
                                          FA_VR_b2, FA_VR_Jc0, FA_VR_Jc_sin2};
     static const int positive[FA_N_PARAMS] = {1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0};
-    double vals[FA_N_PARAMS], K1, L[3];
+    double vals[FA_N_PARAMS], K1;
     int joint, k, nm, torsion, root_twist, stat;
     char r[40], u[40];
     memset(spec, 0, sizeof(*spec));
@@ -226,36 +133,7 @@ static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, in
         range_msg(FA_VR_damping_ratio, *zeta, 0.0, FA_MAX_DAMPING_RATIO, "", err);
         return -1;
     }
-    L[0] = spec->p.L2;
-    L[1] = spec->p.L3;
-    L[2] = spec->p.L2;
-    {
-        static const int gx[3] = {FA_VR_gauge_x2, FA_VR_gauge_x3, FA_VR_gauge_x2_shear};
-        static const char *ln[3] = {" (0..L2)", " (0..L3)", " (0..L2)"};
-        static const int gr[3] = {FA_VR_gauge_r2, FA_VR_gauge_r3, FA_VR_gauge_r2_shear};
-        for (k = 0; k < 3; k++) {
-            double x = c->v[gx[k]];
-            if (!(0.0 <= x && x <= L[k])) {
-                range_msg(gx[k], x, 0.0, L[k], ln[k], err);
-                return -1;
-            }
-        }
-        for (k = 0; k < 3; k++) {
-            double x = c->v[gr[k]];
-            if (!(isfinite(x) && x >= 0.0)) {
-                fa_repr(x, r);
-                snprintf(err, FA_ERRLEN, "%s = %s m is not allowed: it must be finite and >= 0",
-                         FA_VARIABLES[gr[k]].name, r);
-                return -1;
-            }
-        }
-    }
-    spec->g.x2 = c->v[FA_VR_gauge_x2];
-    spec->g.r2 = c->v[FA_VR_gauge_r2];
-    spec->g.x3 = c->v[FA_VR_gauge_x3];
-    spec->g.r3 = c->v[FA_VR_gauge_r3];
-    spec->g.x2_shear = c->v[FA_VR_gauge_x2_shear];
-    spec->g.r2_shear = c->v[FA_VR_gauge_r2_shear];
+    if (gauges_spec(c, spec->p.L2, spec->p.L3, &spec->g, err)) return -1;
     torsion = c->v[FA_VR_torsion] != 0.0;
     root_twist = c->v[FA_VR_root_twist] != 0.0;
     stat = c->v[FA_VR_static_correction] != 0.0;
@@ -279,58 +157,6 @@ static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, in
     spec->n_modes = nm;
     spec->static_correction = stat;
     return 0;
-}
-
-/* A message if input vr's current value is not accepted (slave._input_problem); returns 1 then. */
-static int input_problem(const Instance *c, int vr, char *out)
-{
-    double x = c->v[vr];
-    const char *name = FA_VARIABLES[vr].name;
-    char r[40], u[40];
-    if (!isfinite(x)) {
-        fa_repr(x, r);
-        snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", name, r, unit_suffix(vr, u));
-        return 1;
-    }
-    if (!(-BIG <= x && x <= BIG)) {
-        range_msg(vr, x, -BIG, BIG, "", out);
-        return 1;
-    }
-    if (vr == FA_VR_theta3 && !(-M_PI <= x && x <= M_PI)) {
-        range_msg(vr, x, -M_PI, M_PI, "", out);
-        return 1;
-    }
-    if (vr == FA_VR_theta2) {
-        if (!(0.0 <= x && x <= M_PI)) {
-            range_msg(vr, x, 0.0, M_PI, "", out);
-            return 1;
-        }
-        if (param_i(c, FA_VR_joint) == 1 && sin(x) < FA_SIN_THETA2_MIN) {
-            double lo, hi;
-            fa_theta2_limits(1, &lo, &hi);
-            fa_repr(x, r);
-            snprintf(out, FA_ERRLEN,
-                     "theta2 = %s rad is not allowed with the pinned-spring joint (joint = 1): sin(theta2) = %.3g "
-                     "must be >= %g, i.e. theta2 in [%.6g, %.6g] rad (the joint moment is EI2 sin(theta2) y2''(0))",
-                     r, sin(x), FA_SIN_THETA2_MIN, lo, hi);
-            return 1;
-        }
-    }
-    return 0;
-}
-
-static int input_limits_ok(const Instance *c, int vr, double x)
-{
-    switch (vr) {
-    case FA_VR_theta2: return c->lim2[0] <= x && x <= c->lim2[1];
-    case FA_VR_theta3: return -M_PI <= x && x <= M_PI;
-    default: return -1e300 <= x && x <= 1e300;
-    }
-}
-
-static int is_input(int vr)
-{
-    return FA_VARIABLES[vr].causality == FA_C_INPUT;
 }
 
 static void config_changed(Instance *c)
@@ -376,23 +202,6 @@ static void write_outputs(Instance *c, const double *y, const double *u)
     }
 }
 
-static void drain(Instance *c)
-{
-    char *m;
-    if (!c->engine) return;
-    while ((m = fa_grid_pop_message(c->engine->grid)) != NULL) {
-        logmsg(c, fmi2Warning, "%s", m);
-        free(m);
-    }
-}
-
-/* Outputs of an instance without a model: 0.0 (never NaN; no step runs without a model). */
-static void no_outputs(Instance *c)
-{
-    int k;
-    for (k = FA_VR_tip_deflection; k <= FA_VR_LAST_OUTPUT; k++) c->v[k] = 0.0;
-}
-
 static int start_engine(Instance *c)
 {
     double t2 = c->v[FA_VR_theta2], t3 = c->v[FA_VR_theta3], y[FA_N_OUTPUTS], u[FA_N_INPUTS];
@@ -416,28 +225,6 @@ static int start_engine(Instance *c)
     write_outputs(c, y, u);
     drain(c);
     return 1;
-}
-
-static void check_input_now(Instance *c, int vr)
-{
-    char msg[FA_ERRLEN];
-    if (input_problem(c, vr, msg))
-        logmsg(c, fmi2Error, "%s (the next step will be discarded unless it is corrected)", msg);
-}
-
-static int bad_vr(Instance *c, fmi2ValueReference vr, int expected)
-{
-    static const char *tn[3] = {"Real", "Integer", "Boolean"};
-    if (vr >= FA_N_VARS) {
-        logmsg(c, fmi2Error, "value reference %u does not exist (0..%d)", (unsigned)vr, FA_N_VARS - 1);
-        return 1;
-    }
-    if (FA_VARIABLES[vr].type != expected) {
-        logmsg(c, fmi2Error, "value reference %u (%s) is a %s, not a %s", (unsigned)vr, FA_VARIABLES[vr].name,
-               tn[FA_VARIABLES[vr].type], tn[expected]);
-        return 1;
-    }
-    return 0;
 }
 
 static int is_tunable(int vr) { return vr == FA_VR_damping_ratio || vr == FA_VR_K1; }
@@ -484,13 +271,6 @@ static int static_problem(const Instance *c, int vr, double x, char *out)
                                  "switches gravity off)", r, FA_VARIABLES[vr].max);
         return 1;
     }
-    if (vr == FA_VR_K1) {
-        if (isfinite(x) && x >= 0.0) return 0;
-        snprintf(out, FA_ERRLEN,
-                 "K1 = %s N.m/rad is not allowed: it must be finite and >= 0 (a negative stiffness has no equilibrium)",
-                 r);
-        return 1;
-    }
     {
         static const int arm[FA_N_PARAMS] = {FA_VR_L2, FA_VR_L3, FA_VR_rho2, FA_VR_rho3, FA_VR_Mc,  FA_VR_Mtip,
                                              FA_VR_Ic, FA_VR_Itip, FA_VR_J1, FA_VR_EI2, FA_VR_EI3, FA_VR_GJ2,
@@ -514,411 +294,43 @@ static int static_problem(const Instance *c, int vr, double x, char *out)
                 return 0;
             }
     }
-    if (vr == FA_VR_damping_ratio) {
-        if (0.0 <= x && x <= FA_MAX_DAMPING_RATIO) return 0;
-        range_msg(vr, x, 0.0, FA_MAX_DAMPING_RATIO, "", out);
-        return 1;
-    }
-    if (vr == FA_VR_gauge_x2 || vr == FA_VR_gauge_x3 || vr == FA_VR_gauge_x2_shear) { /* <= L: checked at exit */
-        int l3 = vr == FA_VR_gauge_x3;
-        if (isfinite(x) && x >= 0.0) return 0;
-        range_msg(vr, x, 0.0, c->v[l3 ? FA_VR_L3 : FA_VR_L2], l3 ? " (0..L3)" : " (0..L2)", out);
-        return 1;
-    }
-    if (vr == FA_VR_gauge_r2 || vr == FA_VR_gauge_r3 || vr == FA_VR_gauge_r2_shear) {
-        if (isfinite(x) && x >= 0.0) return 0;
-        snprintf(out, FA_ERRLEN, "%s = %s m is not allowed: it must be finite and >= 0", name, r);
-        return 1;
-    }
-    if (vr == FA_VR_config_grid_step) {
-        if (FA_VARIABLES[vr].min <= x && x <= FA_VARIABLES[vr].max) return 0;
-        range_msg(vr, x, FA_VARIABLES[vr].min, FA_VARIABLES[vr].max, "", out);
-        return 1;
-    }
-    return 0;
+    return common_static_problem(c, vr, x, out) == 1;
 }
 
-/* Store a value (or refuse it): 0 if accepted, 1 if refused (the caller returns fmi2Error). */
-static int set_value(Instance *c, int vr, double value, const char *shown)
+/* K1 during a run: it can change between positive values (the modes rebuilt at the next step), not to or from 0. */
+static int tune_problem(Instance *c, int vr, double value, const char *shown)
 {
-    char msg[FA_ERRLEN], prob[FA_ERRLEN];
-    int caus = FA_VARIABLES[vr].causality;
-    if (caus == FA_C_INPUT) {
-        c->v[vr] = value;
-        check_input_now(c, vr);
-        return 0;
-    } else if (caus == FA_C_PARAMETER) {
-        if (c->initialized && !is_tunable(vr)) {
-            snprintf(msg, sizeof(msg),
-                     "%s is a fixed parameter: it can only be set before fmi2ExitInitializationMode (value %s ignored; "
-                     "reset the instance to change it)",
-                     FA_VARIABLES[vr].name, shown);
-            reject(c, msg);
-            return 1;
-        }
-        if (static_problem(c, vr, value, prob)) {
-            if (c->initialized) { /* a tunable parameter: the model keeps its value, the next step discards once */
-                char kept[40];
-                fa_repr(c->v[vr], kept);
-                snprintf(msg, sizeof(msg), "%.400s (value refused: the model keeps %s = %s)", prob,
-                         FA_VARIABLES[vr].name, kept);
-                reject(c, msg);
-            } else if (!c->has_error) {
-                c->has_error = 1;
-                snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", prob);
-                logmsg(c, fmi2Error, "%s (value refused: the instance cannot run until it is reset)", c->error);
-            } else {
-                logmsg(c, fmi2Error, "bad parameter: %s (value refused)", prob);
-            }
-            return 1;
-        }
-        if (c->initialized && vr == FA_VR_K1 && (value > 0.0) != (c->v[vr] > 0.0)) {
-            char kept[40];
-            fa_repr(c->v[vr], kept);
-            snprintf(msg, sizeof(msg),
-                     "K1 = %s N.m/rad is not allowed during a run here: K1 = 0 is the free joint, another model (its "
-                     "rigid mode, no static correction); K1 can change between positive values (the model keeps K1 = "
-                     "%s; reset the instance to change it)",
-                     shown, kept);
-            reject(c, msg);
-            return 1;
-        }
-        c->v[vr] = value;
-        if (c->initialized) c->tuned = 1;
-        return 0;
-    }
-    snprintf(msg, sizeof(msg), "%s is an %s: it cannot be set (value %s ignored)", FA_VARIABLES[vr].name,
-             caus == FA_C_OUTPUT ? "output" : "local", shown);
+    char msg[FA_ERRLEN], kept[40];
+    if (vr != FA_VR_K1 || (value > 0.0) == (c->v[vr] > 0.0)) return 0;
+    fa_repr(c->v[vr], kept);
+    snprintf(msg, sizeof(msg),
+             "K1 = %s N.m/rad is not allowed during a run here: K1 = 0 is the free joint, another model (its "
+             "rigid mode, no static correction); K1 can change between positive values (the model keeps K1 = "
+             "%s; reset the instance to change it)",
+             shown, kept);
     reject(c, msg);
     return 1;
 }
 
-/* ------------------------------------------------------------------ FMI: inquiry, instantiation */
+/* ------------------------------------------------------------------ the model's hooks: stepping */
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
+/* K1 changed (the pinned-spring joint): other modes, a new grid here, the state projected. */
+static int retune_model(Instance *c)
 {
-    Instance *c = (Instance *)comp;
-    (void)nCategories;
-    (void)categories;
-    if (!c) return fmi2Error;
-    c->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
-}
-
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
-                              fmi2Boolean visible, fmi2Boolean loggingOn)
-{
-    Instance *c;
-    const char *name = instanceName ? instanceName : "";
-    (void)fmuResourceLocation;
-    (void)visible;
-    if (!functions) return NULL;
-    if (fmuType != fmi2CoSimulation) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmuType = %d is not supported: %s is a co-simulation FMU only", (int)fmuType,
-                              FA_MODEL_IDENTIFIER);
-        return NULL;
-    }
-    if (!fmuGUID || strcmp(fmuGUID, FA_GUID) != 0) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmuGUID = %s does not match this binary's %s: the model description and the binary "
-                              "are from different builds",
-                              fmuGUID ? fmuGUID : "(null)", FA_GUID);
-        return NULL;
-    }
-    c = (Instance *)calloc(1, sizeof(Instance));
-    if (!c) return NULL;
-    c->name = (char *)malloc(strlen(name) + 1);
-    if (!c->name) {
-        free(c);
-        return NULL;
-    }
-    strcpy(c->name, name);
-    c->cb = *functions;
-    c->logging_on = loggingOn ? 1 : 0;
-    set_defaults(c);
-    return c;
-}
-
-void fmi2FreeInstance(fmi2Component comp)
-{
-    Instance *c = (Instance *)comp;
-    if (!c) return;
-    fa_engine_free(c->engine);
-    free(c->name);
-    free(c);
-}
-
-fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
-{
-    Instance *c = (Instance *)comp;
-    (void)toleranceDefined;
-    (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    if (!c) return fmi2Error;
-    c->time = startTime;
-    return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component comp) { return comp ? fmi2OK : fmi2Error; }
-
-/* Validate the parameters and inputs, build the model and write the initial outputs (slave._prepare); 1 if the
-   parameters are refused. In Initialization Mode (not initialized) nothing is logged: fmi2ExitInitializationMode
-   reports it. */
-static int prepare(Instance *c)
-{
-    char err[FA_ERRLEN], msg[FA_ERRLEN];
-    int k, problems = 0;
-    fa_engine_free(c->engine);
-    c->engine = NULL;
-    if (c->has_error) {
-        if (c->initialized) logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
-        no_outputs(c);
-        return 1;
-    }
-    if (build_spec(c, &c->spec, &c->zeta, &c->grid_step, &c->motion_mode, err)) {
-        no_outputs(c);
-        if (!c->initialized) return 1;
-        c->has_error = 1;
-        snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", err);
-        logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
-        return 1;
-    }
-    fa_theta2_limits(c->spec.pinned, &c->lim2[0], &c->lim2[1]);
-    for (k = 0; k < N_IN; k++)
-        if (input_problem(c, IN_VR[k], msg)) {
-            if (c->initialized) logmsg(c, fmi2Error, "%s (the model is built at the first step with valid inputs)", msg);
-            problems = 1;
+    if (c->spec.pinned && c->v[FA_VR_K1] != c->spec.K1) {
+        char err[FA_ERRLEN];
+        fa_spec spec = c->spec;
+        fa_engine *ne;
+        spec.K1 = c->v[FA_VR_K1];
+        ne = fa_engine_retune(c->engine, &spec, err);
+        if (!ne) {
+            logmsg(c, fmi2Discard, "step discarded: the modes for K1 = %.17g could not be built: %s", spec.K1, err);
+            return 0;
         }
-    if (problems) no_outputs(c);
-    else start_engine(c);
-    return 0;
-}
-
-static void values_key(const Instance *c, double *key)
-{
-    int k;
-    for (k = 0; k < FA_N_VARS; k++) key[k] = (k >= FA_VR_tip_deflection && k <= FA_VR_LAST_OUTPUT) ? 0.0 : c->v[k];
-}
-
-static int same_key(const Instance *c)
-{
-    double key[FA_N_VARS];
-    values_key(c, key);
-    return c->has_preview && memcmp(key, c->preview_key, sizeof(key)) == 0;
-}
-
-/* Initialization Mode: the initial outputs from the current values (once per change; slave._preview). */
-static void preview(Instance *c)
-{
-    if (same_key(c)) return;
-    values_key(c, c->preview_key);
-    c->has_preview = 1;
-    prepare(c);
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
-{
-    Instance *c = (Instance *)comp;
-    if (!c) return fmi2Error;
-    if (!c->has_error && c->engine && same_key(c)) { /* the model of the initialization-mode outputs */
-        c->initialized = 1;
-        c->has_preview = 0;
-        return fmi2OK;
-    }
-    c->initialized = 1;
-    c->has_preview = 0;
-    return prepare(c) ? fmi2Error : fmi2OK;
-}
-
-fmi2Status fmi2Terminate(fmi2Component comp) { return comp ? fmi2OK : fmi2Error; }
-
-fmi2Status fmi2Reset(fmi2Component comp)
-{
-    Instance *c = (Instance *)comp;
-    if (!c) return fmi2Error;
-    set_defaults(c);
-    return fmi2OK;
-}
-
-/* ------------------------------------------------------------------ FMI: get and set */
-
-fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) {
-        if (vr[k] < FA_N_VARS && FA_VARIABLES[vr[k]].type == FA_T_REAL) {
-            if (!c->initialized && (int)vr[k] >= FA_VR_tip_deflection && (int)vr[k] <= FA_VR_LAST_OUTPUT) preview(c);
-            if ((int)vr[k] == FA_VR_energy) value[k] = c->engine ? fa_engine_energy(c->engine) : 0.0;
-            else value[k] = c->v[vr[k]];
-        } else {
-            bad_vr(c, vr[k], FA_T_REAL);
-            value[k] = NAN;
-            status = fmi2Error;
-        }
-    }
-    return status;
-}
-
-fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) value[k] = bad_vr(c, vr[k], FA_T_INTEGER) ? 0 : (fmi2Integer)c->v[vr[k]];
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) value[k] = bad_vr(c, vr[k], FA_T_BOOLEAN) ? fmi2False : (c->v[vr[k]] != 0.0);
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) {
-        logmsg(c, fmi2Error, "value reference %u is not a String (this FMU has none)", (unsigned)vr[k]);
-        value[k] = "";
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) {
-        fmi2ValueReference r = vr[k];
-        if (r < FA_N_VARS && is_input((int)r) && FA_VARIABLES[r].type == FA_T_REAL) {
-            c->v[r] = value[k];
-            if (!input_limits_ok(c, (int)r, value[k])) check_input_now(c, (int)r);
-        } else if (!bad_vr(c, r, FA_T_REAL)) {
-            char shown[40];
-            fa_repr(value[k], shown);
-            if (set_value(c, (int)r, value[k], shown)) status = fmi2Error;
-        } else {
-            status = fmi2Error;
-        }
-    }
-    return status;
-}
-
-fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++)
-        if (!bad_vr(c, vr[k], FA_T_INTEGER)) {
-            char shown[40];
-            sprintf(shown, "%d", (int)value[k]);
-            if (set_value(c, (int)vr[k], (double)value[k], shown)) status = fmi2Error;
-        } else {
-            status = fmi2Error;
-        }
-    return status;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++)
-        if (bad_vr(c, vr[k], FA_T_BOOLEAN) || set_value(c, (int)vr[k], value[k] ? 1.0 : 0.0, value[k] ? "True" : "False"))
-            status = fmi2Error;
-    return status;
-}
-
-fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    (void)value;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++)
-        logmsg(c, fmi2Error, "value reference %u is not a String (this FMU has none)", (unsigned)vr[k]);
-    return fmi2OK;
-}
-
-/* ------------------------------------------------------------------ FMI: stepping */
-
-/* Slow path of the step (slave._step_allowed): log why the step is discarded, or build a missing model. */
-static int step_allowed(Instance *c, double step)
-{
-    char msg[FA_ERRLEN];
-    int k, problems = 0;
-    if (c->npending) {
-        for (k = 0; k < c->npending; k++) logmsg(c, fmi2Discard, "step discarded: %s", c->pending[k]);
-        c->npending = 0;
-        return 0;
-    }
-    if (c->has_error) {
-        logmsg(c, fmi2Discard, "step discarded: %s", c->error);
-        return 0;
-    }
-    if (!c->initialized) {
-        logmsg(c, fmi2Discard, "step discarded: fmi2DoStep before fmi2ExitInitializationMode");
-        return 0;
-    }
-    for (k = 0; k < N_IN; k++)
-        if (input_problem(c, IN_VR[k], msg)) {
-            logmsg(c, fmi2Discard, "step discarded: %s", msg);
-            problems = 1;
-        }
-    if (!(isfinite(step) && step > 0.0)) {
-        char r[40];
-        fa_repr(step, r);
-        logmsg(c, fmi2Discard, "step discarded: communication step size = %s s is not allowed: it must be finite and > 0",
-               r);
-        problems = 1;
-    }
-    if (problems) return 0;
-    if (!c->engine) return start_engine(c);
-    if (c->tuned) { /* damping_ratio changed: same modes, new step coefficients, the modal state carried */
-        c->tuned = 0;
-        c->zeta = c->v[FA_VR_damping_ratio];
-        c->engine->zeta = c->zeta;
-        c->engine->have_M = 0;
-        if (c->spec.pinned && c->v[FA_VR_K1] != c->spec.K1) { /* other modes: a new grid here, the state projected */
-            char err[FA_ERRLEN];
-            fa_spec spec = c->spec;
-            fa_engine *ne;
-            spec.K1 = c->v[FA_VR_K1];
-            ne = fa_engine_retune(c->engine, &spec, err);
-            if (!ne) {
-                logmsg(c, fmi2Discard, "step discarded: the modes for K1 = %.17g could not be built: %s", spec.K1, err);
-                return 0;
-            }
-            fa_engine_free(c->engine);
-            c->engine = ne;
-            c->spec = spec;
-            config_changed(c);
-        }
+        fa_engine_free(c->engine);
+        c->engine = ne;
+        c->spec = spec;
+        config_changed(c);
     }
     return 1;
 }
@@ -982,12 +394,6 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     return fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component comp)
-{
-    logmsg((Instance *)comp, fmi2Error, "fmi2CancelStep: steps are never asynchronous in this FMU");
-    return fmi2Error;
-}
-
 /* Native only (canInterpolateInputs = true): theta1's rate over the coming step (order 1) and its acceleration held
    over it (order 2), for the next fmi2DoStep only (fmu/engine.py, "Joint motion"). Derivatives of the other inputs
    are accepted and not used (their samples are held over the step). */
@@ -1046,259 +452,59 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueRefere
     return status;
 }
 
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[])
-{
-    (void)vr;
-    (void)nvr;
-    (void)order;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetRealOutputDerivatives is not supported (maxOutputDerivativeOrder = 0)");
-    return fmi2Error;
-}
+/* ------------------------------------------------------------------ the model's hooks: FMU state */
 
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
-                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+static void snapshot_take_tail(const Instance *c, fa_snapshot *s)
 {
-    (void)vUnknown_ref;
-    (void)nUnknown;
-    (void)vKnown_ref;
-    (void)nKnown;
-    (void)dvKnown;
-    (void)dvUnknown;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetDirectionalDerivative is not supported "
-                                        "(providesDirectionalDerivative = false)");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value)
-{
-    (void)s;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetStatus: steps are never asynchronous in this FMU");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value)
-{
-    Instance *c = (Instance *)comp;
-    if (c && s == fmi2LastSuccessfulTime) {
-        *value = c->time;
-        return fmi2OK;
-    }
-    logmsg(c, fmi2Error, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value)
-{
-    (void)s;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetIntegerStatus: no integer status is available");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    Instance *c = (Instance *)comp;
-    if (c && s == fmi2Terminated) {
-        *value = c->terminated ? fmi2True : fmi2False;
-        return fmi2OK;
-    }
-    logmsg(c, fmi2Error, "fmi2GetBooleanStatus: only fmi2Terminated is available");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value)
-{
-    (void)s;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetStringStatus: no string status is available");
-    return fmi2Error;
-}
-
-/* ------------------------------------------------------------------ FMI: FMU state */
-
-static void snapshot_take(const Instance *c, fa_snapshot *s)
-{
-    memset(s, 0, sizeof(*s));
-    memcpy(s->v, c->v, sizeof(s->v));
-    s->initialized = c->initialized;
-    s->has_error = c->has_error;
-    memcpy(s->error, c->error, sizeof(s->error));
-    s->npending = c->npending;
-    memcpy(s->pending, c->pending, sizeof(s->pending));
-    s->time = c->time;
-    s->terminated = c->terminated;
-    if (c->engine) {
-        fa_engine *e = c->engine;
-        s->has_engine = 1;
-        s->origin[0] = e->origin[0];
-        s->origin[1] = e->origin[1];
-        s->n = e->n;
-        memcpy(s->x, e->x, sizeof(double) * 2 * e->n);
-        memcpy(s->y, e->y, sizeof(s->y));
-        s->t2 = e->t2;
-        s->t3 = e->t3;
-        s->ci = e->ci;
-        s->cj = e->cj;
-        s->has_dt = e->have_M;
-        s->dt = e->have_M ? e->dt : 0.0;
-    }
     s->motion = c->motion;
-    s->envelope_warned = c->envelope_warned;
     s->has_d1 = c->has_d1;
     s->has_d2 = c->has_d2;
     s->d1 = c->d1;
     s->d2 = c->d2;
-    s->tuned = c->tuned;
 }
 
-/* slave._restore: values and flags, then the model (re-validated) and the engine state. */
-static void snapshot_restore(Instance *c, const fa_snapshot *s)
+static void snapshot_restore_tail(Instance *c, const fa_snapshot *s)
 {
-    char err[FA_ERRLEN];
-    memcpy(c->v, s->v, sizeof(c->v));
-    c->initialized = s->initialized;
-    c->has_error = s->has_error;
-    memcpy(c->error, s->error, sizeof(c->error));
-    c->npending = s->npending;
-    memcpy(c->pending, s->pending, sizeof(c->pending));
-    c->time = s->time;
-    c->terminated = s->terminated;
     c->motion = s->motion;
-    c->envelope_warned = s->envelope_warned;
     c->has_d1 = s->has_d1;
     c->has_d2 = s->has_d2;
     c->d1 = s->d1;
     c->d2 = s->d2;
-    c->tuned = 0; /* the restored damping_ratio is applied below */
-    c->has_preview = 0;
-    if (!c->initialized || c->has_error) {
-        fa_engine_free(c->engine);
-        c->engine = NULL;
-        return;
-    }
-    {
-        fa_spec spec;
-        double zeta, step;
-        int motion;
-        if (build_spec(c, &spec, &zeta, &step, &motion, err)) goto fail;
-        c->motion_mode = motion;
-        fa_theta2_limits(spec.pinned, &c->lim2[0], &c->lim2[1]);
-        if (!s->has_engine) {
-            c->spec = spec;
-            c->zeta = zeta;
-            c->grid_step = step;
-            fa_engine_free(c->engine);
-            c->engine = NULL;
-            return;
-        }
-        if (s->n != spec.n_modes) {
-            snprintf(err, FA_ERRLEN, "the state has %d modes, the parameters %d", s->n, spec.n_modes);
-            goto fail;
-        }
-        if (!c->engine || !fa_spec_equal(&c->engine->grid->spec, &spec) || c->engine->origin[0] != s->origin[0]
-            || c->engine->origin[1] != s->origin[1] || c->engine->grid_step != step) {
-            fa_engine *e = fa_engine_new(&spec, s->origin[0], s->origin[1], zeta, step, err);
-            if (!e) goto fail;
-            fa_engine_free(c->engine);
-            c->engine = e;
-        }
+}
+
+/* slave._restore: the model (re-validated) and the engine state. */
+static int snapshot_restore_model(Instance *c, const fa_snapshot *s, char *err)
+{
+    fa_spec spec;
+    double zeta, step;
+    int motion;
+    if (build_spec(c, &spec, &zeta, &step, &motion, err)) return -1;
+    c->motion_mode = motion;
+    fa_theta2_limits(spec.pinned, &c->lim2[0], &c->lim2[1]);
+    if (!s->has_engine) {
         c->spec = spec;
         c->zeta = zeta;
         c->grid_step = step;
-        c->engine->zeta = zeta; /* damping_ratio is tunable: the same modes, the step coefficients rebuilt */
-        if (fa_engine_set_state(c->engine, s->x, s->y, s->t2, s->t3, s->ci, s->cj, s->has_dt, s->dt, err)) goto fail;
-        config_changed(c);
-        c->t1valid = 0;
+        free_model(c);
+        return 0;
     }
-    return;
-fail:
-    c->has_error = 1;
-    snprintf(c->error, FA_ERRLEN, "the FMU state could not be restored: %.440s", err);
-    logmsg(c, fmi2Error, "%s", c->error);
-}
-
-fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *FMUstate)
-{
-    Instance *c = (Instance *)comp;
-    fa_state_blob *b;
-    if (!c || !FMUstate) return fmi2Error;
-    b = (fa_state_blob *)*FMUstate;
-    if (!b) {
-        b = (fa_state_blob *)calloc(1, sizeof(fa_state_blob));
-        if (!b) {
-            logmsg(c, fmi2Error, "out of memory for an FMU state");
-            return fmi2Error;
-        }
+    if (s->n != spec.n_modes) {
+        snprintf(err, FA_ERRLEN, "the state has %d modes, the parameters %d", s->n, spec.n_modes);
+        return -1;
     }
-    b->magic = STATE_MAGIC;
-    snprintf(b->guid, sizeof(b->guid), "%s", FA_GUID);
-    snapshot_take(c, &b->s);
-    *FMUstate = b;
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate)
-{
-    Instance *c = (Instance *)comp;
-    const fa_state_blob *b = (const fa_state_blob *)FMUstate;
-    if (!c) return fmi2Error;
-    if (!b || b->magic != STATE_MAGIC || strcmp(b->guid, FA_GUID) != 0) {
-        logmsg(c, fmi2Error, "FMUstate is not a state of this FMU (%s)", FA_GUID);
-        return fmi2Error;
+    if (!c->engine || !fa_spec_equal(&c->engine->grid->spec, &spec) || c->engine->origin[0] != s->origin[0]
+        || c->engine->origin[1] != s->origin[1] || c->engine->grid_step != step) {
+        fa_engine *e = fa_engine_new(&spec, s->origin[0], s->origin[1], zeta, step, err);
+        if (!e) return -1;
+        fa_engine_free(c->engine);
+        c->engine = e;
     }
-    snapshot_restore(c, &b->s);
-    return fmi2OK;
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *FMUstate)
-{
-    (void)comp;
-    if (FMUstate) {
-        free(*FMUstate);
-        *FMUstate = NULL;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate FMUstate, size_t *size)
-{
-    (void)comp;
-    (void)FMUstate;
-    *size = sizeof(fa_state_blob);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
-{
-    Instance *c = (Instance *)comp;
-    if (!FMUstate || size < sizeof(fa_state_blob)) {
-        logmsg(c, fmi2Error, "size = %lu is too small for a serialized FMU state (%lu bytes)", (unsigned long)size,
-               (unsigned long)sizeof(fa_state_blob));
-        return fmi2Error;
-    }
-    memcpy(serializedState, FMUstate, sizeof(fa_state_blob));
-    return fmi2OK;
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serializedState[], size_t size,
-                                   fmi2FMUstate *FMUstate)
-{
-    Instance *c = (Instance *)comp;
-    fa_state_blob *b;
-    if (size != sizeof(fa_state_blob) || ((const fa_state_blob *)(const void *)serializedState)->magic != STATE_MAGIC
-        || strncmp(((const fa_state_blob *)(const void *)serializedState)->guid, FA_GUID, 64) != 0) {
-        logmsg(c, fmi2Error, "the serialized FMU state (%lu bytes) is not a state of this FMU build (%s)",
-               (unsigned long)size, FA_GUID);
-        return fmi2Error;
-    }
-    b = (fa_state_blob *)*FMUstate;
-    if (!b) b = (fa_state_blob *)calloc(1, sizeof(fa_state_blob));
-    if (!b) return fmi2Error;
-    memcpy(b, serializedState, sizeof(fa_state_blob));
-    *FMUstate = b;
-    return fmi2OK;
+    c->spec = spec;
+    c->zeta = zeta;
+    c->grid_step = step;
+    c->engine->zeta = zeta; /* damping_ratio is tunable: the same modes, the step coefficients rebuilt */
+    if (fa_engine_set_state(c->engine, s->x, s->y, s->t2, s->t3, s->ci, s->cj, s->has_dt, s->dt, err)) return -1;
+    config_changed(c);
+    c->t1valid = 0;
+    return 0;
 }

@@ -1,4 +1,5 @@
-/* FMI 2.0 co-simulation interface of FlexArm3DNative: variables, validation, stepping, FMU state (fmu/slave3d.py). */
+/* FMI 2.0 co-simulation interface of FlexArm3DNative (fmu/slave3d.py): the model's variables, validation,
+   stepping and FMU state on the FMI 2.0 layer that it shares with FlexArmHorizontalNative (fmi2_layer.h). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -13,8 +14,6 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define BIG 1e300 /* inputs beyond this magnitude are refused */
-#define MAX_PENDING 16
 #define STATE_MAGIC 0x46413344u /* "FA3D" */
 #define N_IN 15
 #define N_ARM 23
@@ -34,101 +33,30 @@ static const int ARM[N_ARM] = {FA_VR_L2, FA_VR_L3, FA_VR_rho2, FA_VR_rho3, FA_VR
 static const int POSITIVE[N_ARM] = {1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0};
 #define N_FREQS (2 * FA3_MAX_MODES)
 
-typedef struct {
-    double v[FA_N_VARS];
-    int initialized;
-    int has_error;
-    char error[FA_ERRLEN];
-    int npending;
-    char pending[MAX_PENDING][FA_ERRLEN];
-    double time;
-    int terminated;
-    int has_engine;
-    double origin[2];
-    int n;
-    double x[2 * FA_MAX_MODES];
-    double y[FA3_N_OUTPUTS];
-    double t2, t3;
-    int ci, cj, has_dt;
-    double dt;
-    double extra[FA3_STATE_EXTRA];
-    int envelope_warned;
+/* the FMI 2.0 layer's parameters (fmi2_layer.h) */
+#define FA2_FIRST_OUTPUT FA_VR_tip_x
+#define FA2_N_Y FA3_N_OUTPUTS
+#define FA2_SPEC fa3_spec
+#define FA2_SNAPSHOT_TAIL                                                                                            \
+    double extra[FA3_STATE_EXTRA];                                                                                   \
+    int envelope_warned;                                                                                             \
     int tuned;
-} fa_snapshot;
-
-typedef struct {
-    unsigned magic;
-    char guid[64];
-    fa_snapshot s;
-} fa_state_blob;
-
-typedef struct {
-    fmi2CallbackFunctions cb;
-    char *name;
-    int logging_on;
-    /* the part of the instance that an FMU state captures */
-    double v[FA_N_VARS];
-    int initialized, has_error, npending;
-    char error[FA_ERRLEN];
-    char pending[MAX_PENDING][FA_ERRLEN];
-    double time;
-    int terminated; /* the last step was discarded: fmi2Terminated (a host such as fmpy then stops) */
-    int envelope_warned;
-    int tuned;       /* damping_ratio changed after initialization: applied at the next step */
-    int has_preview; /* the initialization-mode outputs were computed from preview_key */
-    double preview_key[FA_N_VARS];
-    /* derived */
-    fa3_stepper *st;
-    fa3_spec spec;
-    double zeta, grid_step, g;
-    int motion_mode, second_order; /* joint_motion: 0 samples, 1 inputs omega1..alpha3; tip_second_order */
-    double envelope_limit;
-    double lim2[2];
+#define FA2_INSTANCE_FIELDS                                                                                          \
+    fa3_stepper *st;                                                                                                 \
+    double g;                                                                                                        \
+    int second_order; /* tip_second_order (motion_mode: joint_motion, 0 samples, 1 inputs omega1..alpha3) */        \
     double fcache[N_FREQS];
-} Instance;
+#define FA2_MODEL(c) ((c)->st)
+#define FA2_ENGINE(c) ((c)->st->eng.e)
+#define FA2_PINNED(spec) ((spec).h.pinned)
+#define FA2_VR_JOINT1 FA_VR_joint1
+#define FA2_PINNED_JOINT "pinned-spring joint 1 (joint1 = 1)"
 
-/* ------------------------------------------------------------------ logging and messages */
+#include "fmi2_layer.h"
 
-static void logmsg(Instance *c, fmi2Status status, const char *fmt, ...)
-{
-    char buf[2 * FA_ERRLEN];
-    const char *cat;
-    va_list ap;
-    if (!c || !c->cb.logger) return;
-    if (status == fmi2OK && !c->logging_on) return;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof(buf), fmt, ap);
-    va_end(ap);
-    switch (status) {
-    case fmi2Warning: cat = "logStatusWarning"; break;
-    case fmi2Discard: cat = "logStatusDiscard"; break;
-    case fmi2Error: cat = "logStatusError"; break;
-    case fmi2Fatal: cat = "logStatusFatal"; break;
-    default: cat = "logAll";
-    }
-    c->cb.logger(c->cb.componentEnvironment, c->name, status, cat, "%s", buf);
-}
+/* ------------------------------------------------------------------ the model's hooks: set-up and validation */
 
-static const char *unit_suffix(int vr, char *out)
-{
-    const char *u = FA_VARIABLES[vr].unit;
-    if (u && u[0] && strcmp(u, "1") != 0) sprintf(out, " %s", u);
-    else out[0] = 0;
-    return out;
-}
-
-static void range_msg(int vr, double value, double lo, double hi, const char *extra, char *out)
-{
-    char r[40], u[40];
-    fa_repr(value, r);
-    unit_suffix(vr, u);
-    snprintf(out, FA_ERRLEN, "%s = %s%s is out of range: it must lie in [%.6g, %.6g]%s%s", FA_VARIABLES[vr].name, r,
-             u, lo, hi, u, extra);
-}
-
-/* ------------------------------------------------------------------ instance set-up */
-
-static void free_stepper(Instance *c)
+static void free_model(Instance *c)
 {
     if (c->st) {
         fa3_stepper_free(c->st);
@@ -137,38 +65,14 @@ static void free_stepper(Instance *c)
     }
 }
 
-static void set_defaults(Instance *c)
+static void model_defaults(Instance *c)
 {
     int k;
-    for (k = 0; k < FA_N_VARS; k++) c->v[k] = FA_VARIABLES[k].start;
-    c->initialized = c->has_error = c->npending = 0;
-    c->error[0] = 0;
-    c->time = 0.0;
-    c->terminated = 0;
-    c->envelope_warned = 0;
-    c->tuned = 0;
-    c->has_preview = 0;
-    c->motion_mode = 0;
     c->second_order = 1;
     c->g = 0.0;
-    c->envelope_limit = 0.0;
-    free_stepper(c);
-    c->lim2[0] = 0.0;
-    c->lim2[1] = M_PI;
+    free_model(c);
     for (k = 0; k < N_FREQS; k++) c->fcache[k] = 0.0;
 }
-
-static void reject(Instance *c, const char *msg)
-{
-    if (c->npending < MAX_PENDING) {
-        snprintf(c->pending[c->npending], FA_ERRLEN, "%s", msg);
-    }
-    c->npending++;
-    if (c->npending > MAX_PENDING) c->npending = MAX_PENDING;
-    logmsg(c, fmi2Error, "%s", msg);
-}
-
-static int param_i(const Instance *c, int vr) { return (int)c->v[vr]; }
 
 static int is_joint(int vr) { return vr == FA_VR_joint1 || vr == FA_VR_joint2 || vr == FA_VR_joint3; }
 
@@ -216,13 +120,6 @@ static int static_problem(const Instance *c, int vr, double x, char *out)
         snprintf(out, FA_ERRLEN, "g = %s m/s2 is not allowed: it must be finite and >= 0", r);
         return 1;
     }
-    if (vr == FA_VR_K1) {
-        if (isfinite(x) && x >= 0.0) return 0;
-        snprintf(out, FA_ERRLEN,
-                 "K1 = %s N.m/rad is not allowed: it must be finite and >= 0 (a negative stiffness has no equilibrium)",
-                 r);
-        return 1;
-    }
     for (k = 0; k < N_ARM; k++)
         if (ARM[k] == vr) {
             if (!isfinite(x)) {
@@ -247,28 +144,7 @@ static int static_problem(const Instance *c, int vr, double x, char *out)
             }
             return 0;
         }
-    if (vr == FA_VR_damping_ratio) {
-        if (0.0 <= x && x <= FA_MAX_DAMPING_RATIO) return 0;
-        range_msg(vr, x, 0.0, FA_MAX_DAMPING_RATIO, "", out);
-        return 1;
-    }
-    if (vr == FA_VR_gauge_x2 || vr == FA_VR_gauge_x3 || vr == FA_VR_gauge_x2_shear) { /* <= L: checked at exit */
-        int l3 = vr == FA_VR_gauge_x3;
-        if (isfinite(x) && x >= 0.0) return 0;
-        range_msg(vr, x, 0.0, c->v[l3 ? FA_VR_L3 : FA_VR_L2], l3 ? " (0..L3)" : " (0..L2)", out);
-        return 1;
-    }
-    if (vr == FA_VR_gauge_r2 || vr == FA_VR_gauge_r3 || vr == FA_VR_gauge_r2_shear) {
-        if (isfinite(x) && x >= 0.0) return 0;
-        snprintf(out, FA_ERRLEN, "%s = %s m is not allowed: it must be finite and >= 0", name, r);
-        return 1;
-    }
-    if (vr == FA_VR_config_grid_step) {
-        if (FA_VARIABLES[vr].min <= x && x <= FA_VARIABLES[vr].max) return 0;
-        range_msg(vr, x, FA_VARIABLES[vr].min, FA_VARIABLES[vr].max, "", out);
-        return 1;
-    }
-    return 0;
+    return common_static_problem(c, vr, x, out) == 1;
 }
 
 /* Validate the parameters into a spec (slave3d.FlexArm3DBase._build_spec); 0, or -1 with the message. */
@@ -277,7 +153,7 @@ static int build_spec(Instance *c, fa3_spec *spec, double *zeta, double *step, i
     static const int first[12] = {FA_VR_joint1, FA_VR_joint2, FA_VR_joint3, FA_VR_joint_motion, FA_VR_n_modes,
                                   FA_VR_n_modes_vertical, FA_VR_K1, FA_VR_K2, FA_VR_K3, FA_VR_g, FA_VR_damping_ratio,
                                   FA_VR_config_grid_step};
-    double vals[N_ARM], L[3], K[3];
+    double vals[N_ARM], K[3];
     int k, j[3], stat, gravity, nfree = 0;
     char freebuf[200] = "";
     memset(spec, 0, sizeof(*spec));
@@ -292,37 +168,7 @@ static int build_spec(Instance *c, fa3_spec *spec, double *zeta, double *step, i
     if (spec->vp.EI2v == 0.0) spec->vp.EI2v = spec->vp.h.EI2; /* 0: equal to EI2 */
     if (spec->vp.EI3v == 0.0) spec->vp.EI3v = spec->vp.h.EI3;
     if (fa_check_params(&spec->h.p, err) || fv_check_params(&spec->vp, err)) return -1; /* the solvers' own rules */
-    L[0] = spec->h.p.L2;
-    L[1] = spec->h.p.L3;
-    L[2] = spec->h.p.L2;
-    {
-        static const int gx[3] = {FA_VR_gauge_x2, FA_VR_gauge_x3, FA_VR_gauge_x2_shear};
-        static const char *ln[3] = {" (0..L2)", " (0..L3)", " (0..L2)"};
-        static const int gr[3] = {FA_VR_gauge_r2, FA_VR_gauge_r3, FA_VR_gauge_r2_shear};
-        for (k = 0; k < 3; k++) {
-            double x = c->v[gx[k]];
-            if (!(0.0 <= x && x <= L[k])) {
-                range_msg(gx[k], x, 0.0, L[k], ln[k], err);
-                return -1;
-            }
-        }
-        for (k = 0; k < 3; k++) {
-            double x = c->v[gr[k]];
-            if (!(isfinite(x) && x >= 0.0)) {
-                char r[40];
-                fa_repr(x, r);
-                snprintf(err, FA_ERRLEN, "%s = %s m is not allowed: it must be finite and >= 0",
-                         FA_VARIABLES[gr[k]].name, r);
-                return -1;
-            }
-        }
-    }
-    spec->h.g.x2 = c->v[FA_VR_gauge_x2];
-    spec->h.g.r2 = c->v[FA_VR_gauge_r2];
-    spec->h.g.x3 = c->v[FA_VR_gauge_x3];
-    spec->h.g.r3 = c->v[FA_VR_gauge_r3];
-    spec->h.g.x2_shear = c->v[FA_VR_gauge_x2_shear];
-    spec->h.g.r2_shear = c->v[FA_VR_gauge_r2_shear];
+    if (gauges_spec(c, spec->h.p.L2, spec->h.p.L3, &spec->h.g, err)) return -1;
     j[0] = param_i(c, FA_VR_joint1);
     j[1] = param_i(c, FA_VR_joint2);
     j[2] = param_i(c, FA_VR_joint3);
@@ -374,58 +220,6 @@ static int build_spec(Instance *c, fa3_spec *spec, double *zeta, double *step, i
     return 0;
 }
 
-/* A message if input vr's current value is not accepted (slave3d._input_problem); returns 1 then. */
-static int input_problem(const Instance *c, int vr, char *out)
-{
-    double x = c->v[vr];
-    const char *name = FA_VARIABLES[vr].name;
-    char r[40], u[40];
-    if (!isfinite(x)) {
-        fa_repr(x, r);
-        snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", name, r, unit_suffix(vr, u));
-        return 1;
-    }
-    if (!(-BIG <= x && x <= BIG)) {
-        range_msg(vr, x, -BIG, BIG, "", out);
-        return 1;
-    }
-    if (vr == FA_VR_theta3 && !(-M_PI <= x && x <= M_PI)) {
-        range_msg(vr, x, -M_PI, M_PI, "", out);
-        return 1;
-    }
-    if (vr == FA_VR_theta2) {
-        if (!(0.0 <= x && x <= M_PI)) {
-            range_msg(vr, x, 0.0, M_PI, "", out);
-            return 1;
-        }
-        if (param_i(c, FA_VR_joint1) == 1 && sin(x) < FA_SIN_THETA2_MIN) {
-            double lo, hi;
-            fa_theta2_limits(1, &lo, &hi);
-            fa_repr(x, r);
-            snprintf(out, FA_ERRLEN,
-                     "theta2 = %s rad is not allowed with the pinned-spring joint 1 (joint1 = 1): sin(theta2) = %.3g "
-                     "must be >= %g, i.e. theta2 in [%.6g, %.6g] rad (the joint moment is EI2 sin(theta2) y2''(0))",
-                     r, sin(x), FA_SIN_THETA2_MIN, lo, hi);
-            return 1;
-        }
-    }
-    return 0;
-}
-
-static int input_limits_ok(const Instance *c, int vr, double x)
-{
-    switch (vr) {
-    case FA_VR_theta2: return c->lim2[0] <= x && x <= c->lim2[1];
-    case FA_VR_theta3: return -M_PI <= x && x <= M_PI;
-    default: return -1e300 <= x && x <= 1e300;
-    }
-}
-
-static int is_input(int vr)
-{
-    return FA_VARIABLES[vr].causality == FA_C_INPUT;
-}
-
 static void config_changed(Instance *c)
 {
     const fa3_engine *E = &c->st->eng;
@@ -459,28 +253,11 @@ static void write_outputs(Instance *c)
     }
 }
 
-static void drain(Instance *c)
-{
-    char *m;
-    if (!c->st) return;
-    while ((m = fa_grid_pop_message(c->st->eng.e->grid)) != NULL) {
-        logmsg(c, fmi2Warning, "%s", m);
-        free(m);
-    }
-}
-
-/* Outputs of an instance without a model: 0.0 (never NaN; no step runs without a model). */
-static void no_outputs(Instance *c)
-{
-    int k;
-    for (k = FA_VR_tip_x; k <= FA_VR_LAST_OUTPUT; k++) c->v[k] = 0.0;
-}
-
 static int start_engine(Instance *c)
 {
     double t1 = c->v[FA_VR_theta1], t2 = c->v[FA_VR_theta2], t3 = c->v[FA_VR_theta3];
     char err[FA_ERRLEN], r2[40], r3[40];
-    free_stepper(c);
+    free_model(c);
     c->st = (fa3_stepper *)calloc(1, sizeof(fa3_stepper));
     if (!c->st || fa3_stepper_init(c->st, &c->spec, t1, t2, t3, c->zeta, c->grid_step, c->g, c->motion_mode,
                                    c->second_order, err)) {
@@ -504,386 +281,24 @@ static int start_engine(Instance *c)
     return 1;
 }
 
-static void check_input_now(Instance *c, int vr)
-{
-    char msg[FA_ERRLEN];
-    if (input_problem(c, vr, msg))
-        logmsg(c, fmi2Error, "%s (the next step will be discarded unless it is corrected)", msg);
-}
-
-static int bad_vr(Instance *c, fmi2ValueReference vr, int expected)
-{
-    static const char *tn[3] = {"Real", "Integer", "Boolean"};
-    if (vr >= FA_N_VARS) {
-        logmsg(c, fmi2Error, "value reference %u does not exist (0..%d)", (unsigned)vr, FA_N_VARS - 1);
-        return 1;
-    }
-    if (FA_VARIABLES[vr].type != expected) {
-        logmsg(c, fmi2Error, "value reference %u (%s) is a %s, not a %s", (unsigned)vr, FA_VARIABLES[vr].name,
-               tn[FA_VARIABLES[vr].type], tn[expected]);
-        return 1;
-    }
-    return 0;
-}
-
 static int is_tunable(int vr) { return vr == FA_VR_damping_ratio; }
 
-/* Store a value (or refuse it): 0 if accepted, 1 if refused (the caller returns fmi2Error). */
-static int set_value(Instance *c, int vr, double value, const char *shown)
+/* damping_ratio, the only tunable parameter, has no run-time restriction beyond its range. */
+static int tune_problem(Instance *c, int vr, double value, const char *shown)
 {
-    char msg[FA_ERRLEN], prob[FA_ERRLEN];
-    int caus = FA_VARIABLES[vr].causality;
-    if (caus == FA_C_INPUT) {
-        c->v[vr] = value;
-        check_input_now(c, vr);
-        return 0;
-    } else if (caus == FA_C_PARAMETER) {
-        if (c->initialized && !is_tunable(vr)) {
-            snprintf(msg, sizeof(msg),
-                     "%s is a fixed parameter: it can only be set before fmi2ExitInitializationMode (value %s ignored; "
-                     "reset the instance to change it)",
-                     FA_VARIABLES[vr].name, shown);
-            reject(c, msg);
-            return 1;
-        }
-        if (static_problem(c, vr, value, prob)) {
-            if (c->initialized) { /* a tunable parameter: the model keeps its value, the next step discards once */
-                char kept[40];
-                fa_repr(c->v[vr], kept);
-                snprintf(msg, sizeof(msg), "%.400s (value refused: the model keeps %s = %s)", prob,
-                         FA_VARIABLES[vr].name, kept);
-                reject(c, msg);
-            } else if (!c->has_error) {
-                c->has_error = 1;
-                snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", prob);
-                logmsg(c, fmi2Error, "%s (value refused: the instance cannot run until it is reset)", c->error);
-            } else {
-                logmsg(c, fmi2Error, "bad parameter: %s (value refused)", prob);
-            }
-            return 1;
-        }
-        c->v[vr] = value;
-        if (c->initialized) c->tuned = 1;
-        return 0;
-    }
-    snprintf(msg, sizeof(msg), "%s is an %s: it cannot be set (value %s ignored)", FA_VARIABLES[vr].name,
-             caus == FA_C_OUTPUT ? "output" : "local", shown);
-    reject(c, msg);
-    return 1;
-}
-
-/* ------------------------------------------------------------------ FMI: inquiry, instantiation */
-
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
-{
-    Instance *c = (Instance *)comp;
-    (void)nCategories;
-    (void)categories;
-    if (!c) return fmi2Error;
-    c->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
-}
-
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
-                              fmi2Boolean visible, fmi2Boolean loggingOn)
-{
-    Instance *c;
-    const char *name = instanceName ? instanceName : "";
-    (void)fmuResourceLocation;
-    (void)visible;
-    if (!functions) return NULL;
-    if (fmuType != fmi2CoSimulation) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmuType = %d is not supported: %s is a co-simulation FMU only", (int)fmuType,
-                              FA_MODEL_IDENTIFIER);
-        return NULL;
-    }
-    if (!fmuGUID || strcmp(fmuGUID, FA_GUID) != 0) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmuGUID = %s does not match this binary's %s: the model description and the binary "
-                              "are from different builds",
-                              fmuGUID ? fmuGUID : "(null)", FA_GUID);
-        return NULL;
-    }
-    c = (Instance *)calloc(1, sizeof(Instance));
-    if (!c) return NULL;
-    c->name = (char *)malloc(strlen(name) + 1);
-    if (!c->name) {
-        free(c);
-        return NULL;
-    }
-    strcpy(c->name, name);
-    c->cb = *functions;
-    c->logging_on = loggingOn ? 1 : 0;
-    set_defaults(c);
-    return c;
-}
-
-void fmi2FreeInstance(fmi2Component comp)
-{
-    Instance *c = (Instance *)comp;
-    if (!c) return;
-    free_stepper(c);
-    free(c->name);
-    free(c);
-}
-
-fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
-{
-    Instance *c = (Instance *)comp;
-    (void)toleranceDefined;
-    (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    if (!c) return fmi2Error;
-    c->time = startTime;
-    return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component comp) { return comp ? fmi2OK : fmi2Error; }
-
-/* Validate the parameters and inputs, build the model and write the initial outputs (slave._prepare); 1 if the
-   parameters are refused. In Initialization Mode (not initialized) nothing is logged: fmi2ExitInitializationMode
-   reports it. */
-static int prepare(Instance *c)
-{
-    char err[FA_ERRLEN], msg[FA_ERRLEN];
-    int k, problems = 0;
-    free_stepper(c);
-    if (c->has_error) {
-        if (c->initialized) logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
-        no_outputs(c);
-        return 1;
-    }
-    if (build_spec(c, &c->spec, &c->zeta, &c->grid_step, &c->motion_mode, err)) {
-        no_outputs(c);
-        if (!c->initialized) return 1;
-        c->has_error = 1;
-        snprintf(c->error, FA_ERRLEN, "bad parameter: %.480s", err);
-        logmsg(c, fmi2Error, "%s (every step will be discarded; reset the instance)", c->error);
-        return 1;
-    }
-    fa_theta2_limits(c->spec.h.pinned, &c->lim2[0], &c->lim2[1]);
-    for (k = 0; k < N_IN; k++)
-        if (input_problem(c, IN_VR[k], msg)) {
-            if (c->initialized) logmsg(c, fmi2Error, "%s (the model is built at the first step with valid inputs)", msg);
-            problems = 1;
-        }
-    if (problems) no_outputs(c);
-    else start_engine(c);
+    (void)c;
+    (void)vr;
+    (void)value;
+    (void)shown;
     return 0;
 }
 
-static void values_key(const Instance *c, double *key)
+/* ------------------------------------------------------------------ the model's hooks: stepping */
+
+/* damping_ratio changed: the new step coefficients are all (fmi2_layer.h's step_allowed applies them). */
+static int retune_model(Instance *c)
 {
-    int k;
-    for (k = 0; k < FA_N_VARS; k++) key[k] = (k >= FA_VR_tip_x && k <= FA_VR_LAST_OUTPUT) ? 0.0 : c->v[k];
-}
-
-static int same_key(const Instance *c)
-{
-    double key[FA_N_VARS];
-    values_key(c, key);
-    return c->has_preview && memcmp(key, c->preview_key, sizeof(key)) == 0;
-}
-
-/* Initialization Mode: the initial outputs from the current values (once per change; slave._preview). */
-static void preview(Instance *c)
-{
-    if (same_key(c)) return;
-    values_key(c, c->preview_key);
-    c->has_preview = 1;
-    prepare(c);
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
-{
-    Instance *c = (Instance *)comp;
-    if (!c) return fmi2Error;
-    if (!c->has_error && c->st && same_key(c)) { /* the model of the initialization-mode outputs */
-        c->initialized = 1;
-        c->has_preview = 0;
-        return fmi2OK;
-    }
-    c->initialized = 1;
-    c->has_preview = 0;
-    return prepare(c) ? fmi2Error : fmi2OK;
-}
-
-fmi2Status fmi2Terminate(fmi2Component comp) { return comp ? fmi2OK : fmi2Error; }
-
-fmi2Status fmi2Reset(fmi2Component comp)
-{
-    Instance *c = (Instance *)comp;
-    if (!c) return fmi2Error;
-    set_defaults(c);
-    return fmi2OK;
-}
-
-/* ------------------------------------------------------------------ FMI: get and set */
-
-fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) {
-        if (vr[k] < FA_N_VARS && FA_VARIABLES[vr[k]].type == FA_T_REAL) {
-            if (!c->initialized && (int)vr[k] >= FA_VR_tip_x && (int)vr[k] <= FA_VR_LAST_OUTPUT) preview(c);
-            if ((int)vr[k] == FA_VR_energy) value[k] = c->st ? fa_engine_energy(c->st->eng.e) : 0.0;
-            else value[k] = c->v[vr[k]];
-        } else {
-            bad_vr(c, vr[k], FA_T_REAL);
-            value[k] = NAN;
-            status = fmi2Error;
-        }
-    }
-    return status;
-}
-
-fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) value[k] = bad_vr(c, vr[k], FA_T_INTEGER) ? 0 : (fmi2Integer)c->v[vr[k]];
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) value[k] = bad_vr(c, vr[k], FA_T_BOOLEAN) ? fmi2False : (c->v[vr[k]] != 0.0);
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) {
-        logmsg(c, fmi2Error, "value reference %u is not a String (this FMU has none)", (unsigned)vr[k]);
-        value[k] = "";
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++) {
-        fmi2ValueReference r = vr[k];
-        if (r < FA_N_VARS && is_input((int)r) && FA_VARIABLES[r].type == FA_T_REAL) {
-            c->v[r] = value[k];
-            if (!input_limits_ok(c, (int)r, value[k])) check_input_now(c, (int)r);
-        } else if (!bad_vr(c, r, FA_T_REAL)) {
-            char shown[40];
-            fa_repr(value[k], shown);
-            if (set_value(c, (int)r, value[k], shown)) status = fmi2Error;
-        } else {
-            status = fmi2Error;
-        }
-    }
-    return status;
-}
-
-fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++)
-        if (!bad_vr(c, vr[k], FA_T_INTEGER)) {
-            char shown[40];
-            sprintf(shown, "%d", (int)value[k]);
-            if (set_value(c, (int)vr[k], (double)value[k], shown)) status = fmi2Error;
-        } else {
-            status = fmi2Error;
-        }
-    return status;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
-{
-    Instance *c = (Instance *)comp;
-    fmi2Status status = fmi2OK;
-    size_t k;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++)
-        if (bad_vr(c, vr[k], FA_T_BOOLEAN) || set_value(c, (int)vr[k], value[k] ? 1.0 : 0.0, value[k] ? "True" : "False"))
-            status = fmi2Error;
-    return status;
-}
-
-fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
-{
-    Instance *c = (Instance *)comp;
-    size_t k;
-    (void)value;
-    if (!c) return fmi2Error;
-    for (k = 0; k < nvr; k++)
-        logmsg(c, fmi2Error, "value reference %u is not a String (this FMU has none)", (unsigned)vr[k]);
-    return fmi2OK;
-}
-
-/* ------------------------------------------------------------------ FMI: stepping */
-
-/* Slow path of the step (slave._step_allowed): log why the step is discarded, or build a missing model. */
-static int step_allowed(Instance *c, double step)
-{
-    char msg[FA_ERRLEN];
-    int k, problems = 0;
-    if (c->npending) {
-        for (k = 0; k < c->npending; k++) logmsg(c, fmi2Discard, "step discarded: %s", c->pending[k]);
-        c->npending = 0;
-        return 0;
-    }
-    if (c->has_error) {
-        logmsg(c, fmi2Discard, "step discarded: %s", c->error);
-        return 0;
-    }
-    if (!c->initialized) {
-        logmsg(c, fmi2Discard, "step discarded: fmi2DoStep before fmi2ExitInitializationMode");
-        return 0;
-    }
-    for (k = 0; k < N_IN; k++)
-        if (input_problem(c, IN_VR[k], msg)) {
-            logmsg(c, fmi2Discard, "step discarded: %s", msg);
-            problems = 1;
-        }
-    if (!(isfinite(step) && step > 0.0)) {
-        char r[40];
-        fa_repr(step, r);
-        logmsg(c, fmi2Discard, "step discarded: communication step size = %s s is not allowed: it must be finite and > 0",
-               r);
-        problems = 1;
-    }
-    if (problems) return 0;
-    if (!c->st) return start_engine(c);
-    if (c->tuned) { /* damping_ratio changed: same modes, new step coefficients, the modal state carried */
-        c->tuned = 0;
-        c->zeta = c->v[FA_VR_damping_ratio];
-        c->st->eng.e->zeta = c->zeta;
-        c->st->eng.e->have_M = 0;
-    }
+    (void)c;
     return 1;
 }
 
@@ -926,12 +341,6 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     return fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component comp)
-{
-    logmsg((Instance *)comp, fmi2Error, "fmi2CancelStep: steps are never asynchronous in this FMU");
-    return fmi2Error;
-}
-
 /* canInterpolateInputs = false: the inputs' samples are held over the step (joint_motion = 1 takes the rates). */
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
@@ -946,260 +355,66 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueRefere
     return fmi2Error;
 }
 
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[])
+/* ------------------------------------------------------------------ the model's hooks: FMU state */
+
+static void snapshot_take_tail(const Instance *c, fa_snapshot *s)
 {
-    (void)vr;
-    (void)nvr;
-    (void)order;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetRealOutputDerivatives is not supported (maxOutputDerivativeOrder = 0)");
-    return fmi2Error;
+    if (c->st) fa3_stepper_get_extra(c->st, s->extra);
 }
 
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
-                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+static void snapshot_restore_tail(Instance *c, const fa_snapshot *s)
 {
-    (void)vUnknown_ref;
-    (void)nUnknown;
-    (void)vKnown_ref;
-    (void)nKnown;
-    (void)dvKnown;
-    (void)dvUnknown;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetDirectionalDerivative is not supported "
-                                        "(providesDirectionalDerivative = false)");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value)
-{
+    (void)c;
     (void)s;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetStatus: steps are never asynchronous in this FMU");
-    return fmi2Error;
 }
 
-fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value)
+/* slave3d._restore: the model (re-validated) and the stepper's state; the stepper freed if it fails. */
+static int snapshot_restore_model(Instance *c, const fa_snapshot *s, char *err)
 {
-    Instance *c = (Instance *)comp;
-    if (c && s == fmi2LastSuccessfulTime) {
-        *value = c->time;
-        return fmi2OK;
-    }
-    logmsg(c, fmi2Error, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value)
-{
-    (void)s;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetIntegerStatus: no integer status is available");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    Instance *c = (Instance *)comp;
-    if (c && s == fmi2Terminated) {
-        *value = c->terminated ? fmi2True : fmi2False;
-        return fmi2OK;
-    }
-    logmsg(c, fmi2Error, "fmi2GetBooleanStatus: only fmi2Terminated is available");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value)
-{
-    (void)s;
-    (void)value;
-    logmsg((Instance *)comp, fmi2Error, "fmi2GetStringStatus: no string status is available");
-    return fmi2Error;
-}
-
-/* ------------------------------------------------------------------ FMI: FMU state */
-
-static void snapshot_take(const Instance *c, fa_snapshot *s)
-{
-    memset(s, 0, sizeof(*s));
-    memcpy(s->v, c->v, sizeof(s->v));
-    s->initialized = c->initialized;
-    s->has_error = c->has_error;
-    memcpy(s->error, c->error, sizeof(s->error));
-    s->npending = c->npending;
-    memcpy(s->pending, c->pending, sizeof(s->pending));
-    s->time = c->time;
-    s->terminated = c->terminated;
-    if (c->st) {
-        const fa_engine *e = c->st->eng.e;
-        s->has_engine = 1;
-        s->origin[0] = e->origin[0];
-        s->origin[1] = e->origin[1];
-        s->n = e->n;
-        memcpy(s->x, e->x, sizeof(double) * 2 * e->n);
-        memcpy(s->y, e->y, sizeof(s->y));
-        s->t2 = e->t2;
-        s->t3 = e->t3;
-        s->ci = e->ci;
-        s->cj = e->cj;
-        s->has_dt = e->have_M;
-        s->dt = e->have_M ? e->dt : 0.0;
-        fa3_stepper_get_extra(c->st, s->extra);
-    }
-    s->envelope_warned = c->envelope_warned;
-    s->tuned = c->tuned;
-}
-
-/* slave3d._restore: values and flags, then the model (re-validated) and the stepper's state. */
-static void snapshot_restore(Instance *c, const fa_snapshot *s)
-{
-    char err[FA_ERRLEN];
-    memcpy(c->v, s->v, sizeof(c->v));
-    c->initialized = s->initialized;
-    c->has_error = s->has_error;
-    memcpy(c->error, s->error, sizeof(c->error));
-    c->npending = s->npending;
-    memcpy(c->pending, s->pending, sizeof(c->pending));
-    c->time = s->time;
-    c->terminated = s->terminated;
-    c->envelope_warned = s->envelope_warned;
-    c->tuned = 0; /* the restored damping_ratio is applied below */
-    c->has_preview = 0;
-    if (!c->initialized || c->has_error) {
-        free_stepper(c);
-        return;
-    }
-    {
-        fa3_spec spec;
-        double zeta, step, g_old = c->g;
-        int motion, so_old = c->second_order;
-        if (build_spec(c, &spec, &zeta, &step, &motion, err)) goto fail;
-        fa_theta2_limits(spec.h.pinned, &c->lim2[0], &c->lim2[1]);
-        if (!s->has_engine) {
-            c->spec = spec;
-            c->zeta = zeta;
-            c->grid_step = step;
-            c->motion_mode = motion;
-            free_stepper(c);
-            return;
-        }
-        if (s->n != spec.h.n_modes + spec.nv) {
-            snprintf(err, FA_ERRLEN, "the state has %d modes, the parameters %d", s->n, spec.h.n_modes + spec.nv);
-            goto fail;
-        }
-        if (!c->st || !fa3_spec_equal(&c->st->eng.spec, &spec) || c->st->eng.e->origin[0] != s->origin[0]
-            || c->st->eng.e->origin[1] != s->origin[1] || c->st->eng.e->grid_step != step || g_old != c->g
-            || c->motion_mode != motion || so_old != c->second_order) {
-            fa3_stepper *st = (fa3_stepper *)calloc(1, sizeof(fa3_stepper));
-            if (!st) {
-                snprintf(err, FA_ERRLEN, "out of memory");
-                goto fail;
-            }
-            if (fa3_stepper_init(st, &spec, 0.0, s->origin[0], s->origin[1], zeta, step, c->g, motion,
-                                 c->second_order, err)) {
-                free(st);
-                goto fail;
-            }
-            free_stepper(c);
-            c->st = st;
-        }
+    fa3_spec spec;
+    double zeta, step, g_old = c->g;
+    int motion, so_old = c->second_order;
+    if (build_spec(c, &spec, &zeta, &step, &motion, err)) goto fail;
+    fa_theta2_limits(spec.h.pinned, &c->lim2[0], &c->lim2[1]);
+    if (!s->has_engine) {
         c->spec = spec;
         c->zeta = zeta;
         c->grid_step = step;
         c->motion_mode = motion;
-        c->st->eng.e->zeta = zeta; /* damping_ratio is tunable: the same modes, the step coefficients rebuilt */
-        if (fa_engine_set_state(c->st->eng.e, s->x, s->y, s->t2, s->t3, s->ci, s->cj, s->has_dt, s->dt, err))
+        free_model(c);
+        return 0;
+    }
+    if (s->n != spec.h.n_modes + spec.nv) {
+        snprintf(err, FA_ERRLEN, "the state has %d modes, the parameters %d", s->n, spec.h.n_modes + spec.nv);
+        goto fail;
+    }
+    if (!c->st || !fa3_spec_equal(&c->st->eng.spec, &spec) || c->st->eng.e->origin[0] != s->origin[0]
+        || c->st->eng.e->origin[1] != s->origin[1] || c->st->eng.e->grid_step != step || g_old != c->g
+        || c->motion_mode != motion || so_old != c->second_order) {
+        fa3_stepper *st = (fa3_stepper *)calloc(1, sizeof(fa3_stepper));
+        if (!st) {
+            snprintf(err, FA_ERRLEN, "out of memory");
             goto fail;
-        fa3_stepper_set_extra(c->st, s->extra);
-        config_changed(c);
-    }
-    return;
-fail:
-    free_stepper(c);
-    c->has_error = 1;
-    snprintf(c->error, FA_ERRLEN, "the FMU state could not be restored: %.440s", err);
-    logmsg(c, fmi2Error, "%s", c->error);
-}
-
-fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *FMUstate)
-{
-    Instance *c = (Instance *)comp;
-    fa_state_blob *b;
-    if (!c || !FMUstate) return fmi2Error;
-    b = (fa_state_blob *)*FMUstate;
-    if (!b) {
-        b = (fa_state_blob *)calloc(1, sizeof(fa_state_blob));
-        if (!b) {
-            logmsg(c, fmi2Error, "out of memory for an FMU state");
-            return fmi2Error;
         }
+        if (fa3_stepper_init(st, &spec, 0.0, s->origin[0], s->origin[1], zeta, step, c->g, motion,
+                             c->second_order, err)) {
+            free(st);
+            goto fail;
+        }
+        free_model(c);
+        c->st = st;
     }
-    b->magic = STATE_MAGIC;
-    snprintf(b->guid, sizeof(b->guid), "%s", FA_GUID);
-    snapshot_take(c, &b->s);
-    *FMUstate = b;
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate)
-{
-    Instance *c = (Instance *)comp;
-    const fa_state_blob *b = (const fa_state_blob *)FMUstate;
-    if (!c) return fmi2Error;
-    if (!b || b->magic != STATE_MAGIC || strcmp(b->guid, FA_GUID) != 0) {
-        logmsg(c, fmi2Error, "FMUstate is not a state of this FMU (%s)", FA_GUID);
-        return fmi2Error;
-    }
-    snapshot_restore(c, &b->s);
-    return fmi2OK;
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *FMUstate)
-{
-    (void)comp;
-    if (FMUstate) {
-        free(*FMUstate);
-        *FMUstate = NULL;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate FMUstate, size_t *size)
-{
-    (void)comp;
-    (void)FMUstate;
-    *size = sizeof(fa_state_blob);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
-{
-    Instance *c = (Instance *)comp;
-    if (!FMUstate || size < sizeof(fa_state_blob)) {
-        logmsg(c, fmi2Error, "size = %lu is too small for a serialized FMU state (%lu bytes)", (unsigned long)size,
-               (unsigned long)sizeof(fa_state_blob));
-        return fmi2Error;
-    }
-    memcpy(serializedState, FMUstate, sizeof(fa_state_blob));
-    return fmi2OK;
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serializedState[], size_t size,
-                                   fmi2FMUstate *FMUstate)
-{
-    Instance *c = (Instance *)comp;
-    fa_state_blob *b;
-    if (size != sizeof(fa_state_blob) || ((const fa_state_blob *)(const void *)serializedState)->magic != STATE_MAGIC
-        || strncmp(((const fa_state_blob *)(const void *)serializedState)->guid, FA_GUID, 64) != 0) {
-        logmsg(c, fmi2Error, "the serialized FMU state (%lu bytes) is not a state of this FMU build (%s)",
-               (unsigned long)size, FA_GUID);
-        return fmi2Error;
-    }
-    b = (fa_state_blob *)*FMUstate;
-    if (!b) b = (fa_state_blob *)calloc(1, sizeof(fa_state_blob));
-    if (!b) return fmi2Error;
-    memcpy(b, serializedState, sizeof(fa_state_blob));
-    *FMUstate = b;
-    return fmi2OK;
+    c->spec = spec;
+    c->zeta = zeta;
+    c->grid_step = step;
+    c->motion_mode = motion;
+    c->st->eng.e->zeta = zeta; /* damping_ratio is tunable: the same modes, the step coefficients rebuilt */
+    if (fa_engine_set_state(c->st->eng.e, s->x, s->y, s->t2, s->t3, s->ci, s->cj, s->has_dt, s->dt, err))
+        goto fail;
+    fa3_stepper_set_extra(c->st, s->extra);
+    config_changed(c);
+    return 0;
+fail:
+    free_model(c);
+    return -1;
 }
