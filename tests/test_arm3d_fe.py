@@ -59,9 +59,9 @@ def test_coordinated_three_joint_slew_within_two_percent():
 
 
 @pytest.mark.slow
-def test_interplane_coriolis_case_within_five_percent_and_the_horizontal_only_model_misses_it():
+def test_interplane_coriolis_case_within_five_percent_and_the_horizontal_only_model_misses_it(interplane_fe):
     case = CASES["inter-plane"]
-    fe = bench.run_fe(case)
+    fe = interplane_fe   # = bench.run_fe(case), shared with tests/test_fe_arm3d.py (conftest)
     lin = bench.run_linear(case, fe.t)
     post = fe.t >= 2.0
     peak = np.abs(fe.tip_horizontal[post]).max()

@@ -224,13 +224,16 @@ def test_free_joint1_keeps_the_torque_impulse():
 # --- the inter-plane case ---------------------------------------------------------------------------
 
 @pytest.mark.slow
-def test_interplane_case_spinning_joint1_with_the_elbow_moving():
+def test_interplane_case_spinning_joint1_with_the_elbow_moving(interplane_fe):
     """Joint 1 prescribed: a cycloidal spin-up to 1 rad/s in 2 s, then constant; theta3 0 -> 60 deg in 1 s from
     t = 2 s; joints 2 and 3 clamped otherwise, theta2 = 90 deg, no gravity, 4 s. Isotropic section against the
     in-plane bending stiffened x100. Reported (README), not compared with the analytic model."""
     start, elbow = 2.0, Slew(math.radians(60.0), 1.0, start=2.0)
     runs = {}
     for label, factor, e in (("spin only", 1.0, None), ("isotropic", 1.0, elbow), ("in-plane x100", 100.0, elbow)):
+        if label == "isotropic":   # the session's shared run of this very case (conftest)
+            runs[label] = interplane_fe
+            continue
         opts = dataclasses.replace(default_options(P), inplane_bending_factor=factor)
         runs[label] = simulate_arm3d(P, theta2=math.pi / 2, theta3=0.0, joint1=Prescribed(SpinUp(1.0, 2.0)),
                                      joint3=Prescribed(e), t_end=4.0, options=opts)
