@@ -22,6 +22,11 @@
 
 static const int IN_VR[N_IN] = {FA_VR_theta1, FA_VR_theta2, FA_VR_theta3, FA_VR_tau1, FA_VR_tip_force, FA_VR_omega1,
                                 FA_VR_alpha1};
+/* modal.ArmParameters' 15 fields in order, and which must be > 0 */
+static const int ARM[FA_N_PARAMS] = {FA_VR_L2, FA_VR_L3, FA_VR_rho2, FA_VR_rho3, FA_VR_Mc,  FA_VR_Mtip, FA_VR_Ic,
+                                     FA_VR_Itip, FA_VR_J1, FA_VR_EI2, FA_VR_EI3, FA_VR_GJ2, FA_VR_b2, FA_VR_Jc0,
+                                     FA_VR_Jc_sin2};
+static const int POSITIVE[FA_N_PARAMS] = {1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0};
 
 /* the FMI 2.0 layer's parameters (fmi2_layer.h) */
 #define FA2_FIRST_OUTPUT FA_VR_tip_deflection
@@ -69,70 +74,29 @@ static void free_model(Instance *c)
     c->engine = NULL;
 }
 
-/* Validate the parameters into a spec (slave._build_spec); 0, or -1 with the message. */
+/* Validate the parameters into a spec (slave._build_spec): static_problem's checks in this order, then those
+   that need several parameters; 0, or -1 with the message. */
 static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, int *motion, char *err)
 {
-    static const int arm[FA_N_PARAMS] = {FA_VR_L2, FA_VR_L3, FA_VR_rho2, FA_VR_rho3, FA_VR_Mc,  FA_VR_Mtip,
-                                         FA_VR_Ic, FA_VR_Itip, FA_VR_J1, FA_VR_EI2, FA_VR_EI3, FA_VR_GJ2,
-                                         FA_VR_b2, FA_VR_Jc0, FA_VR_Jc_sin2};
-    static const int positive[FA_N_PARAMS] = {1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0};
     double vals[FA_N_PARAMS], K1;
     int joint, k, nm, torsion, root_twist, stat;
-    char r[40], u[40];
     memset(spec, 0, sizeof(*spec));
     joint = param_i(c, FA_VR_joint);
-    if (joint != 0 && joint != 1) {
-        snprintf(err, FA_ERRLEN, "joint = %d is out of range: it must be 0 (clamped) or 1 (pinned-spring)", joint);
-        return -1;
-    }
+    if (static_problem(c, FA_VR_joint, c->v[FA_VR_joint], err)) return -1;
     *motion = param_i(c, FA_VR_joint1_motion);
-    if (*motion != 0 && *motion != 1) {
-        snprintf(err, FA_ERRLEN,
-                 "joint1_motion = %d is out of range: it must be 0 (theta1 samples) or 1 (inputs omega1 and alpha1)",
-                 *motion);
-        return -1;
-    }
+    if (static_problem(c, FA_VR_joint1_motion, c->v[FA_VR_joint1_motion], err)) return -1;
     K1 = c->v[FA_VR_K1];
-    if (!(isfinite(K1) && K1 >= 0.0)) {
-        fa_repr(K1, r);
-        snprintf(err, FA_ERRLEN,
-                 "K1 = %s N.m/rad is not allowed: it must be finite and >= 0 (a negative stiffness has no equilibrium)",
-                 r);
-        return -1;
-    }
+    if (static_problem(c, FA_VR_K1, K1, err)) return -1;
     for (k = 0; k < FA_N_PARAMS; k++) {
-        int vr = arm[k];
-        double x = c->v[vr];
-        fa_repr(x, r);
-        unit_suffix(vr, u);
-        if (!isfinite(x)) {
-            snprintf(err, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", FA_VARIABLES[vr].name, r, u);
-            return -1;
-        }
-        if (positive[k] && !(x > 0.0)) {
-            snprintf(err, FA_ERRLEN, "%s = %s%s is not allowed: it must be > 0", FA_VARIABLES[vr].name, r, u);
-            return -1;
-        }
-        if (FA_VARIABLES[vr].has_min && x < FA_VARIABLES[vr].min) {
-            snprintf(err, FA_ERRLEN, "%s = %s%s is not allowed: it must be >= %g", FA_VARIABLES[vr].name, r, u,
-                     FA_VARIABLES[vr].min);
-            return -1;
-        }
-        vals[k] = x;
+        if (static_problem(c, ARM[k], c->v[ARM[k]], err)) return -1;
+        vals[k] = c->v[ARM[k]];
     }
     memcpy(&spec->p, vals, sizeof(spec->p));
     if (fa_check_params(&spec->p, err)) return -1; /* the solver's own rules (e.g. Jc0 + Jc_sin2 >= 0) */
     nm = param_i(c, FA_VR_n_modes);
-    if (!(nm >= FA_VARIABLES[FA_VR_n_modes].min && nm <= FA_VARIABLES[FA_VR_n_modes].max)) {
-        snprintf(err, FA_ERRLEN, "n_modes = %d is out of range: it must be an integer in [%d, %d]", nm,
-                 (int)FA_VARIABLES[FA_VR_n_modes].min, (int)FA_VARIABLES[FA_VR_n_modes].max);
-        return -1;
-    }
+    if (static_problem(c, FA_VR_n_modes, c->v[FA_VR_n_modes], err)) return -1;
     *zeta = c->v[FA_VR_damping_ratio];
-    if (!(0.0 <= *zeta && *zeta <= FA_MAX_DAMPING_RATIO)) {
-        range_msg(FA_VR_damping_ratio, *zeta, 0.0, FA_MAX_DAMPING_RATIO, "", err);
-        return -1;
-    }
+    if (static_problem(c, FA_VR_damping_ratio, *zeta, err)) return -1;
     if (gauges_spec(c, spec->p.L2, spec->p.L3, &spec->g, err)) return -1;
     torsion = c->v[FA_VR_torsion] != 0.0;
     root_twist = c->v[FA_VR_root_twist] != 0.0;
@@ -143,11 +107,7 @@ static int build_spec(Instance *c, fa_spec *spec, double *zeta, double *step, in
         return -1;
     }
     *step = c->v[FA_VR_config_grid_step];
-    if (!(FA_VARIABLES[FA_VR_config_grid_step].min <= *step && *step <= FA_VARIABLES[FA_VR_config_grid_step].max)) {
-        range_msg(FA_VR_config_grid_step, *step, FA_VARIABLES[FA_VR_config_grid_step].min,
-                  FA_VARIABLES[FA_VR_config_grid_step].max, "", err);
-        return -1;
-    }
+    if (static_problem(c, FA_VR_config_grid_step, *step, err)) return -1;
     if (stat && joint == 1 && K1 == 0.0)
         logmsg(c, fmi2Warning, "static_correction is not available with a free joint (K1 = 0): the model runs without it");
     spec->pinned = joint == 1;
@@ -233,11 +193,9 @@ static int is_tunable(int vr) { return vr == FA_VR_damping_ratio || vr == FA_VR_
    (slave._static_problem; the same texts as build_spec's). */
 static int static_problem(const Instance *c, int vr, double x, char *out)
 {
-    char r[40], u[40];
-    const char *name = FA_VARIABLES[vr].name;
+    char r[40];
     int k;
     fa_repr(x, r);
-    unit_suffix(vr, u);
     if (vr == FA_VR_joint) {
         if (x == 0.0 || x == 1.0) return 0;
         snprintf(out, FA_ERRLEN, "joint = %d is out of range: it must be 0 (clamped) or 1 (pinned-spring)", (int)x);
@@ -271,29 +229,8 @@ static int static_problem(const Instance *c, int vr, double x, char *out)
                                  "switches gravity off)", r, FA_VARIABLES[vr].max);
         return 1;
     }
-    {
-        static const int arm[FA_N_PARAMS] = {FA_VR_L2, FA_VR_L3, FA_VR_rho2, FA_VR_rho3, FA_VR_Mc,  FA_VR_Mtip,
-                                             FA_VR_Ic, FA_VR_Itip, FA_VR_J1, FA_VR_EI2, FA_VR_EI3, FA_VR_GJ2,
-                                             FA_VR_b2, FA_VR_Jc0, FA_VR_Jc_sin2};
-        static const int positive[FA_N_PARAMS] = {1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0};
-        for (k = 0; k < FA_N_PARAMS; k++)
-            if (arm[k] == vr) {
-                if (!isfinite(x)) {
-                    snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", name, r, u);
-                    return 1;
-                }
-                if (positive[k] && !(x > 0.0)) {
-                    snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be > 0", name, r, u);
-                    return 1;
-                }
-                if (FA_VARIABLES[vr].has_min && x < FA_VARIABLES[vr].min) {
-                    snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be >= %g", name, r, u,
-                             FA_VARIABLES[vr].min);
-                    return 1;
-                }
-                return 0;
-            }
-    }
+    for (k = 0; k < FA_N_PARAMS; k++)
+        if (ARM[k] == vr) return arm_field_problem(vr, x, POSITIVE[k], 1, out);
     return common_static_problem(c, vr, x, out) == 1;
 }
 

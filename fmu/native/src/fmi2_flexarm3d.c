@@ -122,24 +122,10 @@ static int static_problem(const Instance *c, int vr, double x, char *out)
     }
     for (k = 0; k < N_ARM; k++)
         if (ARM[k] == vr) {
-            if (!isfinite(x)) {
-                snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", name, r, u);
-                return 1;
-            }
-            if (POSITIVE[k] && !(x > 0.0)) {
-                snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be > 0", name, r, u);
-                return 1;
-            }
-            if (k >= FA_N_PARAMS) { /* the vertical fields */
-                if (x < 0.0) {
-                    const char *zero = vr == FA_VR_EI2v ? " (0: equal to EI2)" : (vr == FA_VR_EI3v ? " (0: equal to EI3)" : "");
-                    snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be >= 0%s", name, r, u, zero);
-                    return 1;
-                }
-                return 0;
-            }
-            if (FA_VARIABLES[vr].has_min && x < FA_VARIABLES[vr].min) {
-                snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be >= %g", name, r, u, FA_VARIABLES[vr].min);
+            if (arm_field_problem(vr, x, POSITIVE[k], k < FA_N_PARAMS, out)) return 1;
+            if (k >= FA_N_PARAMS && x < 0.0) { /* the vertical fields */
+                const char *zero = vr == FA_VR_EI2v ? " (0: equal to EI2)" : (vr == FA_VR_EI3v ? " (0: equal to EI3)" : "");
+                snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be >= 0%s", name, r, u, zero);
                 return 1;
             }
             return 0;

@@ -169,6 +169,29 @@ static void reject(Instance *c, const char *msg)
 
 static int param_i(const Instance *c, int vr) { return (int)c->v[vr]; }
 
+/* An arm parameter's value (modal.ArmParameters' fields): finite, > 0 if positive, >= its minimum if check_min;
+   1 with the message if not, else 0. */
+static int arm_field_problem(int vr, double x, int positive, int check_min, char *out)
+{
+    char r[40], u[40];
+    const char *name = FA_VARIABLES[vr].name;
+    fa_repr(x, r);
+    unit_suffix(vr, u);
+    if (!isfinite(x)) {
+        snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be a finite number", name, r, u);
+        return 1;
+    }
+    if (positive && !(x > 0.0)) {
+        snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be > 0", name, r, u);
+        return 1;
+    }
+    if (check_min && FA_VARIABLES[vr].has_min && x < FA_VARIABLES[vr].min) {
+        snprintf(out, FA_ERRLEN, "%s = %s%s is not allowed: it must be >= %g", name, r, u, FA_VARIABLES[vr].min);
+        return 1;
+    }
+    return 0;
+}
+
 /* The parameters that both models check alike (K1, damping_ratio, the gauges, config_grid_step): 0 if accepted,
    1 (with the message) if refused, -1 if vr is none of them. */
 static int common_static_problem(const Instance *c, int vr, double x, char *out)
