@@ -112,7 +112,11 @@ class _Layout3D(_Layout):
         self.F2 = slice(k, k + n_h * n_v)
         k += n_h * n_v
         self.F3 = slice(k, k + n_h * n_v)
-        self.size = k + n_h * n_v
+        k += n_h * n_v
+        #: the exact (nonlinear) static tip sag in the arm's plane, (outward, up) [m] (zeros without gravity's
+        #: stiffness): the elastica of modal.gravity.SaggedState
+        self.sag = slice(k, k + 2)
+        self.size = k + 2
 
     def sign_multiplier(self, sigma: np.ndarray) -> np.ndarray:
         m = np.ones(self.size)
@@ -234,8 +238,14 @@ class Spec3D:
         short = foreshortening_matrices(h, v)
         cent = centrifugal_stiffness(h, v, theta2=theta2)
         frame = interplane_frame_coupling(h, v, theta2=theta2)
+        sag = np.zeros(2)
+        if self.gravity:   # the exact static sag (the elastica with the servo joints' turns)
+            state = importlib.import_module(f"{solve_modes.__module__.rsplit('.', 1)[0]}.gravity").SaggedState(
+                self.params, theta2, theta3, self.gravity, shoulder=self.shoulder, elbow=self.elbow)
+            sag[:] = state.tip_displacement
         vec = np.concatenate([h.omega, v.omega, B.ravel(), C.ravel(), D.ravel(), eta, G.ravel(), G2.ravel(), G3.ravel()]
-                             + [m.ravel() for m in short] + [m.ravel() for m in cent] + [m.ravel() for m in frame])
+                             + [m.ravel() for m in short] + [m.ravel() for m in cent] + [m.ravel() for m in frame]
+                             + [sag])
         return _PairModes(h, v), vec
 
 
@@ -277,6 +287,7 @@ class Engine3D(ModalEngine):
                            vec[L.V3].reshape(nv, nv))
         self.centrifugal = (vec[L.Ch].reshape(nh, nh), vec[L.Cv].reshape(nv, nv))
         self.frame = (vec[L.F2].reshape(nh, nv), vec[L.F3].reshape(nh, nv))
+        self.exact_sag = (float(vec[L.sag][0]), float(vec[L.sag][1]))
         self._skew = None
         self._coef_key = None
         self._sag_key = None
@@ -629,6 +640,21 @@ class Arm3DStepper:
             up -= s2 * math.cos(t2) + s3 * math.cos(b3)
         return out_r, up
 
+    def _sag_in_plane(self) -> tuple[float, float]:
+        """The linear model's static tip sag in the arm's plane, (outward, up) [m], cached per configuration."""
+        eng = self.engine
+        t2, t3 = eng.t2, eng.t3
+        key = (t2, t3)
+        if eng._sag_key != key:  # the sag (in the arm's plane) changes only with the configuration and model
+            o = VERTICAL_OFFSET_OUT
+            ug = np.zeros(N_INPUTS_3D)
+            ug[VERTICAL_OFFSET_IN + 8] = -self.g * math.cos(t2)
+            ug[VERTICAL_OFFSET_IN + 9] = -self.g * math.sin(t2)
+            ys = eng.static_outputs(ug)
+            eng._sag = self._in_plane((eng.B @ ug) / eng.omega**2, float(ys[o]), float(ys[o + 1]))
+            eng._sag_key = key
+        return eng._sag
+
     def outputs(self) -> dict:
         """The :data:`OUTPUTS_3D` at the current state, as a dict of floats."""
         eng = self.engine
@@ -638,6 +664,12 @@ class Arm3DStepper:
         o = VERTICAL_OFFSET_OUT
         horiz = float(y[0])
         out_r, up = self._in_plane(eng.x[:eng.n], float(y[o]), float(y[o + 1]))
+        if self.g != 0.0:
+            sag_plane = self._sag_in_plane()
+            if self.engine.spec.gravity:   # about the exact sag: its static part replaces the linear one
+                out_r += eng.exact_sag[0] - sag_plane[0]
+                up += eng.exact_sag[1] - sag_plane[1]
+                sag_plane = eng.exact_sag
         tip = tip_in_base_frame(t1, horiz, out_r, up)
         # elastic rates: C q' and C q'' with q'' from the modal equations (the coupling forces included)
         n = eng.n
@@ -662,18 +694,7 @@ class Arm3DStepper:
         acc_h, acc_a, acc_n = (rows @ acc).tolist()
         vel = tip_in_base_frame(t1, vel_h, *tip_in_plane(t2, t3, vel_a, vel_n))
         accel = tip_in_base_frame(t1, acc_h, *tip_in_plane(t2, t3, acc_a, acc_n))
-        if self.g != 0.0:
-            key = (t2, t3)
-            if eng._sag_key != key:  # the sag (in the arm's plane) changes only with the configuration and model
-                ug = np.zeros(N_INPUTS_3D)
-                ug[VERTICAL_OFFSET_IN + 8] = -self.g * math.cos(t2)
-                ug[VERTICAL_OFFSET_IN + 9] = -self.g * math.sin(t2)
-                ys = eng.static_outputs(ug)
-                eng._sag = self._in_plane((eng.B @ ug) / eng.omega**2, float(ys[o]), float(ys[o + 1]))
-                eng._sag_key = key
-            sag = tip_in_base_frame(t1, 0.0, *eng._sag)
-        else:
-            sag = (0.0, 0.0, 0.0)
+        sag = tip_in_base_frame(t1, 0.0, *sag_plane) if self.g != 0.0 else (0.0, 0.0, 0.0)
         yl = y.tolist()
         vals = (*tip, horiz, out_r, up, *vel, *accel, yl[2], yl[3], yl[4], yl[o + 4], yl[o + 5], yl[5],
                 -yl[o + 6], yl[o + 7], t1 + yl[1], t2r - yl[o + 2], t3r + yl[o + 3], *sag)

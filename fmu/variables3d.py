@@ -241,8 +241,9 @@ def variable_table(params=None) -> tuple[Variable, ...]:
         _real("g", "parameter", "m/s2", 9.81, "Gravitational acceleration (used with gravity = true)", 0.0),
         Variable("gravity_stiffness", "Boolean", "parameter", "fixed", "exact", None, None, None, True,
                  "With gravity = true: the modes are those about the weights' static state (true, the default: the "
-                 "vertical plane with the links' axial preload, the horizontal one with the preload, the "
-                 "bending-torsion coupling and the sag's geometry, both with their exact static correction; the "
+                 "sag is the exact nonlinear one, the vertical plane with the links' axial preload, the horizontal "
+                 "one with the preload, the bending-torsion coupling and the sag's geometry, both with their exact "
+                 "static correction; the "
                  "weights shift f1 by several percent on servo joints, more than the linear model's other errors, "
                  "and the frequencies of a vertical plane then follow theta2 too) or about the unloaded arm with "
                  "the weights as a load only (false: the linear sag, cheaper, as FlexArm3DNative computes it; that "

@@ -528,9 +528,14 @@ class SaggedState:
         self.elbow_turn = float(th[n - 1]) - self.theta2
         self.tip_turn = float(th[-1]) - (self.theta2 - self.theta3)
         z = sum(float((ops[k][0] @ np.cos(th[k * n:(k + 1) * n]))[-1]) for k in range(2))
+        r = sum(float((ops[k][0] @ np.sin(th[k * n:(k + 1) * n]))[-1]) for k in range(2))
         z0 = p.L2 * math.cos(self.theta2) + p.L3 * math.cos(self.theta2 - self.theta3)
+        r0 = p.L2 * math.sin(self.theta2) + p.L3 * math.sin(self.theta2 - self.theta3)
         #: the tip's drop below its unloaded height [m]
         self.tip_drop = float(z0 - z)
+        #: the tip's static displacement in the arm's plane from the unloaded (commanded) configuration,
+        #: ``(outward, up)`` [m] (outward: horizontal, away from joint 1's axis; exact, joints' turns included)
+        self.tip_displacement = (float(r - r0), float(z - z0))
 
     def state(self, link: int, x) -> tuple[np.ndarray, np.ndarray]:
         """``(theta, M)`` [rad, N m] on link 2 or 3 at arc lengths x [m] (the collocation's interpolants)."""

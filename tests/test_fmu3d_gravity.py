@@ -41,23 +41,72 @@ def test_node_modes_are_the_gravity_modes_of_both_planes():
     assert np.abs(s.engine.omega / plain.engine.omega - 1.0).max() > 0.005   # the weights shift the modes
 
 
+def _elastica_tip(p, th2, th3, K2, K3, g):
+    """The exact static tip sag (outward, up) [m] by shooting, independent of modal.gravity.SaggedState: theta' = M/EIv,
+    M' = -g m_b sin(theta) (scipy DOP853, secant on M(0) for M = 0 at the tip), the servos turning by M/K at the
+    shoulder and the elbow, the positions integrated along."""
+    from scipy.integrate import solve_ivp
+
+    EI2v, EI3v = p.in_plane_rigidities()
+    links = ((p.L2, p.rho2, p.Mc + p.rho3 * p.L3 + p.Mtip, EI2v), (p.L3, p.rho3, p.Mtip, EI3v))
+
+    def shoot(M0):
+        th, M, pos = th2 + M0 / K2, M0, np.zeros(2)
+        for k, (L, rho, lump, EI) in enumerate(links):
+            f = lambda x, y, L=L, rho=rho, lump=lump, EI=EI: [y[1] / EI, -g * (rho * (L - x) + lump) * math.sin(y[0]),  # noqa: E731
+                                                         math.sin(y[0]), math.cos(y[0])]
+            s = solve_ivp(f, (0.0, L), [th, M, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14)
+            pos += s.y[2:, -1]
+            th, M = s.y[0, -1] - (th3 - s.y[1, -1] / K3 if k == 0 else 0.0), s.y[1, -1]
+        return M, pos
+
+    a, b = 0.0, 1.0
+    fa, fb = shoot(a)[0], shoot(b)[0]
+    for _ in range(50):
+        if abs(fb) < 1e-12:
+            break
+        a, fa, b = b, fb, b - fb * (b - a) / (fb - fa)
+        fb = shoot(b)[0]
+    pos = shoot(b)[1]
+    return pos - np.array([p.L2 * math.sin(th2) + p.L3 * math.sin(th2 - th3),
+                           p.L2 * math.cos(th2) + p.L3 * math.cos(th2 - th3)])
+
+
 @pytest.mark.parametrize("th2, th3", [(1.1, 0.6), (0.4, 1.3), (2.6, -0.4)])
-def test_sag_is_the_exact_preloaded_static_solve_with_few_modes_as_with_many(th2, th3):
-    """The static correction is exact with the preload: the vertical sag (docs/model.md 11.5, linear tip) of
-    the preloaded model with 2 or 12 vertical modes equals vertical_forced_fields on the preloaded equation."""
+def test_sag_is_the_exact_elastica_and_the_static_correction_exact_with_the_preload(th2, th3):
+    """With gravity's stiffness the FMU's sag is the exact (nonlinear) static sag: equal, with 2 or 12 vertical
+    modes, to an independent shooting of the elastica with the servos' turns (1e-8); at rest the tip is there.
+    The linear part stays the exact preloaded static solution (vertical_forced_fields on the preloaded equation),
+    which the sag leaves only by the weights' nonlinear geometry: their relative difference falls in proportion to g
+    (1.1e-3 at g/100, 1.1e-4 at g/1000, down to the links' stretch, which only the linear model has, about 2e-5;
+    13 % at g, where the linear sag is what the FMU had before)."""
     sh, el = SpringHinge(K=100.0), SpringHinge(K=100.0)
-    eq = PreloadedVerticalFrequencyEquation(P, th3, sh, el, gravity=G, theta2=th2)
-    f = vertical_forced_fields(eq, 0.0, [gravity_load(P, theta2=th2, theta3=th3, shoulder=sh, elbow=el, g=G)])
-    u, w = f.tip_displacement[0]
-    b3 = th2 - th3
-    ref = np.array([u * math.sin(b3) - w * math.cos(b3), u * math.cos(b3) + w * math.sin(b3)])   # outward, up
+    ref = _elastica_tip(P, th2, th3, 100.0, 100.0, G)
     for n_v in (2, 12):
         s = Arm3DStepper(_spec(G, n_v), 0.0, th2, th3, g=G, shared=False, second_order=False)
         y = s.outputs()
-        np.testing.assert_allclose([y["sag_x"], y["sag_z"]], ref, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose([y["sag_x"], y["sag_z"]], ref, rtol=1e-8, atol=1e-12)
         assert abs(y["sag_y"]) < 1e-15 and abs(y["tip_z"] - y["sag_z"]) < 1e-12   # theta1 = 0: plane x-z; at rest
+        assert abs(y["tip_x"] - y["sag_x"]) < 1e-12
+        # the linear model's own static solution is the exact preloaded one
+        np.testing.assert_allclose(s._sag_in_plane(), _preloaded_linear_sag(th2, th3, sh, el, G), rtol=1e-9,
+                                   atol=1e-12)
+    rel = []
+    for g in (G / 100, G / 1000):
+        small = Arm3DStepper(_spec(g), 0.0, th2, th3, g=g, shared=False, second_order=False)
+        exact, lin = np.array(small.engine.exact_sag), np.array(small._sag_in_plane())
+        rel.append(np.linalg.norm(exact - lin) / np.linalg.norm(exact))
+    assert rel[0] < 3e-3 and rel[1] < 3e-4 and rel[0] > 5 * rel[1]   # alike to first order (the rest: EA, 2e-5)
     plain = Arm3DStepper(_spec(0.0), 0.0, th2, th3, g=G, shared=False, second_order=False).outputs()
-    assert abs(plain["sag_z"] / ref[1] - 1.0) > 1e-3   # the linear sag differs (the preload's P-delta)
+    assert abs(plain["sag_z"] / ref[1] - 1.0) > 1e-3   # the linear sag about the unloaded arm differs
+
+
+def _preloaded_linear_sag(th2, th3, sh, el, g):
+    eq = PreloadedVerticalFrequencyEquation(P, th3, sh, el, gravity=g, theta2=th2)
+    f = vertical_forced_fields(eq, 0.0, [gravity_load(P, theta2=th2, theta3=th3, shoulder=sh, elbow=el, g=g)])
+    u, w = f.tip_displacement[0]
+    b3 = th2 - th3
+    return np.array([u * math.sin(b3) - w * math.cos(b3), u * math.cos(b3) + w * math.sin(b3)])   # outward, up
 
 
 def test_a_pulse_about_the_sag_decays_back_to_it_and_the_stepper_checks_g():
@@ -114,12 +163,7 @@ def test_fmu_gravity_stiffness_default_gives_the_gravity_modes_and_false_the_lin
     np.testing.assert_allclose(on[0, [i["f1"], i["f2"]]], h.frequencies_hz[:2], rtol=1e-12)
     np.testing.assert_allclose(on[0, [i["fv1"], i["fv2"]]], v.frequencies_hz[:2], rtol=1e-12)
     np.testing.assert_allclose(off[0, [i["fv1"], i["fv2"]]], v0.frequencies_hz[:2], rtol=1e-12)
-    eq = PreloadedVerticalFrequencyEquation(PAPER, 0.6, SpringHinge(K=100.0), SpringHinge(K=100.0), gravity=G,
-                                            theta2=1.1)
-    f = vertical_forced_fields(eq, 0.0, [gravity_load(PAPER, theta2=1.1, theta3=0.6, shoulder=SpringHinge(K=100.0),
-                                                      elbow=SpringHinge(K=100.0), g=G)])
-    u, w = f.tip_displacement[0]
-    assert on[0, i["sag_z"]] == pytest.approx(u * math.cos(0.5) + w * math.sin(0.5), rel=1e-9)
+    assert on[0, i["sag_z"]] == pytest.approx(_elastica_tip(PAPER, 1.1, 0.6, 100.0, 100.0, G)[1], rel=1e-8)  # exact
     assert abs(on[0, i["sag_z"]] / off[0, i["sag_z"]] - 1.0) > 1e-3
     assert np.ptp(on[:, i["tip_z"]]) > 1e-5   # the pulses move it
 
@@ -171,16 +215,14 @@ SERVO_CASES = [(1.2, 0.8, SpringHinge(K=100.0), Clamped()), (2.0, -0.6, Clamped(
 def test_sag_with_gravity_stiffness_against_the_exudyn_static_sag(theta2, theta3, shoulder, elbow):
     """Servo joints K = 100 (the case where the linear sag is 1.0-1.4 % off the FE at g/10).
 
-    Measured (|3-D sag - FE| / |FE|, second-order tip, 12 vertical modes, FE 32 elements per link, exact statics):
-    g/10: gravity stiffness 0.033 / 0.018 / 0.033 %, linear sag 1.32 / 1.01 / 1.41 %; g: 3.7 / 0.78 / 3.9 %
-    against 10.6 / 10.8 / 11.4 % (at g the sag is 150-230 mm, a fifth of the arm: what remains is the weights'
-    nonlinear geometry, e.g. the servo's own turn by M/K, which no linear model about the commanded
-    configuration has). The FE's mesh error: 16 against 32 elements changes these by 0.013-0.025 points (second
-    order: about a quarter of that left at 32), so 0.1 % at g/10 is three times the measured error and five times
-    the mesh's; 5 % at g is above the measured 3.9 % and half the linear sag's error."""
+    Measured (|3-D sag - FE| / |FE|, 12 vertical modes, FE 32 elements per link): with gravity's stiffness the
+    sag is the exact elastica (the servos' turns by M/K included): 0.0045 / 0.0083 / 0.0044 % at g/10 and
+    0.0049 / 0.0077 / 0.0048 % at g (a 150-230 mm sag), the rest being the FE's mesh and the links' stretch,
+    which the inextensible elastica leaves out (about 5e-5). The linear sag about the unloaded arm: 1.32 / 1.01 /
+    1.41 % at g/10, 10.6 / 10.8 / 11.4 % at g. So 5e-4 is six times the largest measured error."""
     from fe_reference.arm3d import fe_gravity_sag
 
-    for g, tol, lin_min in ((0.981, 1e-3, 0.009), (9.81, 0.05, 0.1)):
+    for g, tol, lin_min in ((0.981, 5e-4, 0.009), (9.81, 5e-4, 0.1)):
         fe = fe_gravity_sag(P, theta2=theta2, theta3=theta3, shoulder=shoulder, elbow=elbow, g=g).tip_displacement
         err = {}
         for gs in (0.0, g):
