@@ -229,6 +229,60 @@ class SaggedVerticalEquation:
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         return np.array([int(np.count_nonzero(np.linalg.eigvalsh(self._scaled(float(w))) < 0.0)) for w in omega])
 
+    def static_response(self, *, tau2: float = 0.0, tau3: float = 0.0, tip_force=(0.0, 0.0)) -> dict:
+        """The exact static response about the sag to joint torques and an in-plane tip force (K(0)^-1 f).
+
+        Parameters
+        ----------
+        tau2 : float, optional
+            Joint-2 torque [N m] in the sense of theta2 (spring shoulder only; a clamp reacts it).
+        tau3 : float, optional
+            Joint-3 torque [N m] in the sense of theta3 (link 3 turning up; spring elbow only).
+        tip_force : (float, float), optional
+            Extra tip force (outward, up) [N] in the arm's plane.
+
+        Returns
+        -------
+        dict
+            ``tip`` (outward, up) displacement of the tip [m], ``turn2``, ``turn3`` the joints' turns [rad]
+            (in the senses of theta2, theta3; 0 for a clamp).
+
+        Raises
+        ------
+        ValueError
+            For a non-finite load.
+
+        Examples
+        --------
+        >>> import math
+        >>> from modal import ArmParameters, Clamped, SpringHinge
+        >>> eq = SaggedVerticalEquation(ArmParameters.preset(), math.pi / 2, 0.0, SpringHinge(K=100.0), Clamped(),
+        ...                             gravity=9.81)
+        >>> r = eq.static_response(tau2=1.0)
+        >>> bool(0.0095 < r["turn2"] < 0.0105)     # about tau2 / K2, less the weights' own softening
+        True
+        """
+        for name, v in (("tau2", tau2), ("tau3", tau3), ("tip_force", np.asarray(tip_force, dtype=float).ravel())):
+            if not np.all(np.isfinite(v)):
+                raise ValueError(f"{name} = {v!r} must be finite")
+        F = np.asarray(tip_force, dtype=float).ravel()
+        if F.shape != (2,):
+            raise ValueError(f"tip_force = {tip_force!r} must be (outward, up)")
+        K, (s2, s3, maps2, maps3, _) = self._assemble(0.0)
+        nd, _, _, ix = self._layout(s2["M"], s3["M"])
+        th = float(self.sagged.state(3, [self.params.L3])[0][0])
+        t, n = np.array([math.sin(th), math.cos(th)]), np.array([math.cos(th), -math.sin(th)])
+        f = maps3[-1].T @ np.array([F @ t, F @ n, 0.0])
+        if self._k2 is not None:
+            f[ix["gamma2"]] += tau2
+        if self._k3 is not None:
+            f[ix["gamma3"]] -= tau3   # gamma3 turns link 3 in the sense of its theta, theta3's opposite
+        d = np.linalg.solve(K, f)
+        u, w, _ = maps3[-1] @ d
+        return {"tip": tuple((u * t + w * n).tolist()),
+                "turn2": float(d[ix["gamma2"]]) if self._k2 is not None else 0.0,
+                "turn3": -float(d[ix["gamma3"]]) if self._k3 is not None else 0.0}
+
     def frequency_scale(self) -> float:
         """A circular frequency of the order of the first mode's [rad/s]."""
         p = self.params

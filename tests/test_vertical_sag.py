@@ -115,3 +115,63 @@ def test_a_straight_column_does_not_sag_and_equals_the_preloaded_solver(theta2, 
     kw = dict(theta3=0.0, shoulder=shoulder, elbow=elbow, gravity=G, theta2=theta2, n_modes=6)
     np.testing.assert_allclose(solve_vertical_modes(P, sag=True, **kw).omega, solve_vertical_modes(P, **kw).omega,
                                rtol=1e-11)
+
+
+def _plane(u, w, b3):
+    """(u, w) along link 3's e3, n3 -> (outward, up), link 3 at b3 from the upward vertical."""
+    return np.array([u * math.sin(b3) - w * math.cos(b3), u * math.cos(b3) + w * math.sin(b3)])
+
+
+@pytest.mark.parametrize("theta2, theta3, shoulder, elbow", [(1.3, 0.4, S(K=100.0), S(K=300.0)),
+                                                             (0.6, -1.1, Clamped(), S(K=50.0))])
+def test_static_response_joins_the_gravity_free_statics_and_is_reciprocal(theta2, theta3, shoulder, elbow):
+    """g = 1e-9: the static response about the sag to each of tau2, tau3 and the two tip-force directions equals
+    modal.vertical's exact gravity-free statics (vertical_static_deflection; its tau2 is the opposite sense) to
+    1e-8; at g the tip compliance is symmetric (Maxwell-Betti) to 1e-11 and differs from the gravity-free one."""
+    from modal.vertical import vertical_static_deflection
+
+    b3 = theta2 - theta3
+    e3, n3 = np.array([math.sin(b3), math.cos(b3)]), np.array([-math.cos(b3), math.sin(b3)])
+    eq = SaggedVerticalEquation(P, theta2, theta3, shoulder, elbow, gravity=1e-9)
+    kw = dict(theta3=theta3, shoulder=shoulder, elbow=elbow)
+    for load, ref in (({"tip_force": (1.0, 0.0)}, dict(tip_force_axial=e3[0], tip_force_normal=n3[0])),
+                      ({"tip_force": (0.0, 1.0)}, dict(tip_force_axial=e3[1], tip_force_normal=n3[1])),
+                      ({"tau2": 1.0}, dict(tau2=-1.0)), ({"tau3": 1.0}, dict(tau3=1.0))):
+        if ("tau2" in load and isinstance(shoulder, Clamped)) or ("tau3" in load and isinstance(elbow, Clamped)):
+            continue
+        got = np.array(eq.static_response(**load)["tip"])
+        f = vertical_static_deflection(P, **kw, **ref)
+        want = _plane(*f.tip_displacement[0], b3)
+        np.testing.assert_allclose(got, want, rtol=1e-8, atol=1e-12 * np.abs(want).max())
+    eqg = SaggedVerticalEquation(P, theta2, theta3, shoulder, elbow, gravity=G)
+    C = np.array([eqg.static_response(tip_force=e)["tip"] for e in np.eye(2)]).T
+    assert abs(C[0, 1] - C[1, 0]) < 1e-11 * np.abs(C).max()
+    C0 = np.array([eq.static_response(tip_force=e)["tip"] for e in np.eye(2)]).T
+    assert np.abs(C - C0).max() > 1e-3 * np.abs(C0).max()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("theta2, theta3, shoulder, elbow", [(math.pi / 2, 0.5, S(K=200.0), S(K=100.0)),
+                                                             (1.2, 0.8, S(K=100.0), Clamped()),
+                                                             (0.4, 1.3, Clamped(), Clamped())])
+def test_static_tip_compliance_about_the_sag_against_the_fe(theta2, theta3, shoulder, elbow):
+    """The in-plane tip compliance about the sag (2 x 2, outward/up) against exudyn's: central differences of its
+    nonlinear static solutions under +-2 mN about its sag (fe_reference.gravity.static_response), at 32 and 64
+    elements converging as h^2 (measured 8e-5, 2e-5), Richardson-extrapolated within 5e-6 of the largest entry."""
+    pytest.importorskip("exudyn")
+    from fe_reference.compare import richardson
+    from fe_reference.gravity import solve_fe_gravity_modes, static_response
+
+    eq = SaggedVerticalEquation(P, theta2, theta3, shoulder, elbow, gravity=G)
+    C = np.array([eq.static_response(tip_force=e)["tip"] for e in np.eye(2)]).T
+    fe = []
+    for m in (32, 64):
+        r = solve_fe_gravity_modes(P, theta2=theta2, theta3=theta3, joint=Clamped(), shoulder=shoulder, elbow=elbow,
+                                   n_modes=1, elements_per_link=m, plane="vertical")
+        mod = r.model
+        tip = mod.node_coordinates(mod.nodes3[-1])[:3]
+        Cf = np.zeros((2, 2))
+        for k, d in enumerate(np.eye(3)[:2]):   # exudyn X outward, Y up
+            Cf[:, k] = ((static_response(mod, 2e-3 * d) - static_response(mod, -2e-3 * d)) / 4e-3)[tip][:2]
+        fe.append(Cf)
+    assert np.abs(C - richardson(fe[0], fe[1], ratio=2.0)).max() < 5e-6 * np.abs(C).max()
