@@ -61,8 +61,10 @@ FMU_FILENAME = f"{MODEL_NAME}.fmu"
 MODEL_NAME3 = f"{MODEL_NAME}3"
 #: File name of the FMI 3.0 FMU.
 FMU_FILENAME3 = f"{MODEL_NAME3}.fmu"
-#: The C translation units, in compilation order.
-C_SOURCES = ("fmi2_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c")
+#: The C translation units, in compilation (and link) order: the FMI 2.0 unit last, so that the engine's and the
+#: solver's code keep their place (and alignment) in the library whatever the FMI code's size (measured: placing
+#: them 32 bytes off their old alignment cost 10 % of the warm theta3 ramp's step).
+C_SOURCES = ("flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c", "fmi2_flexarm.c")
 #: The FMI 3.0 variant's translation units: fmi3_flexarm.c includes fmi2_flexarm.c (entry points renamed).
 C_SOURCES3 = ("fmi3_flexarm.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c")
 #: Model name and model identifier of the native 3-D FMU (FlexArm3D's C port, FMI 2.0).
@@ -71,14 +73,14 @@ MODEL_NAME_3D = f"{_v3.MODEL_NAME}Native"
 FMU_FILENAME_3D = f"{MODEL_NAME_3D}.fmu"
 #: The 3-D FMU's translation units (fmi2_flexarm3d.c and flexarm_engine3d.c on the horizontal and vertical solvers and
 #: the generic engine).
-C_SOURCES_3D = ("fmi2_flexarm3d.c", "flexarm_engine3d.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c",
-                "flexarm_vertical.c")
+C_SOURCES_3D = ("flexarm_engine3d.c", "flexarm_engine.c", "flexarm_modal.c", "flexarm_api.c", "flexarm_vertical.c",
+                "fmi2_flexarm3d.c")  # the FMI 2.0 unit last, as in C_SOURCES
 #: Model name and model identifier of the native 3-D FMU's FMI 3.0 variant.
 MODEL_NAME_3D3 = f"{MODEL_NAME_3D}3"
 #: File name of the native 3-D FMI 3.0 FMU.
 FMU_FILENAME_3D3 = f"{MODEL_NAME_3D3}.fmu"
 #: Its translation units: fmi3_flexarm3d.c includes fmi2_flexarm3d.c (entry points renamed) and fmi3_layer.h.
-C_SOURCES_3D3 = ("fmi3_flexarm3d.c",) + C_SOURCES_3D[1:]
+C_SOURCES_3D3 = ("fmi3_flexarm3d.c",) + C_SOURCES_3D[:-1]
 #: A C++ unit with no code, listed in ``SourceFiles`` after the C sources (not in ``C_SOURCES``): importers that
 #: build the FMU from its model description (``fmpy compile``: fmpy's CMakeLists takes no link options and
 #: links no libm) then link with the C++ driver, which links libm, so the library depends on libm itself.
