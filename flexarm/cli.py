@@ -467,6 +467,7 @@ def _solve_vertical_gravity(args, joints):
 
 def _cmd_modes_vertical_gravity(args, joints) -> int:
     """``modes --plane vertical --gravity G``: the in-plane modes about the exact static sag."""
+    from . import figures
     from .figures import describe_vertical
 
     g = _gravity(args)
@@ -512,73 +513,10 @@ def _cmd_modes_vertical_gravity(args, joints) -> int:
             print(f"{j + 1:>4} {cells[j]} {m.omega[j]:>14.6f} {tip[j, 1]:>12.5f} {tip[j, 0]:>12.5f}")
     title = (f"Vertical (in-plane) modes about the static sag, g = {g:g} m/s^2:\n{describe_vertical(m0)}, "
              f"theta2 = {args.theta2:g} deg")
-    path = _plot_sagged_vertical(m, Path(args.out) / f"modes_vertical_{_joints_tag(joints)}_t2_{args.theta2:g}_t3_"
-                                                      f"{args.theta3:g}_g_{g:g}.png", title=title)
+    name = f"modes_vertical_{_joints_tag(joints)}_t2_{args.theta2:g}_t3_{args.theta3:g}_g_{g:g}.png"
+    path = figures.plot_vertical_sag_modes(m, Path(args.out) / name, title=title)
     print(f"wrote {path}", file=sys.stderr)
     return 0
-
-
-def _sagged_line(st, link: int, x: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points (len(x), 2) of a sagged link in (x outward, z up) from ``start``, and its tangent angles."""
-    theta = st.state(link, x)[0]
-    d = np.stack([np.sin(theta), np.cos(theta)], axis=1)
-    steps = 0.5 * (d[1:] + d[:-1]) * np.diff(x)[:, None]          # trapezoid: fine for a drawing
-    return start + np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)]), theta
-
-
-def _plot_sagged_vertical(m, path: Path, *, title: str, n_points: int = 201) -> Path:
-    """Draw each in-plane mode about the sag: the unloaded arm, the sagged arm and the mode ``u t0 + w n0``.
-
-    The sagged links are integrated from their tangent angles (``SaggedState.state``: theta from the
-    upward vertical, x outward and z up, so ``t0 = (sin theta, cos theta)``, ``n0 = (cos theta, -sin theta)``);
-    each mode's displacement is drawn scaled so that its largest is 15% of the arm's length.
-    """
-    from .figures import _pyplot, _save
-
-    plt = _pyplot()
-    st, p = m.equation.sagged, m.params
-    x2, x3 = np.linspace(0.0, p.L2, n_points), np.linspace(0.0, p.L3, n_points)
-    r2, th2 = _sagged_line(st, 2, x2, np.zeros(2))
-    r3, th3 = _sagged_line(st, 3, x3, r2[-1])
-    a2, a3 = st.theta2, st.theta2 - st.theta3                      # the commanded (unloaded) links
-    elbow0 = p.L2 * np.array([math.sin(a2), math.cos(a2)])
-    tip0 = elbow0 + p.L3 * np.array([math.sin(a3), math.cos(a3)])
-    f2, f3 = m.fields(2, x2), m.fields(3, x3)
-    span = p.L2 + p.L3
-    n = m.n_modes
-    cols = min(n, 2)
-    rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 4.2 * rows), squeeze=False)
-    for j in range(n):
-        ax = axes[j // cols][j % cols]
-        d = []
-        for f, th in ((f2, th2), (f3, th3)):
-            t0 = np.stack([np.sin(th), np.cos(th)], axis=1)
-            n0 = np.stack([np.cos(th), -np.sin(th)], axis=1)
-            d.append(f[j, 0][:, None] * t0 + f[j, 1][:, None] * n0)
-        amp = max(np.linalg.norm(d[0], axis=1).max(), np.linalg.norm(d[1], axis=1).max(), 1e-300)
-        k = 0.15 * span / amp
-        ax.plot([0, elbow0[0], tip0[0]], [0, elbow0[1], tip0[1]], color="0.85", lw=3, ls="--",
-                label="arm without gravity")
-        ax.plot(np.r_[r2[:, 0], r3[:, 0]], np.r_[r2[:, 1], r3[:, 1]], color="0.6", lw=4, solid_capstyle="round",
-                label="sagged arm")
-        for r, dd in ((r2, d[0]), (r3, d[1])):
-            q = r + k * dd
-            ax.plot(q[:, 0], q[:, 1], color="C0", lw=2, label="mode (u t0 + w n0)" if r is r2 else None)
-        ax.plot(*(r2[-1] + k * d[0][-1]), "s", color="C1", ms=8, label="elbow body")
-        ax.plot(*(r3[-1] + k * d[1][-1]), "o", color="C3", ms=7, label="tip mass")
-        ax.plot(0, 0, "k^", ms=10)
-        ax.set_aspect("equal")
-        ax.set_title(f"mode {j + 1}: {m.frequencies_hz[j]:.4f} Hz")
-        ax.set_xlabel("horizontal x [m]")
-        ax.set_ylabel("vertical z [m]")
-        ax.grid(alpha=0.3)
-        if j == 0:
-            ax.legend(fontsize=7, loc="best")
-    for j in range(n, rows * cols):
-        axes[j // cols][j % cols].axis("off")
-    fig.suptitle(title, fontsize=9)
-    return _save(fig, path)
 
 
 def _plot_sweep_gravity(angles, hz, hz0, path: Path, *, xlabel: str, title: str) -> Path:

@@ -11,7 +11,8 @@ import numpy as np
 from modal import ModeSet
 from modal.tables import PaperTable
 
-__all__ = ["plot_mode_shapes", "plot_vertical_mode_shapes", "describe_vertical", "plot_table", "plot_frequency_sweep"]
+__all__ = ["plot_mode_shapes", "plot_vertical_mode_shapes", "plot_vertical_sag_modes", "describe_vertical", "plot_table",
+           "plot_frequency_sweep"]
 
 
 def _pyplot():
@@ -203,7 +204,6 @@ def plot_vertical_mode_shapes(modes, path: str | Path, *, theta2: float = math.p
     -------
     Path
     """
-    plt = _pyplot()
     p = modes.params
     x2 = np.linspace(0.0, p.L2, n_points)
     x3 = np.linspace(0.0, p.L3, n_points)
@@ -215,33 +215,101 @@ def plot_vertical_mode_shapes(modes, path: str | Path, *, theta2: float = math.p
     r2 = x2[:, None] * e2
     r3 = elbow + x3[:, None] * e3
     w2, u2, w3, u3 = modes.w2(x2), modes.u2(x2), modes.w3(x3), modes.u3(x3)
-    span = p.L2 + p.L3
-    n = modes.n_modes
+
+    def arm(ax):
+        ax.plot([0, elbow[0], r3[-1, 0]], [0, elbow[1], r3[-1, 1]], color="0.7", lw=4, solid_capstyle="round",
+                label="arm (undeformed)")
+
+    shapes = [(u2[j][:, None] * e2 + w2[j][:, None] * n2, u3[j][:, None] * e3 + w3[j][:, None] * n3)
+              for j in range(modes.n_modes)]
+    return _draw_inplane_modes(modes.frequencies_hz, r2, r3, shapes, path, arm=arm, mode_label="mode (u e + w n)",
+                               axis_labels=("horizontal [m]", "vertical [m]"),
+                               title=f"Vertical (in-plane) system modes: {describe_vertical(modes)}", title_size=10)
+
+
+def _draw_inplane_modes(frequencies_hz, r2, r3, shapes, path, *, arm, mode_label: str, axis_labels, title: str,
+                        title_size: float) -> Path:
+    """The in-plane mode drawing both vertical plots share: one panel per mode, the reference arm drawn by
+    ``arm(ax)``, the links r2, r3 (points (p, 2)) displaced by each mode's (d2, d3), scaled to 15% of the
+    arm's length, with the elbow body, the tip mass and the shoulder."""
+    plt = _pyplot()
+    span = float(np.linalg.norm(r2[-1] - r2[0]) + np.linalg.norm(r3[-1] - r3[0]))
+    n = len(shapes)
     cols = min(n, 2)
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 4.2 * rows), squeeze=False)
-    for j in range(n):
+    for j, (d2, d3) in enumerate(shapes):
         ax = axes[j // cols][j % cols]
-        d2 = u2[j][:, None] * e2 + w2[j][:, None] * n2
-        d3 = u3[j][:, None] * e3 + w3[j][:, None] * n3
         amp = max(np.linalg.norm(d2, axis=1).max(), np.linalg.norm(d3, axis=1).max(), 1e-300)
         k = 0.15 * span / amp
-        ax.plot([0, elbow[0], r3[-1, 0]], [0, elbow[1], r3[-1, 1]], color="0.7", lw=4, solid_capstyle="round",
-                label="arm (undeformed)")
+        arm(ax)
         for r, d in ((r2, d2), (r3, d3)):
             q = r + k * d
-            ax.plot(q[:, 0], q[:, 1], color="C0", lw=2, label="mode (u e + w n)" if r is r2 else None)
-        ax.plot(*(elbow + k * d2[-1]), "s", color="C1", ms=8, label="elbow body")
+            ax.plot(q[:, 0], q[:, 1], color="C0", lw=2, label=mode_label if r is r2 else None)
+        ax.plot(*(r2[-1] + k * d2[-1]), "s", color="C1", ms=8, label="elbow body")
         ax.plot(*(r3[-1] + k * d3[-1]), "o", color="C3", ms=7, label="tip mass")
         ax.plot(0, 0, "k^", ms=10)
         ax.set_aspect("equal")
-        ax.set_title(f"mode {j + 1}: {modes.frequencies_hz[j]:.4f} Hz")
-        ax.set_xlabel("horizontal [m]")
-        ax.set_ylabel("vertical [m]")
+        ax.set_title(f"mode {j + 1}: {frequencies_hz[j]:.4f} Hz")
+        ax.set_xlabel(axis_labels[0])
+        ax.set_ylabel(axis_labels[1])
         ax.grid(alpha=0.3)
         if j == 0:
             ax.legend(fontsize=7, loc="best")
     for j in range(n, rows * cols):
         axes[j // cols][j % cols].axis("off")
-    fig.suptitle(f"Vertical (in-plane) system modes: {describe_vertical(modes)}", fontsize=10)
+    fig.suptitle(title, fontsize=title_size)
     return _save(fig, path)
+
+
+def _sagged_line(st, link: int, x: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points (len(x), 2) of a sagged link in (x outward, z up) from ``start``, and its tangent angles."""
+    theta = st.state(link, x)[0]
+    d = np.stack([np.sin(theta), np.cos(theta)], axis=1)
+    steps = 0.5 * (d[1:] + d[:-1]) * np.diff(x)[:, None]          # trapezoid: fine for a drawing
+    return start + np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)]), theta
+
+
+def plot_vertical_sag_modes(modes, path: str | Path, *, title: str, n_points: int = 201) -> Path:
+    """Draw each in-plane mode about the sag: the unloaded arm, the sagged arm and the mode ``u t0 + w n0``.
+
+    The sagged links are integrated from their tangent angles (``SaggedState.state``: theta from the
+    upward vertical, x outward and z up, so ``t0 = (sin theta, cos theta)``, ``n0 = (cos theta,
+    -sin theta)``); each mode's displacement is scaled so that its largest is 15% of the arm's length.
+
+    Parameters
+    ----------
+    modes : modal.vertical_sag.SaggedVerticalModeSet
+    path : str or Path
+        PNG file to write.
+    title : str
+    n_points : int, optional
+        Points per link.
+
+    Returns
+    -------
+    Path
+    """
+    st, p = modes.equation.sagged, modes.params
+    x2, x3 = np.linspace(0.0, p.L2, n_points), np.linspace(0.0, p.L3, n_points)
+    r2, th2 = _sagged_line(st, 2, x2, np.zeros(2))
+    r3, th3 = _sagged_line(st, 3, x3, r2[-1])
+    a2, a3 = st.theta2, st.theta2 - st.theta3                      # the commanded (unloaded) links
+    elbow0 = p.L2 * np.array([math.sin(a2), math.cos(a2)])
+    tip0 = elbow0 + p.L3 * np.array([math.sin(a3), math.cos(a3)])
+    f2, f3 = modes.fields(2, x2), modes.fields(3, x3)
+
+    def arm(ax):
+        ax.plot([0, elbow0[0], tip0[0]], [0, elbow0[1], tip0[1]], color="0.85", lw=3, ls="--",
+                label="arm without gravity")
+        ax.plot(np.r_[r2[:, 0], r3[:, 0]], np.r_[r2[:, 1], r3[:, 1]], color="0.6", lw=4, solid_capstyle="round",
+                label="sagged arm")
+
+    def disp(f, th, j):
+        t0 = np.stack([np.sin(th), np.cos(th)], axis=1)
+        n0 = np.stack([np.cos(th), -np.sin(th)], axis=1)
+        return f[j, 0][:, None] * t0 + f[j, 1][:, None] * n0
+
+    shapes = [(disp(f2, th2, j), disp(f3, th3, j)) for j in range(modes.n_modes)]
+    return _draw_inplane_modes(modes.frequencies_hz, r2, r3, shapes, path, arm=arm, mode_label="mode (u t0 + w n0)",
+                               axis_labels=("horizontal x [m]", "vertical z [m]"), title=title, title_size=9)
