@@ -150,6 +150,41 @@ def _inertia_2x2(D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return neg, det == 0.0
 
 
+def _godunov_march(Phi: np.ndarray, g: np.ndarray, p: np.ndarray, ell: np.ndarray) -> np.ndarray:
+    """The bounded basis' node states from the segments' transfer matrices (Godunov-Conte), any state size n.
+
+    ``Phi`` (m, M, n, n): each segment's transfer matrix; at x = 0 the n - 1 prescribed functions ``p``
+    (m, n, n - 1) and the unit growing direction ``g`` (m, n); ``ell`` (m, n): the growing component at
+    x = L. The march keeps g normalized and the others orthogonal
+    to it, then the backward sweep fixes the n-th function by ``ell y(L) = 1`` with the others' growing
+    content at L removed. Returns the node states (m, M + 1, n state, n function).
+    """
+    m, M = Phi.shape[:2]
+    n, k = p.shape[1], p.shape[2]
+    G = np.empty((m, M + 1, n)); Pm = np.empty((m, M + 1, n, k))
+    mu = np.empty((m, M, k)); nrm = np.empty((m, M))
+    G[:, 0], Pm[:, 0] = g, p
+    for j in range(M):
+        gn = np.einsum("mdi,mi->md", Phi[:, j], g)
+        nrm[:, j] = np.linalg.norm(gn, axis=1)
+        g = gn / nrm[:, j, None]
+        pn = np.einsum("mdi,mik->mdk", Phi[:, j], p)
+        mu[:, j] = np.einsum("md,mdk->mk", g, pn)
+        p = pn - g[:, :, None] * mu[:, j, None, :]
+        G[:, j + 1], Pm[:, j + 1] = g, p
+    lg = np.einsum("md,md->m", ell, g)
+    tau = np.empty((m, M + 1, n))
+    tau[:, M, :k] = -np.einsum("md,mdk->mk", ell, p) / lg[:, None]
+    tau[:, M, k] = 1.0 / lg
+    for j in range(M - 1, -1, -1):
+        t = tau[:, j + 1].copy()
+        t[:, :k] -= mu[:, j]
+        tau[:, j] = t / nrm[:, j, None]
+    Y = G[:, :, :, None] * tau[:, :, None, :]
+    Y[..., :k] += Pm
+    return Y
+
+
 class PreloadedBendingMember:
     """A bending member with the axial preload ``N(x) = N0 + N1 x`` (or any polynomial): exact bases, stiffness, J0.
 
@@ -303,36 +338,14 @@ class PreloadedBendingMember:
     def _bounded_states(self, lam: np.ndarray, M: int):
         """Node states (m, M+1, 4 state, 4 function) of the bounded basis in z, and the series data."""
         a, Phi, nu = self._segments(lam, M)
-        m = lam.size
         V0 = self._exp_states(nu[:, 0])
         VL = self._exp_states(nu[:, M])
         ell_L = np.linalg.inv(VL)[:, 3, :]  # c_grow at L
         # at x = 0: y0 = p0 + t g0 with p0 = V0[:, :, :3] (c = e_k), g0 along exp(a z) (null space of c_cos, c_sin, c_dec)
         g = V0[:, :, 3] / np.linalg.norm(V0[:, :, 3], axis=1, keepdims=True)
         p = V0[:, :, :3].copy()
-        G = np.empty((m, M + 1, 4)); Pm = np.empty((m, M + 1, 4, 3))
-        mu = np.empty((m, M, 3)); nrm = np.empty((m, M))
-        G[:, 0], Pm[:, 0] = g, p
-        for j in range(M):
-            gn = np.einsum("mdi,mi->md", Phi[:, j], g)
-            nrm[:, j] = np.linalg.norm(gn, axis=1)
-            g = gn / nrm[:, j, None]
-            pn = np.einsum("mdi,mik->mdk", Phi[:, j], p)
-            mu[:, j] = np.einsum("md,mdk->mk", g, pn)
-            p = pn - g[:, :, None] * mu[:, j, None, :]
-            G[:, j + 1], Pm[:, j + 1] = g, p
         # at x = L: ell_L (p + t g) = s, s = (0, 0, 0, 1)
-        lg = np.einsum("md,md->m", ell_L, g)
-        tau = np.empty((m, M + 1, 4))
-        tau[:, M, :3] = -np.einsum("md,mdk->mk", ell_L, p) / lg[:, None]
-        tau[:, M, 3] = 1.0 / lg
-        for j in range(M - 1, -1, -1):
-            t = tau[:, j + 1].copy()
-            t[:, :3] -= mu[:, j]
-            tau[:, j] = t / nrm[:, j, None]
-        Y = G[:, :, :, None] * tau[:, :, None, :]
-        Y[..., :3] += Pm
-        return Y, a, Phi, nu
+        return _godunov_march(Phi, g, p, ell_L), a, Phi, nu
 
     def _bounded_basis(self, lam: np.ndarray, x: np.ndarray, n_deriv: int) -> np.ndarray:
         out = np.empty((lam.size, x.size, n_deriv, 4))
@@ -873,28 +886,7 @@ class CoupledBendingTorsionMember:
         ell = np.real(np.linalg.inv(VL)[np.arange(m), iL, :])  # growing component at L
         p = np.zeros((m, 6, 5))
         p[:, 1:, :] = np.eye(5)[None]
-        G = np.empty((m, M + 1, 6)); Pm = np.empty((m, M + 1, 6, 5))
-        mu = np.empty((m, M, 5)); nrm = np.empty((m, M))
-        G[:, 0], Pm[:, 0] = g, p
-        for j in range(M):
-            gn = np.einsum("mdi,mi->md", Phi[:, j], g)
-            nrm[:, j] = np.linalg.norm(gn, axis=1)
-            g = gn / nrm[:, j, None]
-            pn = np.einsum("mdi,mik->mdk", Phi[:, j], p)
-            mu[:, j] = np.einsum("md,mdk->mk", g, pn)
-            p = pn - g[:, :, None] * mu[:, j, None, :]
-            G[:, j + 1], Pm[:, j + 1] = g, p
-        lg = np.einsum("md,md->m", ell, g)
-        tau = np.empty((m, M + 1, 6))
-        tau[:, M, :5] = -np.einsum("md,mdk->mk", ell, p) / lg[:, None]
-        tau[:, M, 5] = 1.0 / lg
-        for j in range(M - 1, -1, -1):
-            t = tau[:, j + 1].copy()
-            t[:, :5] -= mu[:, j]
-            tau[:, j] = t / nrm[:, j, None]
-        Y = G[:, :, :, None] * tau[:, :, None, :]
-        Y[..., :5] += Pm
-        return Y, s, A, Cc, Phi, cf
+        return _godunov_march(Phi, g, p, ell), s, A, Cc, Phi, cf
 
     def _bounded_basis_states(self, omega: np.ndarray, x: np.ndarray) -> np.ndarray:
         out = np.empty((omega.size, x.size, 6, 6))
