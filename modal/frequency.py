@@ -215,7 +215,8 @@ def rod_member(Tb: np.ndarray, EA: float) -> np.ndarray:
     return np.linalg.solve(D.transpose(0, 2, 1), F.transpose(0, 2, 1)).transpose(0, 2, 1)
 
 
-def wittrick_williams_count(stiffness, omega: np.ndarray, j0: np.ndarray) -> np.ndarray:
+def wittrick_williams_count(stiffness, omega: np.ndarray, j0: np.ndarray, *, first: np.ndarray | None = None
+                            ) -> np.ndarray:
     """The Wittrick-Williams count ``J = J0 + s{K(omega)}``: natural frequencies below each omega.
 
     Parameters
@@ -226,6 +227,9 @@ def wittrick_williams_count(stiffness, omega: np.ndarray, j0: np.ndarray) -> np.
     omega : numpy.ndarray, shape (m,)
     j0 : numpy.ndarray of int, shape (m,)
         The members' clamped-clamped counts.
+    first : numpy.ndarray, optional
+        ``stiffness(omega, all rows)`` when the caller already has it (computed with ``j0`` from the
+        same member stiffnesses); ``stiffness`` is then called only to step off a pole.
 
     Returns
     -------
@@ -239,7 +243,7 @@ def wittrick_williams_count(stiffness, omega: np.ndarray, j0: np.ndarray) -> np.
     >>> wittrick_williams_count(K, np.array([0.5, 2.0]), np.array([0, 1])).tolist()
     [0, 2]
     """
-    K = stiffness(omega, np.ones(omega.shape, dtype=bool))
+    K = stiffness(omega, np.ones(omega.shape, dtype=bool)) if first is None else first
     bad = ~np.all(np.isfinite(K), axis=(1, 2))
     if bad.any():  # exactly on a member pole: step off it
         K[bad] = stiffness(omega[bad] * (1.0 + 64 * _EPS), bad)
@@ -445,13 +449,18 @@ class RootFinder:
         return chandrupatla(lambda w, rows: self.det_h(w, s2[rows], s3[rows]), a, b, fa, fb, only_open=False,
                             xtol=xtol, maxiter=maxiter)
 
-    def _ww_count(self, omega: np.ndarray, j0: np.ndarray) -> np.ndarray:
+    def _ww_count(self, omega: np.ndarray, j0: np.ndarray, *, first: np.ndarray | None = None) -> np.ndarray:
         """The Wittrick-Williams count ``J = J0 + s{K(omega)}`` from the members' clamped counts ``j0``.
 
-        ``s{K}`` is the number of negative eigenvalues of ``self.dynamic_stiffness(omega)``; at an
-        omega exactly on a member pole (K not finite) the count is taken 64 ulp above it.
+        ``s{K}`` is the number of negative eigenvalues of ``self.dynamic_stiffness(omega)`` (or of
+        ``first``, the same matrices already at hand); at an omega exactly on a member pole (K not
+        finite) the count is taken 64 ulp above it.
         """
-        return wittrick_williams_count(lambda w, rows: self.dynamic_stiffness(w), omega, j0)
+        return wittrick_williams_count(lambda w, rows: self.dynamic_stiffness(w), omega, j0, first=first)
+
+    def unstable_count(self) -> int:
+        """Modes with omega^2 <= 0 (counted below 1e-6 of the frequency scale): 0 for a stable configuration."""
+        return int(self.count(np.array([1e-6 * self.frequency_scale()]))[0])
 
 
 class FrequencyEquation(RootFinder):

@@ -33,7 +33,7 @@ import numpy as np
 
 from ._validation import check_bool, check_in_range, check_int_in_range
 from .basis import torsion_end_values
-from .frequency import FrequencyEquation, check_configuration, rod_member, wittrick_williams_count
+from .frequency import FrequencyEquation, check_configuration, rod_member
 from .joints import Joint, PinnedSpring
 from .modes import MAX_MODES, FieldSet, ModeSet, _build_modeset, _gauss, _roots
 from .parameters import ArmParameters
@@ -167,13 +167,7 @@ class GravityFrequencyEquation(FrequencyEquation):
         j0 = j2 + j3
         if self.torsion:
             j0 = j0 + np.floor(self.wavenumbers(omega)[2] * self.params.L2 / np.pi).astype(int)
-        first = [self._frame_stiffness(omega, K2, K3)]
-        return wittrick_williams_count(lambda w, rows: first.pop() if first else self.dynamic_stiffness(w),
-                                       omega, j0)
-
-    def unstable_count(self) -> int:
-        """Modes with omega^2 <= 0 (counted below 1e-6 of the frequency scale): 0 for a stable configuration."""
-        return int(self.count(np.array([1e-6 * self.frequency_scale()]))[0])
+        return self._ww_count(omega, j0, first=self._frame_stiffness(omega, K2, K3))
 
 
 class _GravityFields:
@@ -870,12 +864,7 @@ class CoupledGravityFrequencyEquation(FrequencyEquation):
         """Wittrick-Williams count with the coupled members: natural frequencies (omega^2 counted) strictly below omega."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         K2, K3, j0 = self.member_stiffness(omega)
-        first = [self._frame(omega, K2, K3)]
-        return wittrick_williams_count(lambda w, rows: first.pop() if first else self.dynamic_stiffness(w), omega, j0)
-
-    def unstable_count(self) -> int:
-        """Modes with omega^2 <= 0 (counted below 1e-6 of the frequency scale)."""
-        return int(self.count(np.array([1e-6 * self.frequency_scale()]))[0])
+        return self._ww_count(omega, j0, first=self._frame(omega, K2, K3))
 
 
 class _CoupledFields:

@@ -42,7 +42,7 @@ import numpy as np
 
 from ._validation import check_finite, check_in_range, check_int_in_range, check_positive
 from .basis import bending_basis, bending_end_values, torsion_basis, torsion_end_values, use_series
-from .frequency import RootFinder, _bending_count, bending_member, dof_matrix, rod_member, wittrick_williams_count
+from .frequency import RootFinder, _bending_count, bending_member, dof_matrix, rod_member
 from .joints import Clamped, PlanarJoint, SpringHinge
 from .modes import MAX_MODES, _build_modeset, _gauss, _LinkFieldSet, _NaturalModes, _roots
 from .parameters import ArmParameters
@@ -817,13 +817,7 @@ class PreloadedVerticalFrequencyEquation(VerticalFrequencyEquation):
         _, _, k2, k3 = self.wavenumbers(omega)
         p = self.params
         j0 = j2 + j3 + np.floor(k2 * p.L2 / np.pi).astype(int) + np.floor(k3 * p.L3 / np.pi).astype(int)
-        first = [self._frame_stiffness(omega, K2, K3)]
-        return wittrick_williams_count(lambda w, rows: first.pop() if first else self.dynamic_stiffness(w),
-                                       omega, j0)
-
-    def unstable_count(self) -> int:
-        """Modes with omega^2 <= 0 (counted below 1e-6 of the frequency scale): 0 for a stable configuration."""
-        return int(self.count(np.array([1e-6 * self.frequency_scale()]))[0])
+        return self._ww_count(omega, j0, first=self._frame_stiffness(omega, K2, K3))
 
 
 class _PreloadedFields:
