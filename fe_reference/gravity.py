@@ -46,7 +46,7 @@ from ._exudyn import eu, exu
 from .compare import richardson
 from .model import ArmFEModel, FEOptions, build_arm_model
 from .modes import MAX_FE_MODES, FEModes, _eigen, _fix_signs, horizontal_system
-from .vertical import IN_PLANE, INPLANE_SHEAR_PENALTY, FEVerticalModes
+from .vertical import IN_PLANE, INPLANE_SHEAR_PENALTY, FEVerticalModes, _inplane_modes
 
 __all__ = [
     "PLANES",
@@ -74,8 +74,6 @@ PLANES = ("horizontal", "vertical")
 STATIC_LOAD_STEPS = 10
 #: Standard gravity [m/s^2].
 GRAVITY = 9.81
-_CONSTRAINT_RANK_TOL = 1e-10
-_DECOUPLING_TOL = 1e-10
 
 
 def _check_real(name, value, *, nonnegative=False):
@@ -517,42 +515,15 @@ def _check_stable(Kr: np.ndarray, Mr: np.ndarray, label: str) -> None:
 
 
 def _vertical_modes(model, M, K, C, n_modes) -> FEVerticalModes:
-    """The in-plane eigen-solve of :func:`fe_reference.vertical.solve_fe_vertical_modes`, on given matrices."""
-    ip = model.inplane
-    oop = np.setdiff1d(np.arange(M.shape[0]), ip)
-    for name, A in (("mass", M), ("stiffness", K)):
-        if np.abs(A[np.ix_(ip, oop)]).max(initial=0.0) > _DECOUPLING_TOL * np.abs(A).max():
-            raise RuntimeError(f"the {name} matrix couples in-plane and out-of-plane coordinates")
-    Cip = C[ip]
-    cols = np.abs(Cip).max(axis=0) > 0.0
-    if cols.any() and np.abs(C[np.ix_(oop, np.flatnonzero(cols))]).max(initial=0.0) > _DECOUPLING_TOL * np.abs(C).max():
-        raise RuntimeError("a constraint couples in-plane and out-of-plane coordinates")
-    A = Cip[:, cols].T
-    _, s, vh = np.linalg.svd(A)
-    rank = int(np.sum(s > _CONSTRAINT_RANK_TOL * s.max()))
-    N = vh[rank:].T
-    Mr = N.T @ M[np.ix_(ip, ip)] @ N
-    Kr = N.T @ K[np.ix_(ip, ip)] @ N
-    Mr, Kr = 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T)
-    _check_stable(Kr, Mr, "vertical")
-    n = Mr.shape[0]
-    if n_modes > n:
-        raise ValueError(f"n_modes = {n_modes!r} is out of range: this mesh has {n} in-plane degrees of freedom")
-    sigma = 1.0
-    mu, X = scipy.linalg.eigh(Mr, Kr + sigma * Mr, subset_by_index=[n - n_modes, n - 1], driver="gvx")
-    order = np.argsort(mu)[::-1]
-    lam = 1.0 / mu[order] - sigma
-    omega = np.sqrt(np.clip(np.where(np.abs(lam) < 1e-9 * sigma, 0.0, lam), 0.0, None))
-    X = X[:, order].T
-    X = X / np.sqrt(np.einsum("ij,jk,ik->i", X, Mr, X))[:, None]
-    full = np.zeros((n_modes, M.shape[0]))
-    full[:, ip] = X @ N.T
-    fe = FEVerticalModes(model, omega, full, M, N)
-    sign = np.sign(fe.w3[:, -1])
-    sign[sign == 0] = 1.0
-    for name in ("coordinates", "w2", "u2", "slope2", "w3", "u3", "slope3"):
-        setattr(fe, name, getattr(fe, name) * sign[:, None])
-    return fe
+    """The in-plane eigen-solve of :func:`fe_reference.vertical.solve_fe_vertical_modes`, on given matrices, with the
+    sag's stability check."""
+    def check(Mr, Kr):
+        _check_stable(Kr, Mr, "vertical")
+        if n_modes > Mr.shape[0]:
+            raise ValueError(f"n_modes = {n_modes!r} is out of range: this mesh has {Mr.shape[0]} in-plane degrees of "
+                             "freedom")
+
+    return _inplane_modes(model, M, K, C, n_modes, check=check)
 
 
 def solve_fe_gravity_modes(params: ArmParameters, *, theta2: float, theta3: float, joint=None, n_modes: int,

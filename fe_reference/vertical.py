@@ -204,6 +204,13 @@ def solve_fe_vertical_modes(params: ArmParameters, *, theta3: float, shoulder, e
                                  elements_per_link=elements_per_link, options=options)
     M, K, _D, C = model.mbs.ComputeLinearizedSystem(returnConstraintJacobian=True)[:4]
     M, K, C = np.asarray(M, dtype=float), np.asarray(K, dtype=float), np.asarray(C, dtype=float)
+    return _inplane_modes(model, M, K, C, n_modes)
+
+
+def _inplane_modes(model, M, K, C, n_modes: int, *, check=None) -> FEVerticalModes:
+    """The in-plane eigen-solve on a model's linearized M, K and constraint Jacobian C: the decoupling checks,
+    the constraints' null space, ``M x = mu (K + M) x`` and the sign rule (w3 at the tip positive).
+    ``check(Mr, Kr)``, if given, sees the reduced matrices first (fe_reference.gravity's stability check)."""
     ip = model.inplane
     oop = np.setdiff1d(np.arange(M.shape[0]), ip)
     for name, A in (("mass", M), ("stiffness", K)):
@@ -220,6 +227,8 @@ def solve_fe_vertical_modes(params: ArmParameters, *, theta3: float, shoulder, e
     Mr = N.T @ M[np.ix_(ip, ip)] @ N
     Kr = N.T @ K[np.ix_(ip, ip)] @ N
     Mr, Kr = 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T)
+    if check is not None:
+        check(Mr, Kr)
     n = Mr.shape[0]
     sigma = 1.0  # as fe_reference.modes: M x = mu (K + sigma M) x, massless coordinates at mu = 0
     mu, X = scipy.linalg.eigh(Mr, Kr + sigma * Mr, subset_by_index=[n - n_modes, n - 1], driver="gvx")
