@@ -477,13 +477,15 @@ def solve_vertical_sag_modes(params: ArmParameters, *, theta2: float, theta3: fl
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
     eq = SaggedVerticalEquation(params, theta2, theta3, shoulder, elbow, gravity=gravity)
     st = eq.sagged
-    from .vertical import solve_vertical_modes   # the gravity-free roots at the static angles seed the brackets
+    from .modes import _roots
+    from .vertical import VerticalFrequencyEquation   # the gravity-free roots at the static angles seed the brackets
 
-    seed = solve_vertical_modes(params, theta3=st.theta3_static, shoulder=shoulder, elbow=elbow, n_modes=int(n_modes))
+    free = VerticalFrequencyEquation(params, st.theta3_static, shoulder, elbow)
+    seed = _roots(free, int(n_modes), free.n_rigid, None)   # the roots only: no shapes are needed
     unstable = int(eq.count([1e-6 * eq.frequency_scale()])[0])
     if unstable:
         raise ValueError(f"gravity = {float(gravity)!r} m/s^2 at theta2 = {float(theta2)!r} rad, theta3 = "
                          f"{float(theta3)!r} rad with shoulder={shoulder!r}, elbow={elbow!r} is statically unstable "
                          f"about its sag: {unstable} mode(s) with omega^2 <= 0 (a spring hinge too soft for what it "
                          "holds up)")
-    return SaggedVerticalModeSet(eq, eq.roots(int(n_modes), guess=seed.omega))
+    return SaggedVerticalModeSet(eq, eq.roots(int(n_modes), guess=seed))
