@@ -36,7 +36,7 @@ from ._validation import check_in_range, check_int_in_range
 from .gravity import SaggedState
 from .frequency import chandrupatla
 from .joints import Clamped, SpringHinge
-from .modes import MAX_MODES, _gauss
+from .modes import MAX_MODES, _gauss, _roots
 from .parameters import ArmParameters
 from .preloaded import _poly_shift
 
@@ -477,7 +477,6 @@ def solve_vertical_sag_modes(params: ArmParameters, *, theta2: float, theta3: fl
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
     eq = SaggedVerticalEquation(params, theta2, theta3, shoulder, elbow, gravity=gravity)
     st = eq.sagged
-    from .modes import _roots
     from .vertical import VerticalFrequencyEquation   # the gravity-free roots at the static angles seed the brackets
 
     free = VerticalFrequencyEquation(params, st.theta3_static, shoulder, elbow)
