@@ -131,6 +131,32 @@ def gravity_sag(theta2: float, theta3: float, shoulder, elbow, g: float = 0.981,
     return np.array([y["sag_x"], y["sag_y"], y["sag_z"]]), fe.tip_displacement
 
 
+def pulse_errors_about_the_sag(name: str, g: float, *, elements_per_link: int = 32) -> dict[float, float]:
+    """|3-D tip (dynamic part) - FE| / FE peak for the tau2 / tau3 pulse about the sag, keyed by the modes' gravity:
+    0 (the linear sag about the unloaded arm) and g (gravity's stiffness); the FE (simulate_arm3d with gravity)
+    starts at rest in its static sag, 20 + 20 modes, the case's step."""
+    case = cases()[name]
+    fe = simulate_arm3d(P, theta2=case.theta2, theta3=case.theta3, joint2=case.joint2, joint3=case.joint3,
+                        gravity=True, g=g, t_end=case.t_end, step=STEP, elements_per_link=elements_per_link)
+    t = fe.t
+    dt = t[1] - t[0]
+    tau2 = np.zeros_like(t) if case.tau2 is None else np.array([case.tau2(x) for x in t], dtype=float).ravel()
+    tau3 = np.zeros_like(t) if case.tau3 is None else np.array([case.tau3(x) for x in t], dtype=float).ravel()
+    ref = np.stack([fe.tip_horizontal, fe.tip_radial, fe.tip_vertical], axis=1)
+    ref = ref - ref[0]
+    out = {}
+    for gs in (0.0, g):
+        s = Arm3DStepper(Spec3D(P, Clamped(), case.shoulder, case.elbow, n_horizontal=20, n_vertical=20, gravity=gs),
+                         0.0, case.theta2, case.theta3, g=g, shared=False)
+        rows = [s.outputs()]
+        for k in range(t.size - 1):
+            rows.append(s.step(dt, theta1=0.0, theta2=case.theta2, theta3=case.theta3, tau2=tau2[k], tau3=tau3[k]))
+        lin = np.array([[r["tip_horizontal"], r["tip_outward"], r["tip_vertical"]] for r in rows])
+        lin = lin - lin[0]
+        out[gs] = float(np.linalg.norm(lin - ref, axis=1).max() / np.linalg.norm(ref, axis=1).max())
+    return out
+
+
 def main() -> int:
     import matplotlib
 

@@ -234,9 +234,8 @@ def test_sag_with_gravity_stiffness_against_the_exudyn_static_sag(theta2, theta3
         assert err[0.0] > lin_min, (g, err)   # the linear sag is off by more (so the check can tell them apart)
 
 
-def _pulse_errors(name, g, elements_per_link=32):
-    """|3-D tip (dynamic part) - FE| / FE peak for the tau2 / tau3 pulse about the sag, linear sag and gravity
-    stiffness; the FE (fe_reference.arm3d.simulate_arm3d with gravity) starts at rest in its static sag."""
+def _pulse_errors(name, g):
+    """benchmarks/arm3d_fe.py's pulse_errors_about_the_sag (the FE and the stepper, one function for both)."""
     import sys
     from pathlib import Path
 
@@ -244,28 +243,8 @@ def _pulse_errors(name, g, elements_per_link=32):
     if str(root / "benchmarks") not in sys.path:
         sys.path.insert(0, str(root / "benchmarks"))
     import arm3d_fe as bench
-    from fe_reference.arm3d import simulate_arm3d
 
-    case = bench.cases()[name]
-    fe = simulate_arm3d(P, theta2=case.theta2, theta3=case.theta3, joint2=case.joint2, joint3=case.joint3,
-                        gravity=True, g=g, t_end=case.t_end, step=bench.STEP, elements_per_link=elements_per_link)
-    t = fe.t
-    dt = t[1] - t[0]
-    tau2 = np.zeros_like(t) if case.tau2 is None else np.array([case.tau2(x) for x in t], dtype=float).ravel()
-    tau3 = np.zeros_like(t) if case.tau3 is None else np.array([case.tau3(x) for x in t], dtype=float).ravel()
-    ref = np.stack([fe.tip_horizontal, fe.tip_radial, fe.tip_vertical], axis=1)
-    ref = ref - ref[0]
-    out = {}
-    for gs in (0.0, g):
-        s = Arm3DStepper(Spec3D(P, Clamped(), case.shoulder, case.elbow, n_horizontal=20, n_vertical=20, gravity=gs),
-                         0.0, case.theta2, case.theta3, g=g, shared=False)
-        rows = [s.outputs()]
-        for k in range(t.size - 1):
-            rows.append(s.step(dt, theta1=0.0, theta2=case.theta2, theta3=case.theta3, tau2=tau2[k], tau3=tau3[k]))
-        lin = np.array([[r["tip_horizontal"], r["tip_outward"], r["tip_vertical"]] for r in rows])
-        lin = lin - lin[0]
-        out[gs] = float(np.linalg.norm(lin - ref, axis=1).max() / np.linalg.norm(ref, axis=1).max())
-    return out
+    return bench.pulse_errors_about_the_sag(name, g)
 
 
 @pytest.mark.slow
