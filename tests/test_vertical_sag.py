@@ -76,7 +76,7 @@ CASES = [(math.pi / 2, 60, S(K=100.0), S(K=100.0)), (math.pi / 2, 0, Clamped(), 
 @pytest.mark.parametrize("theta2, theta3_deg, shoulder, elbow", CASES)
 def test_against_the_fe_about_its_sag(theta2, theta3_deg, shoulder, elbow):
     """The exudyn arm's in-plane modes about its sag (Richardson 32/64): f1..f5 within 0.1 %, the shift within 0.02
-    point (measured at most 5e-4 on seven configurations; the preload alone is up to 2.6 points off)."""
+    point (measured at most 5e-4 on seven configurations; the preload alone is up to 5.2 points off, on f5)."""
     pytest.importorskip("exudyn")
     from fe_reference.compare import richardson
     from fe_reference.gravity import solve_fe_gravity_modes
