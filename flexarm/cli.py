@@ -747,15 +747,15 @@ def cmd_tables(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from modal import ArmParameters
-    from modal.calibrate import calibrate, write_presets
+    from modal.calibrate import CALIBRATION_RTOL, calibrate, write_presets
 
     prog = _Progress("calibrate: modal solves")
     cal = calibrate(progress=prog)
     prog.finish()
     print(cal.report())
-    same = cal.paper == ArmParameters.preset("paper") and cal.table1 == ArmParameters.preset("table1")
-    print(f"\nshipped presets {'equal' if same else 'DIFFER FROM'} this calibration")
+    same = cal.agrees_with_presets()
+    print(f"\nshipped presets {'equal' if same else 'DIFFER FROM'} this calibration (to the fits' precision, "
+          f"{CALIBRATION_RTOL:g} relative)")
     if args.write is not None:
         print(f"wrote {write_presets(cal, args.write)}")
     return 0

@@ -14,7 +14,7 @@ from .joints import Clamped, PinnedSpring
 from .modes import solve_modes
 from .parameters import ArmParameters, load_paper_tables, table1_parameters
 
-__all__ = ["Calibration", "calibrate", "jc0_from_torsion_frequency", "presets_document", "write_presets"]
+__all__ = ["CALIBRATION_RTOL", "Calibration", "calibrate", "jc0_from_torsion_frequency", "presets_document", "write_presets"]
 
 
 def jc0_from_torsion_frequency(params: ArmParameters, f_hz: float) -> float:
@@ -37,6 +37,12 @@ def jc0_from_torsion_frequency(params: ArmParameters, f_hz: float) -> float:
     return params.GJ2 * kcot / w**2
 
 
+#: Relative precision to which :func:`calibrate` fixes its fitted values on any machine: the fits'
+#: stationary points are determined to about 1e-10 (see :func:`_stationary_point`), and this keeps a
+#: margin of ten over that.
+CALIBRATION_RTOL = 1e-9
+
+
 @dataclasses.dataclass(frozen=True)
 class Calibration:
     """Result of :func:`calibrate`: the fitted values, the presets and the fit residuals."""
@@ -48,6 +54,15 @@ class Calibration:
     table1: ArmParameters
     table2_f3_residual_hz: np.ndarray
     table4_f3_residual_hz: np.ndarray
+
+    def agrees_with_presets(self, rtol: float = CALIBRATION_RTOL) -> bool:
+        """Whether the shipped "paper" and "table1" presets equal this calibration to ``rtol`` (every field)."""
+        for name, fitted in (("paper", self.paper), ("table1", self.table1)):
+            shipped = ArmParameters.preset(name).as_dict()
+            for k, v in fitted.as_dict().items():
+                if not abs(shipped[k] - v) <= rtol * abs(v):
+                    return False
+        return True
 
     def report(self) -> str:
         """A human-readable account of the fit."""
@@ -77,6 +92,27 @@ def _f3(params, joint, theta3_deg, tick=None):
     return np.array(out)
 
 
+def _stationary_point(res: Callable, x0: float, *, rel_step: float = 1e-4, iterations: int = 8) -> float:
+    """Gauss-Newton on the normal equation ``J(x)^T r(x) = 0`` of a one-parameter fit, from ``x0``.
+
+    scipy's ``least_squares`` stops on its step tolerance where its 2-point Jacobian, at a nonzero
+    residual, still leaves the gradient at a few 1e-9 of ``x`` (measured: 4e-9 for J1, and a
+    different point under each BLAS kernel). Here ``J`` is a central difference at ``rel_step``: the
+    roots' rounding (up to 3e-13 of f3, measured) puts ~3e-9 into J and its truncation ~1e-8 (the
+    same in every row to first order), which moves the zero of ``J^T r`` by about 1e-10 of ``x``.
+    """
+    x = float(x0)
+    for _ in range(iterations):
+        h = rel_step * abs(x)
+        r, rp, rm = res([x]), res([x + h]), res([x - h])
+        J = (rp - rm) / (2.0 * h)
+        dx = -float(J @ r) / float(J @ J)
+        x += dx
+        if abs(dx) <= 1e-13 * abs(x):
+            break
+    return x
+
+
 def calibrate(*, progress: Callable[[int, int | None], None] | None = None) -> Calibration:
     """Derive Jc0, Jc_sin2 and J1 from the published tables exactly as docs/model.md describes.
 
@@ -84,6 +120,10 @@ def calibrate(*, progress: Callable[[int, int | None], None] | None = None) -> C
     2. Jc0 in closed form from Table 2's f3 at theta3 = 0.
     3. Jc_sin2 by least squares (in Hz) on Table 2's f3 column, clamped joint.
     4. J1 by least squares (in Hz) on Table 4's f3 columns, pinned-spring, theta2 = 90 deg.
+
+    Each least-squares fit is finished by Gauss-Newton on its normal equation with central
+    differences, which fixes the minimum to about 1e-10 relative on any machine (the roots' rounding
+    is up to 3e-13 of f3).
 
     Parameters
     ----------
@@ -121,7 +161,7 @@ def calibrate(*, progress: Callable[[int, int | None], None] | None = None) -> C
         return _f3(p, Clamped(), th2, tick) - f3_2
 
     fit2 = least_squares(res2, x0=[Jc0], bounds=([-Jc0], [np.inf]), x_scale=[Jc0], xtol=1e-14, ftol=None, gtol=None)
-    Jc_sin2 = float(fit2.x[0])
+    Jc_sin2 = _stationary_point(res2, float(fit2.x[0]))
     clamped = dataclasses.replace(base, Jc0=Jc0, Jc_sin2=Jc_sin2)
 
     th4 = np.array(t["table4"]["theta3_deg"], float)
@@ -134,7 +174,7 @@ def calibrate(*, progress: Callable[[int, int | None], None] | None = None) -> C
 
     J1_0 = base.J1 / 2.0
     fit4 = least_squares(res4, x0=[J1_0], bounds=([0.0], [np.inf]), x_scale=[J1_0], xtol=1e-14, ftol=None, gtol=None)
-    J1 = float(fit4.x[0])
+    J1 = _stationary_point(res4, float(fit4.x[0]))
     paper = dataclasses.replace(clamped, J1=J1)
     table1 = dataclasses.replace(clamped, J1=base.J1)
     return Calibration(Jc0, Jc_sin2, J1, paper, table1, res2([Jc_sin2]), res4([J1]))

@@ -16,6 +16,7 @@ import pytest
 
 from flexarm import cli
 from flexarm.cli import main
+from modal.calibrate import CALIBRATION_RTOL
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMANDS = ("demo", "modes", "vertical-table", "tables", "calibrate", "sweep", "fe-check", "build-fmu", "linearize", "bode",
@@ -304,7 +305,10 @@ def test_calibrate_writes_where_it_is_told(tmp_path, capsys):
     assert main(["calibrate", "--write", str(target)]) == 0
     assert f"wrote {target}" in capsys.readouterr().out
     assert shipped.read_bytes() == before
-    assert json.loads(target.read_text())["presets"] == json.loads(before)["presets"]
+    written, shipped_doc = json.loads(target.read_text())["presets"], json.loads(before)["presets"]
+    assert written.keys() == shipped_doc.keys()
+    for name in written:  # equal to the fits' precision on any machine (modal.calibrate.CALIBRATION_RTOL)
+        assert written[name] == pytest.approx(shipped_doc[name], rel=CALIBRATION_RTOL, abs=0.0), name
     assert main(["calibrate", "--write", str(tmp_path / "missing" / "p.json")]) == 2
     assert "does not exist" in capsys.readouterr().err
 

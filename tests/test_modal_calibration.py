@@ -1,12 +1,13 @@
-"""The shipped presets are exactly what the calibration of docs/model.md produces from the tables."""
+"""The shipped presets are what the calibration of docs/model.md produces from the tables (to the fits' precision)."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from modal import ArmParameters, Clamped, solve_modes
-from modal.calibrate import calibrate, jc0_from_torsion_frequency
+from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
+from modal.calibrate import CALIBRATION_RTOL, calibrate, jc0_from_torsion_frequency
 from modal.parameters import load_paper_tables
 
 
@@ -16,10 +17,34 @@ def cal():
 
 
 def test_presets_equal_calibration(cal):
+    """The shipped presets are this calibration's, to the precision the fits fix them on any machine
+    (CALIBRATION_RTOL, 1e-9: the stationary points are fixed to ~1e-11, see modal.calibrate)."""
     for name, fitted in (("paper", cal.paper), ("table1", cal.table1)):
         shipped = ArmParameters.preset(name).as_dict()
         for k, v in fitted.as_dict().items():
-            assert shipped[k] == pytest.approx(v, rel=1e-9, abs=0.0), (name, k)
+            assert shipped[k] == pytest.approx(v, rel=CALIBRATION_RTOL, abs=0.0), (name, k)
+    assert cal.agrees_with_presets()
+    assert not dataclasses.replace(cal, paper=dataclasses.replace(cal.paper, J1=cal.J1 * (1 + 1e-8))).agrees_with_presets()
+
+
+def test_the_fits_are_stationary_points(cal):
+    """The fitted Jc_sin2 and J1 zero the gradient of their fits' squared residuals, measured by central
+    differences independent of the fit's own (step 1e-5 relative: truncation ~1e-10, rounding ~1e-11 of x):
+    the first-order distance |g| / (J^T J) to the stationary point is within CALIBRATION_RTOL."""
+    from modal.calibrate import _f3
+
+    t = load_paper_tables()
+    th = np.array(t["table2"]["theta3_deg"], float)
+    f3 = np.array(t["table2"]["rows"])[:, 2]
+    res2 = lambda x: _f3(dataclasses.replace(cal.paper, Jc_sin2=x), Clamped(), th) - f3  # noqa: E731
+    th4 = np.array(t["table4"]["theta3_deg"], float)
+    cols = [(float(k), np.array(r)[:, 2]) for k, r in t["table4"]["K1"].items()]
+    res4 = lambda x: np.concatenate([_f3(dataclasses.replace(cal.paper, J1=x), PinnedSpring(K1=k), th4) - c  # noqa: E731
+                                     for k, c in cols])
+    for res, x in ((res2, cal.Jc_sin2), (res4, cal.J1)):
+        h = 1e-5 * x
+        J = (res(x + h) - res(x - h)) / (2 * h)
+        assert abs(J @ res(x)) / (J @ J) <= CALIBRATION_RTOL * abs(x)
 
 
 def test_jc0_reproduces_table2_f3_at_theta3_zero(cal):
