@@ -212,7 +212,8 @@ class FEHarmonicSystem:
         >>> hs = harmonic_system(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, joint=PinnedSpring(K1=100.0),
         ...                      elements_per_link=4)
         >>> r = hs.response([0.0], damping_ratio=0.02)
-        >>> round(float(r.response("tip_deflection", "tau1")[0].real), 10)   # (L2 + L3) / K1
+        >>> # (L2 + L3) / K1, exact for the FE up to its linear solve's eps cond(K) ~ 1e-6 relative
+        >>> round(float(r.response("tip_deflection", "tau1")[0].real), 7)
         0.0104
         """
         f = _frequencies(f_hz)

@@ -174,15 +174,21 @@ def test_static_tip_force_on_the_straight_clamped_arm_matches_beam_theory():
 
 @pytest.mark.parametrize("theta3", [0.0, 40.0, 90.0])
 def test_static_joint_torque_turns_the_arm_rigidly(theta3):
-    """docs/model.md's exact static check: y3(L3) = tau1 sin(theta2) (L2 + L3 cos(theta3)) / K1."""
+    """docs/model.md's exact static check: y3(L3) = tau1 sin(theta2) (L2 + L3 cos(theta3)) / K1.
+
+    The element reproduces a rigid turn exactly, so the only error is the linear solve's: relative to the
+    solution, at most about eps cond(K) (cond(K) ~ 4e9 here, from the shear and axial penalties against the
+    joint spring: a bound of ~1e-6; measured 1e-8, depending on the processor's BLAS and exudyn's build)."""
     t3 = math.radians(theta3)
     K1, tau1 = 120.0, 0.7
     m = build_arm_model(P, theta2=math.pi / 2, theta3=t3, joint=PinnedSpring(K1), elements_per_link=8)
     load = np.zeros(m.n_coordinates)
     load[m.node_coordinates(m.nodes2[0])[4]] = tau1  # torque about the vertical
     f = _static_solve(m, load)
-    assert f["y3"][0, -1] == pytest.approx(tau1 * (P.L2 + P.L3 * math.cos(t3)) / K1, rel=1e-9)
-    assert f["theta1"][0] == pytest.approx(tau1 / K1, rel=1e-9)
+    bound = np.finfo(float).eps * np.linalg.cond(horizontal_system(m).stiffness_matrix)
+    assert 1e-9 < bound < 1e-5  # the stated conditioning
+    assert f["y3"][0, -1] == pytest.approx(tau1 * (P.L2 + P.L3 * math.cos(t3)) / K1, rel=bound)
+    assert f["theta1"][0] == pytest.approx(tau1 / K1, rel=bound)
 
 
 # --- textbook eigenvalues ---------------------------------------------------------------------

@@ -126,11 +126,35 @@ def _collocation_omega(*args, **kw):
     return np.sqrt(np.sort(e[e > 0]))
 
 
+def _collocation_omega_bound(*args, n_roots, **kw):
+    """The first ``n_roots`` collocation roots and the round-off bound of each (relative, in omega).
+
+    QZ is backward stable: the computed eigenvalue lambda_i of the pencil is exact for (A + E, B + F) with
+    ||E|| <= c eps ||A||, ||F|| <= c eps ||B|| and c a small constant; to first order lambda_i then moves by
+    at most c eps kappa_i (||A|| + lambda_i ||B||), kappa_i = ||y_i|| ||x_i|| / |y_i^H B x_i| (left and right
+    eigenvectors), and omega by half that relative. c = 4 here. At n = 24 the collocation's truncation is far
+    below this (the error grows with n: round-off), so this is the witness's whole accuracy."""
+    A, B = _pencil(*args, **kw)
+    w, vl, vr = scipy.linalg.eig(A, B, left=True, right=True)
+    ok = np.isfinite(w) & (np.abs(w.imag) < 1e-8 * np.abs(w.real)) & (w.real > 0)
+    idx = np.flatnonzero(ok)
+    idx = idx[np.argsort(w[idx].real)][:n_roots]
+    lam = w[idx].real
+    kappa = np.array([np.linalg.norm(vl[:, i]) * np.linalg.norm(vr[:, i]) / abs(vl[:, i].conj() @ B @ vr[:, i])
+                      for i in idx])
+    rel = 4 * np.finfo(float).eps * kappa * (np.linalg.norm(A, 2) + lam * np.linalg.norm(B, 2)) / lam
+    return np.sqrt(lam), rel / 2
+
+
 def test_collocation_witness_reproduces_the_gravity_off_solver():
-    """The witness itself, without gravity: the first eight roots of today's exact solver to 1e-8."""
+    """The witness itself, without gravity: the first eight roots of today's exact solver (to 1e-12) within
+    the collocation's own round-off bound (_collocation_omega_bound: about 3e-7 here; measured errors 6e-9
+    to 3e-8, depending on the BLAS kernel)."""
     for th2, th3, j in ((math.pi / 2, 0.4, C), (1.0, -2.0, PinnedSpring(K1=100.0, root_twist=True))):
         ref = solve_modes(P, theta2=th2, theta3=th3, joint=j, n_modes=8).omega
-        np.testing.assert_allclose(_collocation_omega(P, th2, th3, j, 0.0)[:8], ref, rtol=1e-8)
+        om, rel = _collocation_omega_bound(P, th2, th3, j, 0.0, n_roots=8)
+        assert np.all(np.abs(om / ref - 1) <= rel + 1e-12), (np.abs(om / ref - 1), rel)
+        assert rel.max() < 1e-6  # the witness is still a sharp one
 
 
 # ------------------------------------------------------------------------------- the vertical column

@@ -130,8 +130,9 @@ def test_coincident_and_nearly_coincident_roots_equal_python(native, k, theta3):
 
     Frequencies to 1e-12 as everywhere. Each single root's mode (B row, C column, eta(L2), the shapes at
     points) is compared directly, as in the tests above (relative to each quantity's largest entry over the
-    modes, 1e-10;
-    at theta3 = 1e-5 the two roots are 8e-6 apart and their null vectors are fixed to ~eps/gap only).
+    modes, 1e-10, or 1e-12 / gap for a root a relative gap from its neighbour: the perturbation that moves
+    the roots by 1e-12 mixes the null vectors of two roots by 1e-12 / gap; at theta3 = 1e-5 the two roots are
+    8e-6 apart, a bound of 1.2e-7, measured 1.4e-10 on one processor and 6e-11 on another).
     Within a cluster the individual shapes are not determined beyond ~1e-8 (and not at all where the roots
     coincide exactly, at theta3 = 0): any orthogonal mix of the cluster's M-orthonormal modes is as good,
     so there the comparison is basis-independent: with F the cluster's modes' rows of all those quantities,
@@ -163,17 +164,25 @@ def test_coincident_and_nearly_coincident_roots_equal_python(native, k, theta3):
     groups = _clusters(modes.omega)
     if theta3 <= 1e-7:
         assert any(g.size == 2 for g in groups), "the crossing should form a cluster"
+    w = modes.omega
+    gap = np.minimum(np.abs(w / np.roll(w, 1) - 1), np.abs(np.roll(w, -1) / w - 1))  # to the nearest other root
+    gap[0], gap[-1] = abs(w[1] / w[0] - 1), abs(w[-1] / w[-2] - 1)
     for g in groups:
-        if g.size == 1:
-            assert np.all(np.abs(Fc[g] - Fr[g]) <= 1e-10)
+        if g.size == 1:  # a shape is fixed to ~1e-12 / gap by roots that agree to 1e-12 (first-order perturbation)
+            assert np.all(np.abs(Fc[g] - Fr[g]) <= max(1e-10, 1e-12 / gap[g[0]]))
         else:
             assert np.all(np.abs(Fc[g].T @ Fc[g] - Fr[g].T @ Fr[g]) <= 1e-10)
             w2 = modes.omega[g].min() ** 2  # the compliance in units of the cluster's 1/omega^2
             got = Fc[g].T @ (Fc[g] / c["omega"][g, None] ** 2) * w2
             want = Fr[g].T @ (Fr[g] / modes.omega[g, None] ** 2) * w2
             assert np.all(np.abs(got - want) <= 1e-10)
-    per_input = np.outer(np.abs(ref.C).max(axis=1), (np.abs(ref.B) / modes.omega[:, None] ** 2).max(axis=0))
-    assert np.all(np.abs(c["D"] - ref.D) <= 1e-10 * np.maximum(np.abs(ref.G), per_input))
+    # D = G - C W^-2 B: G's error plus the modes' through the sum, each mode's B row and C column held above to
+    # tol_j of their scales over the modes: sum_j tol_j (sC_i |B_jk| + |C_ij| sB_k) / w_j^2
+    tol_j = np.where([any(j in g and g.size > 1 for g in groups) for j in range(n)], 1e-10,
+                     np.maximum(1e-10, 1e-12 / gap)) / modes.omega**2
+    sB, sC = _scale(ref.B, 0), _scale(ref.C.T, 0)
+    bound = 1e-10 * np.abs(ref.G) + sC.T * (tol_j @ np.abs(ref.B))[None, :] + (np.abs(ref.C) @ tol_j)[:, None] * sB
+    assert np.all(np.abs(c["D"] - ref.D) <= bound)
 
 
 @pytest.mark.parametrize("case", range(0, len(CASES), 3))

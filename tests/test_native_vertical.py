@@ -13,7 +13,7 @@ from modal.response import Gauges
 from modal.vertical import (VERTICAL_INPUT_NAMES, VERTICAL_OUTPUT_NAMES, VerticalFrequencyEquation,
                             VerticalModalModel, solve_vertical_modes, vertical_static_deflection)
 from fmu.native.testing import (N_VERTICAL_INPUTS, N_VERTICAL_OUTPUTS, VERTICAL_FIELDS, NativeError,
-                                NativeVerticalSolver, vertical_config_struct)
+                                NativeVerticalSolver, near_groups, vertical_config_struct)
 
 P = ArmParameters.preset()
 TOL = 1e-12
@@ -121,15 +121,11 @@ def _native_quantities(native, cfg, c, params):
     return np.concatenate(parts, axis=1)
 
 
-def _groups(omega, rtol=1e-4):
-    """Consecutive roots closer than rtol: a pair that close has its individual null vectors fixed only to about
-    eps / gap (2e-7 apart: ~1e-9), while the pair's span is well determined."""
-    groups, start = [], 0
-    for k in range(1, omega.size + 1):
-        if k == omega.size or omega[k] - omega[k - 1] > rtol * omega[k]:
-            groups.append(np.arange(start, k))
-            start = k
-    return groups
+def _groups(omega):
+    """Consecutive roots closer than 1e-4 relative (fmu.native.testing.near_groups): a pair that close has its
+    individual null vectors fixed only to about eps / gap (2e-7 apart: ~1e-9), while the pair's span is well
+    determined."""
+    return near_groups(omega, 1e-4)
 
 
 def _defects(modes):
@@ -157,8 +153,8 @@ def test_modal_model_and_shapes_equal_python(native, case):
     the rigid pair at 0, the 2e-7 pair), whose individual modes are fixed only to about eps / gap: their span (the
     orthogonal projector onto it) to 1e-12, and for clusters (Rayleigh-Ritz, M-orthonormal) also F^T F and the
     static compliance F^T W^-2 F, to 1e-12 of the group's range. D (outputs in metres, inputs per newton: the
-    torques times their link's length) to 1e-12 of the larger of its output's and its input's static range (in G
-    and in C W^-2 B)."""
+    torques times their link's length) to 1e-12 of G's output and input ranges plus what the modes' own
+    tolerance gives through the modal sum C W^-2 B (see below)."""
     params, th3, sh, el, n, gauges = CASES[case]
     modes, ref = _python(CASES[case])
     cfg = _struct(CASES[case])
@@ -190,9 +186,17 @@ def test_modal_model_and_shapes_equal_python(native, case):
         assert rigid.any()
         np.testing.assert_array_equal(c["D"], 0.0)
     else:
-        f = _row_factors(params)[:, None] * np.array([params.L2, params.L3, 1.0, 1.0])
-        compliance = ref.C @ (ref.B / modes.omega[:, None] ** 2)
-        scale = np.maximum(_range_scale(ref.G * f), _range_scale(compliance * f))
+        # D = G - sum_j C_:j B_j: / w_j^2: its error is G's (to TOL of G's output and input ranges) plus what the
+        # modes' own errors give through the sum, each mode's B row and C column being held above to TOL of that
+        # mode's range size_j: sum_j size_j (|C_ij| f_i + |B_jk| L_k) / w_j^2. (An entry that is zero by symmetry,
+        # e.g. the shoulder torque of an axial tip force on the folded arm, is then round-off of that size, 1e-17
+        # apart between two correct codes; the ranges of the result alone put its bound at 1e-27.)
+        rows, cols = _row_factors(params), np.array([params.L2, params.L3, 1.0, 1.0])
+        f = rows[:, None] * cols
+        size_w2 = size / modes.omega**2
+        through_modes = (np.abs(ref.C) * rows[:, None]) @ np.outer(size_w2, np.ones(cols.size)) \
+            + np.outer(np.ones(rows.size), size_w2) @ (np.abs(ref.B) * cols)
+        scale = _range_scale(ref.G * f) + through_modes
         assert np.all(np.abs(c["D"] - ref.D) * f <= (TOL + 2.0 * _defects(modes)[0].max()) * scale + 1e-300)
 
 
