@@ -49,7 +49,14 @@ _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
 # pythonfmu's binary takes the class with "Fmi2Slave" deepest in its MRO; the class statement
 # below keeps the conventional "class <Name>(Fmi2Slave):" form, so the base class (which derives
 # from pythonfmu's Fmi2Slave) is imported under that name.
-from {pkg}.slave import FlexArmHorizontalBase as Fmi2Slave  # noqa: E402
+try:
+    from {pkg}.slave import FlexArmHorizontalBase as Fmi2Slave  # noqa: E402
+except ImportError as _exc:  # e.g. a host Python without numpy: fmi2Instantiate fails with this message
+    import sys as _sys
+
+    raise ImportError(f"{model} needs {{_exc.name or 'a module'}} in the Python that runs it ({{_sys.executable}}, "
+                      f"Python {{_sys.version.split()[0]}}): install numpy there or set PYTHONPATH to an environment "
+                      f"that has it ({{_exc}})") from _exc
 
 
 class {model}(Fmi2Slave):
@@ -65,7 +72,14 @@ import ctypes as _ctypes
 _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
 
 # pythonfmu's binary takes the class with "Fmi2Slave" deepest in its MRO (see FlexArmHorizontal's script).
-from {pkg}.slave3d import FlexArm3DBase as Fmi2Slave  # noqa: E402
+try:
+    from {pkg}.slave3d import FlexArm3DBase as Fmi2Slave  # noqa: E402
+except ImportError as _exc:  # e.g. a host Python without numpy (see FlexArmHorizontal's script)
+    import sys as _sys
+
+    raise ImportError(f"{model} needs {{_exc.name or 'a module'}} in the Python that runs it ({{_sys.executable}}, "
+                      f"Python {{_sys.version.split()[0]}}): install numpy there or set PYTHONPATH to an environment "
+                      f"that has it ({{_exc}})") from _exc
 
 
 class {model}(Fmi2Slave):
@@ -119,7 +133,7 @@ def _stage(stage: Path, tag: str, params, model: str = "horizontal") -> tuple[Pa
 
 
 def build_fmu(out_dir: str | os.PathLike = "out", *, params=None, tag: str | None = None,
-              timeout: float = 300.0, model: str = "horizontal") -> Path:
+              timeout: float = 300.0, model: str = "horizontal", guard: bool = True) -> Path:
     """Build ``FlexArmHorizontal.fmu`` (or, with ``model="3d"``, ``FlexArm3D.fmu``) into ``out_dir``.
 
     Parameters
@@ -136,6 +150,10 @@ def build_fmu(out_dir: str | os.PathLike = "out", *, params=None, tag: str | Non
     model : {"horizontal", "3d"}, optional
         ``"horizontal"`` (default): FlexArmHorizontal (:mod:`fmu.slave`); ``"3d"``: FlexArm3D, both planes,
         three joints and gravity (:mod:`fmu.slave3d`).
+    guard : bool, optional
+        Install :mod:`fmu.guard` as the linux64 binary (default; needs Linux and gcc): fmi2Error from the
+        call that receives a refused value, error messages whatever ``loggingOn`` says, no crash after
+        fmi2Fatal or at a C host's exit. ``False`` ships pythonfmu's binary as it is.
 
     Returns
     -------
@@ -147,7 +165,7 @@ def build_fmu(out_dir: str | os.PathLike = "out", *, params=None, tag: str | Non
     ValueError
         For a bad tag or model.
     RuntimeError
-        If pythonfmu fails (its output is in the message).
+        If pythonfmu fails (its output is in the message), or the guard cannot be compiled.
 
     Examples
     --------
@@ -177,4 +195,8 @@ def build_fmu(out_dir: str | os.PathLike = "out", *, params=None, tag: str | Non
     fmu = out / MODELS[model][1]
     if not fmu.is_file():
         raise RuntimeError(f"pythonfmu reported success but {fmu} is missing:\n{proc.stdout}\n{proc.stderr}")
+    if guard:
+        from .guard import install_guard
+
+        install_guard(fmu, MODELS[model][0])
     return fmu

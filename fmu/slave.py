@@ -9,9 +9,12 @@ input is stored, logged at once with status fmi2Error naming the variable, its v
 accepted range, and the next ``fmi2DoStep`` returns fmi2Discard (the state is not advanced) until
 the input is corrected. A parameter value outside its static range is refused when it is set (not
 stored; the instance is refused: every step discards until it is reset); a combination known to be
-wrong only at ``fmi2ExitInitializationMode`` refuses the instance there. The native FMU returns
-fmi2Error from those set and exit-initialization calls; pythonfmu 0.7 can return only fmi2OK or
-fmi2Fatal from them, so here the first ``fmi2DoStep`` reports it (fmi2Discard, fmi2Terminated).
+wrong only at ``fmi2ExitInitializationMode`` refuses the instance there. Those set and
+exit-initialization calls return fmi2Error, as in the native FMU: pythonfmu 0.7 itself can return
+only fmi2OK or fmi2Fatal from them, so the FMU's linux64 binary is :mod:`fmu.guard`, which returns
+fmi2Error from a call that logged an error (except one of category :data:`ANNOUNCE`) and passes
+errors to the host whatever ``loggingOn`` says. Without the guard (pythonfmu's win64 binary, or
+``build_fmu(guard=False)``) the first ``fmi2DoStep`` reports it (fmi2Discard).
 Outputs are never NaN: an instance without a model reports 0.0.
 """
 
@@ -32,10 +35,14 @@ from . import variables as _vars
 from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, Gauges, PinnedSpring, SIN_THETA2_MIN
 from .engine import Joint1Motion, ModalEngine, ModelSpec, THETA3_LIMITS, theta2_limits
 
-__all__ = ["FlexArmHorizontalBase", "load_table"]
+__all__ = ["ANNOUNCE", "FlexArmHorizontalBase", "load_table"]
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 _BIG = 1e300  #: inputs beyond this magnitude are refused (finite check with margin)
+#: Category of an error that announces a discarded step to come (a bad input stored, a model to be built at the
+#: first step with valid inputs): the call that logs it succeeds, as in the native FMUs. Every other error makes
+#: the call that logs it return fmi2Error (fmu/guard/fmi2_guard.c).
+ANNOUNCE = "logStatusDiscard"
 _INPUT, _OUTPUT, _PARAM, _LOCAL = range(4)
 _KIND = {"input": _INPUT, "output": _OUTPUT, "parameter": _PARAM, "local": _LOCAL}
 #: Elastic tip deflection, as a fraction of the arm's length L2 + L3, beyond which the FMU warns
@@ -193,7 +200,7 @@ class FlexArmHorizontalBase(Fmi2Slave):
     def _check_input_now(self, vr: int) -> None:
         msg = self._input_problem(vr)
         if msg is not None:
-            self.log(msg + " (the next step will be discarded unless it is corrected)", Fmi2Status.error)
+            self.log(msg + " (the next step will be discarded unless it is corrected)", Fmi2Status.error, ANNOUNCE)
 
     def _bad_vr(self, vr, expected: str) -> bool:
         if not (isinstance(vr, int) and 0 <= vr < len(self._type)):
@@ -479,7 +486,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
         if problems:
             if self._initialized:
                 for m in problems:
-                    self.log(m + " (the model is built at the first step with valid inputs)", Fmi2Status.error)
+                    self.log(m + " (the model is built at the first step with valid inputs)", Fmi2Status.error,
+                             ANNOUNCE)
             self._no_outputs()
             return
         self._start_engine()
@@ -494,7 +502,8 @@ class FlexArmHorizontalBase(Fmi2Slave):
         try:
             self._engine = ModalEngine(self._spec, t2, t3, damping_ratio=self._zeta, grid_step=self._grid_step)
         except Exception as exc:  # e.g. a configuration the solver cannot handle
-            self.log(f"the model cannot be built at theta2 = {t2!r}, theta3 = {t3!r} rad: {exc}", Fmi2Status.error)
+            self.log(f"the model cannot be built at theta2 = {t2!r}, theta3 = {t3!r} rad: {exc}", Fmi2Status.error,
+                     ANNOUNCE)
             self._engine = None
             return False
         i = self._in

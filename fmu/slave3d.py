@@ -25,7 +25,7 @@ from . import variables3d as _v3
 from ._modal import MAX_DAMPING_RATIO, ArmParameters, Clamped, PinnedSpring, SpringHinge
 from .engine import THETA3_LIMITS, theta2_limits
 from .engine3d import Arm3DStepper, Spec3D
-from .slave import _BIG, _KIND, _TYPES, ENVELOPE_RATIO, FlexArmHorizontalBase, _unit
+from .slave import _BIG, _KIND, _TYPES, ANNOUNCE, ENVELOPE_RATIO, FlexArmHorizontalBase, _unit
 
 __all__ = ["FlexArm3DBase", "load_table"]
 
@@ -200,7 +200,8 @@ class FlexArm3DBase(FlexArmHorizontalBase):
             st = Arm3DStepper(self._spec, t1, t2, t3, damping_ratio=self._zeta, grid_step=self._grid_step,
                               g=self._g, joint_motion=self._motion_mode, second_order=self._second_order)
         except Exception as exc:  # e.g. a configuration or joint set the solver cannot handle
-            self.log(f"the model cannot be built at theta2 = {t2!r}, theta3 = {t3!r} rad: {exc}", Fmi2Status.error)
+            self.log(f"the model cannot be built at theta2 = {t2!r}, theta3 = {t3!r} rad: {exc}", Fmi2Status.error,
+                     ANNOUNCE)
             self._stepper = self._engine = None
             return False
         if self._motion_mode == 1:  # the host's start rates: the arm moves rigidly at them, elastically at rest

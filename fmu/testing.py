@@ -125,7 +125,7 @@ class Slave:
 
         A refused start value or initialization does not raise: ``init_statuses`` lists
         ``(call, status)`` of every start-value set and of ``exitInitializationMode`` (the native
-        FMU returns fmi2Error from them for a refused parameter; pythonfmu 0.7 cannot, see fmu/README.md).
+        FMU and the pythonfmu FMU, through :mod:`fmu.guard`, return fmi2Error from them for a refused parameter).
         """
         from fmpy.fmi1 import FMICallException
         from fmpy.fmi2 import fmi2OK

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Discard, fmi2OK
+from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2OK
 from fmpy.validation import validate_fmu
 
 from fmu import variables3d as v3
@@ -338,7 +338,7 @@ REFUSED = [("joint1", 2), ("joint1", -1), ("joint2", 2), ("joint3", -1), ("joint
 def test_a_new_parameter_outside_its_static_range_is_refused_when_set(fmu3d, unzipped3d, name, value):
     with Slave(fmu3d, {name: value}, unzipdir=unzipped3d) as s:
         st = dict(s.init_statuses)
-        assert st[f"set {name}"] == fmi2OK and st["exitInitializationMode"] == fmi2OK  # pythonfmu 0.7 cannot say more
+        assert st[f"set {name}"] == fmi2Error and st["exitInitializationMode"] == fmi2Error  # through fmu.guard
         text = repr(value) if isinstance(value, float) else str(value)
         first = [m for m in s.errors() if name in m and text in m]
         assert first and "refused" in first[0], s.messages
@@ -360,7 +360,8 @@ def test_a_new_parameter_outside_its_static_range_is_refused_when_set(fmu3d, unz
 ])
 def test_a_combination_known_wrong_only_at_exit_initialization_is_refused_there(fmu3d, unzipped3d, sv, words):
     with Slave(fmu3d, sv, unzipdir=unzipped3d) as s:
-        assert all(st == fmi2OK for _, st in s.init_statuses)
+        assert all(st == fmi2OK for _, st in s.init_statuses[:-1])  # each value alone is fine
+        assert s.init_statuses[-1] == ("exitInitializationMode", fmi2Error)  # through fmu.guard, as native
         assert any(all(w in m for w in words) and "bad parameter" in m for m in s.errors()), s.messages
         for _ in range(2):
             with pytest.raises(FMICallException) as exc:
@@ -427,13 +428,16 @@ def test_a_fixed_parameter_set_during_the_run_is_refused_and_the_next_step_disca
     with Slave(fmu3d, unzipdir=unzipped3d) as s:
         s.step(1e-3)
         for name, value in (("K2", 50.0), ("gravity", True), ("n_modes_vertical", 6), ("joint3", 0)):
-            s.set(**{name: value})
+            with pytest.raises(FMICallException) as exc:  # fmi2Error, as the native FMU
+                s.set(**{name: value})
+            assert exc.value.status == fmi2Error
             assert any(name in m and "fixed parameter" in m for m in s.errors())
             with pytest.raises(FMICallException) as exc:
                 s.step(1e-3)
             assert exc.value.status == fmi2Discard
             s.step(1e-3)  # once only
-        s.set(tip_x=1.0)  # an output cannot be set
+        with pytest.raises(FMICallException):  # an output cannot be set
+            s.set(tip_x=1.0)
         assert any("tip_x" in m and "cannot be set" in m for m in s.errors())
         with pytest.raises(FMICallException):
             s.step(1e-3)

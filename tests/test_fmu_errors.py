@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Discard
+from fmpy.fmi2 import fmi2Discard, fmi2Error
 
 from fmu.testing import RUNNERS, Slave, input_table
 from modal import ArmParameters
@@ -117,9 +117,16 @@ def test_a_pinned_joint_started_with_sin_theta2_zero_runs_once_theta2_is_valid(f
         assert s.get("f1") > 0
 
 
+def _refused(s, **values):
+    """The set returns fmi2Error (fmpy raises), as in the native FMU; the instance carries on."""
+    with pytest.raises(FMICallException) as exc:
+        s.set(**values)
+    assert exc.value.status == fmi2Error
+
+
 def test_setting_a_fixed_parameter_after_initialisation_is_rejected_once(fmu_file, unzipped):
     with Slave(fmu_file, unzipdir=unzipped) as s:
-        s.set(L3=0.4)
+        _refused(s, L3=0.4)
         assert s.get("L3") == 0.52
         assert any("L3" in m and "fixed" in m for m in s.errors())
         _assert_discarded(s, "L3", "0.4")
@@ -129,7 +136,7 @@ def test_setting_a_fixed_parameter_after_initialisation_is_rejected_once(fmu_fil
 
 def test_setting_an_output_is_rejected(fmu_file, unzipped):
     with Slave(fmu_file, unzipdir=unzipped) as s:
-        s.set(f1=3.0)
+        _refused(s, f1=3.0)
         assert s.get("f1") != 3.0
         _assert_discarded(s, "f1", "3.0")
 
@@ -146,23 +153,26 @@ def test_bad_step_size_is_discarded(fmu_file, unzipped, dt, text):
 
 def test_wrong_value_references_are_logged_not_fatal(fmu_file, unzipped):
     with Slave(fmu_file, unzipdir=unzipped) as s:
-        assert math.isnan(s.fmu.getReal([s.vr("joint")])[0])
-        s.fmu.setReal([9999], [1.0])
-        assert any("9999" in m for m in s.errors())
+        for call in (lambda: s.fmu.getReal([s.vr("joint")]), lambda: s.fmu.setReal([9999], [1.0])):
+            with pytest.raises(FMICallException) as exc:  # fmi2Error (as the native FMU), not fmi2Fatal
+                call()
+            assert exc.value.status == fmi2Error
+        assert any("9999" in m for m in s.errors()) and any("joint" in m and "not a Real" in m for m in s.errors())
         s.step(1e-3)
 
 
-def test_simulate_fmu_stops_at_the_discarded_step_and_the_host_carries_on(fmu_file):
-    """pythonfmu 0.7 cannot return fmi2Error from fmi2SetReal or fmi2ExitInitializationMode (only fmi2OK, or
-    fmi2Fatal from an exception, which crashes the host at fmi2FreeInstance): the first step discards and sets
-    fmi2Terminated, which fmpy's simulate_fmu takes as the end of the run (the native FMU raises, see
-    tests/test_native_fmu.py). No output is NaN: 0.0 without a model."""
-    logs = []
-    r = simulate_fmu(str(fmu_file), stop_time=0.1, start_values={"EI2": -1.0}, debug_logging=True,
-                     logger=lambda env, inst, status, cat, msg: logs.append((status, msg.decode())))
-    assert r["time"][-1] == 0.0 and (r["f1"] == 0.0).all()  # fmpy ends the run at a discard; no model: 0.0
-    assert any(st == 3 and "EI2" in m and "-1.0" in m and "> 0" in m for st, m in logs)
-    assert any(st == fmi2Discard for st, _ in logs)
+def test_simulate_fmu_raises_at_the_refused_set_and_the_host_carries_on(fmu_file, capsys):
+    """The refused value is fmi2Error from fmi2SetReal (through fmu.guard, as the native FMU), so fmpy's
+    simulate_fmu raises there; the reason reaches fmpy's logger with logging off (printed by fmpy's default
+    logger; a logger= of its own would stay fmpy's process-wide proxy after the call), and the host carries on."""
+    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+        simulate_fmu(str(fmu_file), stop_time=0.1, start_values={"EI2": -1.0}, debug_logging=False)
+    out = capsys.readouterr().out
+    assert "[ERROR]" in out and "EI2 = -1.0" in out and "> 0" in out, out
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 3"):
+        simulate_fmu(str(fmu_file), stop_time=0.1, start_values={"L3": 0.04}, debug_logging=False)
+    out = capsys.readouterr().out
+    assert "[ERROR] bad parameter: gauge_x3" in out, out
     r = simulate_fmu(str(fmu_file), stop_time=0.01)  # the host carries on
     assert np.isfinite(r["f1"]).all()
 

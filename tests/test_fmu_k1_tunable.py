@@ -105,10 +105,7 @@ def test_k1_zero_during_a_run_is_refused_once_and_the_model_keeps_its_k1(fmu):
     with Slave(path, {"theta3": TH3}) as s:
         s.step(1e-3)
         f1 = s.get("f1")
-        if kind == "native":
-            with pytest.raises(FMICallException):
-                s.set(K1=0.0)
-        else:
+        with pytest.raises(FMICallException):  # fmi2Error from both (the pythonfmu FMU's through fmu.guard)
             s.set(K1=0.0)
         assert s.get("K1") == 100.0
         msg = [m for m in s.errors() if "K1 = 0.0" in m]

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error
 from scipy.signal import cont2discrete
 
 from fmu import variables as _vars
@@ -135,8 +136,9 @@ def test_the_new_outputs_are_declared_with_units_and_the_zero_beyond_n_modes_rul
 def test_setting_an_output_is_refused_with_a_message(fmu):
     with Slave(fmu, {}) as s:
         try:
-            s.set(tip_acceleration=1.0)  # the native FMU returns fmi2Error (fmpy raises), pythonfmu 0.7 cannot
-        except FMICallException:
-            pass
+            s.set(tip_acceleration=1.0)
+            raise AssertionError("setting an output must return fmi2Error")
+        except FMICallException as exc:  # both FMUs (the pythonfmu one through fmu.guard)
+            assert exc.status == fmi2Error
         assert any("tip_acceleration" in m for m in s.errors()), s.messages
         assert s.get("tip_acceleration") != 1.0

@@ -40,9 +40,8 @@ def test_a_value_outside_its_static_range_is_refused_when_set(fmu, name, value):
     kind, path = fmu
     with Slave(path, {name: value}) as s:
         st = dict(s.init_statuses)
-        # the native FMU returns fmi2Error from the set and from exit-initialization; pythonfmu 0.7 cannot
-        expected = fmi2Error if kind == "native" else fmi2OK
-        assert st[f"set {name}"] == expected and st["exitInitializationMode"] == expected
+        # both FMUs return fmi2Error from the set and from exit-initialization (pythonfmu's through fmu.guard)
+        assert st[f"set {name}"] == fmi2Error and st["exitInitializationMode"] == fmi2Error
         text = repr(value) if isinstance(value, float) else str(value)
         first = [m for m in s.errors() if name in m and text in m]
         assert first and "refused" in first[0], s.messages
@@ -65,7 +64,7 @@ def test_a_combination_known_wrong_only_at_exit_initialization_is_refused_there(
     with Slave(path, sv) as s:
         st = dict(s.init_statuses)
         assert all(st[f"set {k}"] == fmi2OK for k in sv)  # each value alone is fine
-        assert st["exitInitializationMode"] == (fmi2Error if kind == "native" else fmi2OK)
+        assert st["exitInitializationMode"] == fmi2Error
         assert any(name in m and "bad parameter" in m for m in s.errors()), s.messages
         with pytest.raises(FMICallException):
             s.step(1e-3)

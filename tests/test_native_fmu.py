@@ -322,23 +322,12 @@ def _play(fmu, start, actions):
         return out, [(st, m) for st, _, m in s.messages], outputs
 
 
-def _pythonfmu_can_return(call, status):
-    """The status pythonfmu 0.7 returns where the native FMU returns ``status``: its set and
-    exit-initialization calls return only fmi2OK or fmi2Fatal (a Python exception, which also
-    destroys the instance), so a refusal there is reported by the next fmi2DoStep instead."""
-    from fmpy.fmi2 import fmi2Error, fmi2OK
-
-    if status == fmi2Error and (call.startswith("set") or call in ("exitInitializationMode", "getreal")):
-        return fmi2OK
-    return status
-
-
 @pytest.mark.parametrize("case", range(len(BAD)))
 def test_bad_input_is_handled_exactly_as_by_the_pythonfmu_fmu(nat, pyfmu, case):
     start, actions = BAD[case]
     res_p, log_p, y_p = _play(pyfmu, start, actions)
     res_n, log_n, y_n = _play(nat, start, actions)
-    assert [(c, _pythonfmu_can_return(c, st)) for c, st in res_n] == res_p
+    assert res_n == res_p  # the same status from every call (the pythonfmu FMU's through fmu.guard)
     assert log_n == log_p
     # 1e-8: case 27 kicks the arm with a 900 rad/s rate jump (round-off grows with it)
     np.testing.assert_allclose(y_n, y_p, rtol=1e-8, atol=1e-15)

@@ -248,22 +248,16 @@ def test_fixed_and_tunable_parameters_during_the_run(native, python3d, unzipped)
         with Slave(fmu, unzipdir=udir) as s:
             s.step(1e-3)
             for name, value in (("K2", 50.0), ("gravity", True), ("n_modes_vertical", 6), ("K1", 10.0)):
-                if fmu == native:
-                    with pytest.raises(FMICallException) as exc:
-                        s.set(**{name: value})
-                    assert exc.value.status == fmi2Error
-                else:
+                with pytest.raises(FMICallException) as exc:  # both (the pythonfmu FMU through fmu.guard)
                     s.set(**{name: value})
+                assert exc.value.status == fmi2Error
                 with pytest.raises(FMICallException) as exc:
                     s.step(1e-3)
                 assert exc.value.status == fmi2Discard
                 s.step(1e-3)  # once only
             s.set(damping_ratio=0.3)  # tunable
             s.step(1e-3)
-            if fmu == native:
-                with pytest.raises(FMICallException):
-                    s.set(damping_ratio=-1.0)
-            else:
+            with pytest.raises(FMICallException):
                 s.set(damping_ratio=-1.0)
             with pytest.raises(FMICallException):
                 s.step(1e-3)
