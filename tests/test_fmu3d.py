@@ -351,13 +351,41 @@ def test_a_new_parameter_outside_its_static_range_is_refused_when_set(fmu3d, unz
         _no_percent(s)
 
 
-@pytest.mark.parametrize("sv, words", [
+COMBINATIONS = [
     ({"gravity": True, "K2": 0.0}, ["gravity", "K2 = 0"]),
     ({"gravity": True, "K3": 0.0}, ["gravity", "K3 = 0"]),
     ({"gravity": True, "K1": 0.0}, ["gravity", "K1 = 0"]),
     ({"L3": 0.04}, ["gauge_x3"]),
     ({"Jc0": 0.0, "Jc_sin2": -1e-3}, ["Jc_sin2"]),
-])
+]
+
+
+@pytest.mark.parametrize("name, value", REFUSED)
+def test_simulate_fmu_raises_at_a_refused_value_and_logs_its_name(fmu3d, name, value, capsys):
+    """fmpy's simulate_fmu raises at the set (fmi2Error through fmu.guard) and its log, with logging off, names the
+    parameter and the value: never a run that ends silently at t = 0."""
+    from fmpy import simulate_fmu
+
+    with pytest.raises(FMICallException) as exc:
+        simulate_fmu(str(fmu3d), stop_time=0.01, start_values={name: value}, debug_logging=False)
+    assert exc.value.status == fmi2Error and "fmi2Set" in str(exc.value)
+    text = repr(value) if isinstance(value, float) else str(value)
+    out = capsys.readouterr().out
+    assert any(ln.startswith("[ERROR]") and f"{name} = {text}" in ln for ln in out.splitlines()), out
+
+
+@pytest.mark.parametrize("sv, words", COMBINATIONS)
+def test_simulate_fmu_raises_at_exit_initialization_for_a_wrong_combination(fmu3d, sv, words, capsys):
+    from fmpy import simulate_fmu
+
+    with pytest.raises(FMICallException) as exc:
+        simulate_fmu(str(fmu3d), stop_time=0.01, start_values=sv, debug_logging=False)
+    assert exc.value.status == fmi2Error and "fmi2ExitInitializationMode" in str(exc.value)
+    out = capsys.readouterr().out
+    assert any(ln.startswith("[ERROR] bad parameter") and all(w in ln for w in words) for ln in out.splitlines()), out
+
+
+@pytest.mark.parametrize("sv, words", COMBINATIONS)
 def test_a_combination_known_wrong_only_at_exit_initialization_is_refused_there(fmu3d, unzipped3d, sv, words):
     with Slave(fmu3d, sv, unzipdir=unzipped3d) as s:
         assert all(st == fmi2OK for _, st in s.init_statuses[:-1])  # each value alone is fine

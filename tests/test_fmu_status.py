@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2OK
 
@@ -54,11 +55,44 @@ def test_a_value_outside_its_static_range_is_refused_when_set(fmu, name, value):
         assert all(math.isfinite(x) for x in s.get(*OUTPUTS))  # never NaN
 
 
-@pytest.mark.parametrize("sv, name", [({"L2": 0.2, "gauge_x2": 0.3}, "gauge_x2"),
-                                      ({"L3": 0.04}, "gauge_x3"),  # the default gauge (0.05 m) beyond a shorter L3
-                                      ({"root_twist": True, "joint": 0}, "root_twist"),
-                                      ({"root_twist": True, "torsion": False}, "root_twist"),
-                                      ({"Jc0": 0.0, "Jc_sin2": -1e-3}, "Jc_sin2")])
+COMBINATIONS = [({"L2": 0.2, "gauge_x2": 0.3}, "gauge_x2"),
+                ({"L3": 0.04}, "gauge_x3"),  # the default gauge (0.05 m) beyond a shorter L3
+                ({"root_twist": True, "joint": 0}, "root_twist"),
+                ({"root_twist": True, "torsion": False}, "root_twist"),
+                ({"Jc0": 0.0, "Jc_sin2": -1e-3}, "Jc_sin2"),
+                ({"gravity": True, "torsion": False}, "torsion"),
+                ({"gravity": True, "joint": 1, "K1": 0.0}, "K1")]
+
+
+@pytest.mark.parametrize("name, value", REFUSED)
+def test_simulate_fmu_raises_at_a_refused_value_and_logs_its_name(fmu, name, value, capsys):
+    """Both FMUs (the pythonfmu one through fmu.guard): fmpy's simulate_fmu raises at the set with fmi2Error, the
+    reason (naming the parameter and the value) is in fmpy's log with logging off; never a run that ends silently
+    or a NaN row."""
+    kind, path = fmu
+    if kind == "native" and name == "gravity":
+        pytest.skip("the native FMU has no gravity")
+    with pytest.raises(FMICallException) as exc:
+        simulate_fmu(str(path), stop_time=0.01, start_values={name: value}, debug_logging=False)
+    assert exc.value.status == fmi2Error and "fmi2Set" in str(exc.value)
+    out = capsys.readouterr().out
+    text = repr(value) if isinstance(value, float) else str(value)
+    assert any(ln.startswith("[ERROR]") and f"{name} = {text}" in ln for ln in out.splitlines()), out
+
+
+@pytest.mark.parametrize("sv, name", COMBINATIONS)
+def test_simulate_fmu_raises_at_exit_initialization_for_a_wrong_combination(fmu, sv, name, capsys):
+    kind, path = fmu
+    if kind == "native" and "gravity" in sv:
+        pytest.skip("the native FMU refuses gravity = true itself (tests/test_native_fmu.py)")
+    with pytest.raises(FMICallException) as exc:
+        simulate_fmu(str(path), stop_time=0.01, start_values=sv, debug_logging=False)
+    assert exc.value.status == fmi2Error and "fmi2ExitInitializationMode" in str(exc.value)
+    out = capsys.readouterr().out
+    assert any(ln.startswith("[ERROR] bad parameter") and name in ln for ln in out.splitlines()), out
+
+
+@pytest.mark.parametrize("sv, name", COMBINATIONS[:5])
 def test_a_combination_known_wrong_only_at_exit_initialization_is_refused_there(fmu, sv, name):
     kind, path = fmu
     with Slave(path, sv) as s:
