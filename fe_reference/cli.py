@@ -29,7 +29,7 @@ TIME_BOUND = 0.01
 PLANES = ("horizontal", "vertical", "both")
 #: Elements per link of the vertical comparison (that of :func:`fe_reference.vertical.compare_vertical_case`).
 VERTICAL_MESHES = (16, 32, 64)
-#: Modes compared per vertical case (issue 9: Richardson on the first five).
+#: Modes compared per vertical case (the in-plane bound: Richardson on the first five).
 VERTICAL_N_MODES = 5
 #: Mesh, step and length of the in-plane pulse responses. The tau3 pulse excites the 51 Hz in-plane mode
 #: strongly, and its phase drift sets the error: at 32 elements the mesh's stiffening alone gives 1.4 % of the
@@ -75,7 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def vertical_pulses() -> list[tuple[str, dict]]:
-    """The in-plane pulse cases of issue 9: a 20 ms half-sine of 1 N m (tau2, tau3) or 1 N (tip force along n3).
+    """The in-plane pulse cases: a 20 ms half-sine of 1 N m (tau2, tau3) or 1 N (tip force along n3).
 
     >>> [kw["load"] for _, kw in vertical_pulses()]
     ['tau2', 'tau3', 'tip_force_normal']
@@ -254,7 +254,7 @@ def run(args: argparse.Namespace, *, progress: Callable[[int, int], None] | None
     Returns
     -------
     int
-        0 if every case meets every bound (horizontal: issue 3's :data:`compare.BOUNDS` and
+        0 if every case meets every bound (horizontal: :data:`compare.BOUNDS` and
         :data:`TIME_BOUND`, where a miss of only the 32-element frequency bound in modes that
         converge at second order onto the analytic value is reported as explained; vertical:
         :data:`fe_reference.vertical.VERTICAL_BOUNDS`), 1 otherwise (the failed criteria are listed).

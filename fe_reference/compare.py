@@ -28,7 +28,7 @@ __all__ = [
     "compare_case",
 ]
 
-#: The acceptance bounds of issue 3 (never loosened): relative frequency error at 32 elements
+#: The acceptance bounds (never loosened): relative frequency error at 32 elements
 #: per link, after Richardson extrapolation, MAC diagonal / off-diagonal, normalized
 #: orthogonality off-diagonal of the FE modes in Eq. (37)'s inner product.
 BOUNDS = {"freq32": 2e-4, "richardson": 5e-5, "mac_diag": 0.999, "mac_off": 0.01, "orth_off": 1e-3}
@@ -77,7 +77,7 @@ class Case:
 
 
 def standard_cases(*, quick: bool = False, presets: tuple[str, ...] | None = None) -> tuple[Case, ...]:
-    """The configurations issue 3 asks for (``quick``: a representative subset).
+    """The acceptance configurations (``quick``: a representative subset).
 
     Full set, per preset: clamped, theta2 = 90 deg, theta3 = 0, 15, ..., 90 deg;
     pinned-spring K1 = 50, 100, 300 N m/rad at theta2 = 90, theta3 = 0, 30, 60, 90;

@@ -1,4 +1,4 @@
-"""The exudyn arm's modes about its sagged state under its own weight (issue 14's FE witness): ``solve_fe_gravity_modes``.
+"""The exudyn arm's modes about its sagged state under its own weight (the FE witness of the gravity shifts): ``solve_fe_gravity_modes``.
 
 The model is :func:`fe_reference.model.build_arm_model` (joint 1 about exudyn's Y, the vertical; the arm
 in the X-Y plane; the horizontal direction Z) with the in-plane joints of
@@ -317,7 +317,7 @@ def solve_static_sag(model: ArmFEModel, *, load_steps: int = STATIC_LOAD_STEPS, 
     copy : bool, optional
         Copy the static state (coordinates, multipliers; velocities zero) into the initial state, about
         which ``ComputeLinearizedSystem`` linearizes. ``False`` leaves the undeformed initial state: the
-        linearization then returns the gravity-free matrices (the trap issue 14 names).
+        linearization then returns the gravity-free matrices (a trap).
 
     Raises
     ------
@@ -589,7 +589,7 @@ def solve_fe_gravity_modes(params: ArmParameters, *, theta2: float, theta3: floa
     ...                             elements_per_link=8)
     >>> f0 = solve_fe_gravity_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, n_modes=2,
     ...                             elements_per_link=8, g=0.0)
-    >>> round(100 * float(fe.frequencies_hz[0] / f0.frequencies_hz[0] - 1), 1)    # issue 14: +0.76 %
+    >>> round(100 * float(fe.frequencies_hz[0] / f0.frequencies_hz[0] - 1), 1)    # +0.76 %
     0.8
     >>> fe.coupling["K"], fe.coupling["M"]
     (0.0, 0.0)
@@ -623,7 +623,7 @@ def solve_fe_gravity_modes(params: ArmParameters, *, theta2: float, theta3: floa
     return FEGravityModes(plane, modes, sag, coupling, M, K, C, model, time.perf_counter() - t0)
 
 
-# --- issue 14's horizontal shift table -------------------------------------------------------------
+# --- the horizontal shift table ------------------------------------------------------------------
 
 #: Joint-1 models of the table: label -> joint.
 TABLE_JOINTS = (("clamped", Clamped()), ("K1=50", PinnedSpring(50.0)), ("K1=100", PinnedSpring(100.0)),
@@ -832,7 +832,7 @@ def plot_shift_table(t: HorizontalShiftTable, path, *, joint_labels=None) -> Non
 
 
 def main(argv=None) -> int:
-    """``python -m fe_reference.gravity [--meshes 32 64] [--out DIR] [--json]``: issue 14's shift table and figure."""
+    """``python -m fe_reference.gravity [--meshes 32 64] [--out DIR] [--json]``: the gravity shift table and figure."""
     import argparse
     import json
     import os

@@ -793,7 +793,7 @@ def compare_slew(case: SlewCase, *, step: float = DEFAULT_STEP, elements_per_lin
 
 
 def standard_slews(t_end: float = 2.0) -> tuple[SlewCase, SlewCase, SlewCase]:
-    """The small-amplitude cases of issue 8 on the default arm (paper preset, theta2 = 90, theta3 = 30 deg).
+    """The small-amplitude joint-motion cases on the default arm (paper preset, theta2 = 90, theta3 = 30 deg).
 
     A 0.05 rad cycloidal slew in 0.4 s with the clamp and with the servo K1 = 100 N m/rad,
     and the free joint under a 1 N m half-sine torque of 0.1 s (impulse 0.064 N m s: the arm

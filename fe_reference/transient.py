@@ -118,7 +118,7 @@ class Pulse:
 
 
 def standard_pulses() -> tuple[Pulse, Pulse]:
-    """The two pulses of issue 3: (a) tau1 at a pinned-spring joint, (b) tip force at a clamped joint.
+    """The two acceptance pulses: (a) tau1 at a pinned-spring joint, (b) tip force at a clamped joint.
 
     (a) 1 N m peak, 20 ms, K1 = 100 N m/rad, theta2 = 90 deg, theta3 = 30 deg;
     (b) 1 N peak, 20 ms, clamped, theta2 = 90 deg, theta3 = 45 deg. A 20 ms half-sine
@@ -357,7 +357,7 @@ def compare_pulse(pulse: Pulse, *, step: float = DEFAULT_STEP, elements_per_link
     -------
     PulseResponse
         ``error`` is the largest deviation over the whole run relative to the peak tip
-        deflection (issue 3 asks for <= 1 %).
+        deflection (the acceptance bound is <= 1 %).
 
     Examples
     --------

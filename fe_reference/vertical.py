@@ -40,8 +40,8 @@ IN_PLANE = (0, 1, 5)
 #: Shear stiffness [N] of the links in the in-plane witness (see :func:`build_vertical_model`).
 INPLANE_SHEAR_PENALTY = 3.0e8
 _DECOUPLING_TOL = 1e-10
-#: The in-plane witness's acceptance bounds: issue 9's Richardson (32, 64) bound on the first five
-#: modes, and issue 3's MAC and orthogonality bounds (:data:`fe_reference.compare.BOUNDS`).
+#: The in-plane witness's acceptance bounds: the Richardson (32, 64) bound on the first five
+#: modes, and the horizontal witness's MAC and orthogonality bounds (:data:`fe_reference.compare.BOUNDS`).
 VERTICAL_BOUNDS = {"richardson": 2e-5, "mac_diag": BOUNDS["mac_diag"], "mac_off": BOUNDS["mac_off"],
                    "orth_off": BOUNDS["orth_off"]}
 _CONSTRAINT_RANK_TOL = 1e-10

@@ -1,4 +1,4 @@
-"""The command line without rough edges (issue 12): help, version, sweeps, errors in degrees,
+"""The command line without rough edges: help, version, sweeps, errors in degrees,
 structured JSON, progress, broken pipes, lazy imports, where calibrate writes."""
 
 import io

@@ -1,4 +1,4 @@
-"""The combined slew (issue 8, item 4): joint 1 turning while theta3 moves, the FMU against the exudyn witness.
+"""The combined slew (the last joint-motion case): joint 1 turning while theta3 moves, the FMU against the exudyn witness.
 
 The case and the numbers are those of ``benchmarks/combined_slew.py`` (loaded from there, so the
 test and the README's table measure the same thing): a 0.05 rad cycloidal slew of joint 1 in

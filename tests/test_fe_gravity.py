@@ -1,4 +1,4 @@
-"""The exudyn witness of the arm's modes about its sag under its own weight (fe_reference.gravity, issue 14)."""
+"""The exudyn witness of the arm's modes about its sag under its own weight (fe_reference.gravity)."""
 
 import math
 
@@ -60,7 +60,7 @@ def test_the_linearization_needs_the_static_state_copied():
     on = solve_fe_gravity_modes(P, **kw).frequencies_hz
     assert not_copied.sag.tip_displacement[2] < -0.04          # the sag was solved (43 mm tip drop) ...
     np.testing.assert_allclose(not_copied.frequencies_hz, off, rtol=1e-13)   # ... and ignored
-    assert on[0] / off[0] - 1.0 < -0.04                          # issue 14: -4.6 % on f1
+    assert on[0] / off[0] - 1.0 < -0.04                          # the published estimate: -4.6 % on f1
 
 
 # --- the planes about the sag ---------------------------------------------------------------------
@@ -218,7 +218,7 @@ def test_vertical_full_sag_rows_of_the_spec():
         np.testing.assert_allclose(100.0 * (on / off - 1.0), expected, atol=0.01)
 
 
-# --- issue 14's horizontal numbers ---------------------------------------------------------------------
+# --- the horizontal gravity shifts ----------------------------------------------------------------------
 
 def test_horizontal_shift_table_clamped_rows_of_issue_14():
     """Clamped, theta2 = 90 deg: f1 +0.76 % at theta3 = 0, -4.6 % at 90 deg up, +4.5 % down (Richardson 32/64),

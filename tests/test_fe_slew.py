@@ -1,5 +1,5 @@
 """Joint-1 slews on the geometrically exact exudyn model: closed-form limits, invariants, and the
-small-amplitude agreement with the linear modal model (issue 8, item 4)."""
+small-amplitude agreement with the linear modal model (the joint-motion witness)."""
 
 import dataclasses
 import math
@@ -22,7 +22,7 @@ from fe_reference.slew import (
     standard_slews,
 )
 
-TIME_BOUND = 0.01  # issue 8: tip deflection and reaction torque within 1 % of their peaks
+TIME_BOUND = 0.01  # tip deflection and reaction torque within 1 % of their peaks
 
 
 def _uniform_arm():

@@ -17,7 +17,7 @@ from fe_reference.transient import (
     standard_pulses,
 )
 
-TIME_BOUND = 0.01  # issue 3: within 1 % of the peak tip deflection over 2 s
+TIME_BOUND = 0.01  # within 1 % of the peak tip deflection over 2 s (the acceptance bound)
 
 
 @pytest.mark.parametrize("pulse", standard_pulses(), ids=lambda p: p.load)

@@ -24,7 +24,7 @@ def test_fe_in_plane_modes_converge_onto_the_analytic_ones(label):
     assert np.all(np.abs(r.errors[64]) < np.abs(r.errors[32]))
     clear = np.abs(r.errors[32]) > 3e-5
     np.testing.assert_allclose(r.order[clear], 2.0, atol=0.05)
-    # issue 9: Richardson (32, 64) within 2e-5 of the exact frequencies for the first five modes
+    # the in-plane bound: Richardson (32, 64) within 2e-5 of the exact frequencies for the first five modes
     assert np.all(np.abs(r.richardson_error) < 2e-5), r.richardson_error
     # MAC in the FE mass metric: the same shapes, and no other
     assert np.diag(r.mac).min() > 0.99999
@@ -64,7 +64,7 @@ def test_fe_pulse_response_matches_the_modal_model(load, shoulder, elbow, theta3
     modal = simulate_modal_vertical_pulse(P, t, theta3=th, shoulder=shoulder, elbow=elbow, load=load)
     peak = np.abs(modal).max()
     assert peak > 1e-4
-    assert np.abs(fe - modal).max() < 0.01 * peak          # issue 9: within 1% of the peak
+    assert np.abs(fe - modal).max() < 0.01 * peak          # the in-plane time bound: within 1% of the peak
 
 
 def _fe_check_args(*argv):
@@ -95,7 +95,7 @@ def test_fe_check_plane_vertical_table_json_and_verdict(tmp_path, capsys):
     np.testing.assert_allclose(c90["f_analytic_hz"][:4], [1.99866, 3.86732, 34.05611, 60.16915], atol=0.5e-5)
     for c in record["vertical_cases"]:
         assert c["meshes"] == [16, 32, 64] and len(c["f_fe_hz"]) == 3
-        # issue 9: Richardson (32, 64) within 2e-5 of the exact frequencies, first five modes
+        # the in-plane bound: Richardson (32, 64) within 2e-5 of the exact frequencies, first five modes
         assert np.abs(c["richardson_errors"]).max() < 2e-5
         assert all(c["checks"].values())
         # FE frequencies converge from above (a stiffer discretization) onto the exact ones

@@ -1,5 +1,5 @@
 """``flexarm fe-check --plane vertical``: the in-plane pulses (tau2, tau3, a tip force along n3) in the report, the
-JSON record and the verdict (issue 9: within 1 % of the peak)."""
+JSON record and the verdict (the in-plane time bound: within 1 % of the peak)."""
 
 import argparse
 import json
@@ -32,7 +32,7 @@ def test_vertical_fe_check_runs_the_inplane_pulses_within_one_percent(tmp_path, 
     for p in pulses:
         assert p["elements_per_link"] == 48 and p["step_s"] == 2e-4 and p["t_end_s"] == 0.6
         assert p["peak_m"] > 1e-4
-        assert p["error"] < 0.01  # issue 9 (measured 0.10-0.41 %)
+        assert p["error"] < 0.01  # the in-plane time bound (measured 0.10-0.41 %)
         assert p["label"] in out
     assert record["time_responses"] == []  # no horizontal pulses with --plane vertical
     assert rc == 0 and record["failures"] == [] and "FAILED" not in out

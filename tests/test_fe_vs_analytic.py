@@ -1,6 +1,6 @@
-"""The FE model against the analytic model over issue 3's configuration set (all of it: it is fast).
+"""The FE model against the analytic model over the acceptance configuration set (all of it: it is fast).
 
-Bounds (issue 3, not to be loosened): |f_FE / f - 1| <= 2e-4 at 32 elements per link for the first
+Bounds (the acceptance bounds, not to be loosened): |f_FE / f - 1| <= 2e-4 at 32 elements per link for the first
 four modes, <= 5e-5 after Richardson extrapolation; MAC diagonal >= 0.999, off-diagonal <= 0.01;
 normalized Eq. (37) orthogonality of the FE modes off-diagonal <= 1e-3; convergence order 2 (the
 two-node geometrically exact beam interpolates linearly).

@@ -29,4 +29,4 @@ def test_tau1_pulse_matches_the_fe_response():
             y[k + 1] = s.get("tip_deflection")
     peak = np.abs(y_fe).max()
     assert peak > 1e-3
-    assert np.abs(y - y_fe).max() < 0.01 * peak  # issue 3's FE-vs-analytic criterion
+    assert np.abs(y - y_fe).max() < 0.01 * peak  # the FE-vs-analytic acceptance criterion

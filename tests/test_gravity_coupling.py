@@ -6,7 +6,7 @@ energy alone (docs/model.md 12.3: Legendre polynomials for y2, T2, y3 on each li
 kinematics as constraints, no boundary row of the exact solver used), a Chebyshev collocation of the clamped
 coupled member, the gravity-off member witnesses (PreloadedBendingMember and the torsion rod), invariants
 (self-adjointness, orthogonality, the rigid turn about the vertical), and the FE shifts printed in
-fe_reference/README.md (issue 14's witness; copied here as numbers)."""
+fe_reference/README.md (the gravity witness; copied here as numbers)."""
 
 import math
 

@@ -4,10 +4,10 @@ witness: dead loads on every node and body, a nonlinear static solve in load ste
 the copied static state; Richardson-extrapolated from 32 and 64 elements per link (the shift converges to about
 7e-4 percentage point there).
 
-The issue asks f1..f4 within 0.1 % of the FE over theta3 = 0..90 deg (both orientations of link 3), clamped and
+The target: f1..f4 within 0.1 % of the FE over theta3 = 0..90 deg (both orientations of link 3), clamped and
 pinned K1 = 50, 100, 300. ``benchmarks/horizontal_gravity.py`` runs the whole grid (about 4 minutes) and measures
 at most 1e-4 percentage point on every shift; this test takes a spread of 11 of those configurations and holds
-the frequencies to the issue's 0.1 % and the shifts (the gravity effect itself, up to 4.6 %) to 0.02 point,
+the frequencies to that 0.1 % and the shifts (the gravity effect itself, up to 4.6 %) to 0.02 point,
 about 0.5 % of the largest shift and 4x the FE's own extrapolation uncertainty."""
 
 import math
@@ -45,7 +45,7 @@ def test_modes_about_the_sag_match_the_fe(joint, theta3_deg):
     kw = dict(theta2=math.pi / 2, theta3=th3, joint=joint, n_modes=4)
     on = solve_modes(P, gravity=G, sag=True, **kw).frequencies_hz
     off = solve_modes(P, **kw).frequencies_hz
-    np.testing.assert_allclose(on, fe_on, rtol=1e-3)                        # the issue's 0.1 %
+    np.testing.assert_allclose(on, fe_on, rtol=1e-3)                        # the 0.1 % target
     shift, shift_fe = 100 * (on / off - 1), 100 * (fe_on / fe_off - 1)
     assert np.abs(shift - shift_fe).max() < 0.02, (shift, shift_fe)
     assert np.abs(shift_fe).max() > 0.2                                       # the effect is there to be missed

@@ -201,7 +201,7 @@ def _torsion_roots(p, n):
 def test_vertical_column_against_shooting_and_torsion_closed_form(theta2, f1_shift):
     """theta3 = 0, link 2 standing (theta2 = 0) or hanging (pi), clamped: the bending frequencies against the
     independent shooting solution to 1e-6 (the first six), the torsion frequency unmoved by the preload
-    and equal to its closed form; f1 moves by issue 14's -7.1 % / +6.6 % (to its printed 0.1 point)."""
+    and equal to its closed form; f1 moves by the column's -7.1 % / +6.6 % (to its printed 0.1 point)."""
     m = solve_modes(P, theta2=theta2, theta3=0.0, joint=C, n_modes=8, gravity=G)
     off = solve_modes(P, theta2=theta2, theta3=0.0, joint=C, n_modes=8)
     tors = np.abs(m.eta([P.L2])[:, 0]) > 1e-6 * np.abs(m.phi([P.L2], derivative=1)[:, 0]).max()
