@@ -23,7 +23,7 @@ __all__ = ["add_arguments", "run", "format_table", "format_vertical_table", "TIM
            "VERTICAL_MESHES", "VERTICAL_N_MODES", "VERTICAL_PULSE_ELEMENTS", "VERTICAL_PULSE_STEP",
            "VERTICAL_PULSE_T_END", "vertical_pulses", "compare_vertical_pulse"]
 
-#: Issue 3's bound on the time responses: max |FE - analytic| over 2 s / peak tip deflection.
+#: The acceptance bound on the time responses: max |FE - analytic| over 2 s / peak tip deflection.
 TIME_BOUND = 0.01
 #: The subsystems ``--plane`` selects.
 PLANES = ("horizontal", "vertical", "both")

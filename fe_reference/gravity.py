@@ -633,7 +633,7 @@ ORIENTATIONS = ("up", "down")
 
 @dataclasses.dataclass(frozen=True)
 class HorizontalShiftTable:
-    """Issue 14's horizontal frequency shifts (clamped joints 2 and 3), see :func:`horizontal_shift_table`.
+    """The horizontal gravity frequency shifts (clamped joints 2 and 3), see :func:`horizontal_shift_table`.
 
     Index order of the arrays: (joint, orientation, theta3, mode); orientation 0 is link 3 turned up
     (theta3 = +value), 1 turned down (theta3 = -value).

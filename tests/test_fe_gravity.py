@@ -53,14 +53,14 @@ def test_without_gravity_the_vertical_frequencies_are_solve_fe_vertical_modes_bi
 
 
 def test_the_linearization_needs_the_static_state_copied():
-    """Issue 14's trap: without the copy exudyn linearizes about the undeformed arm (gravity-free numbers)."""
+    """The trap: without the copy exudyn linearizes about the undeformed arm (gravity-free numbers)."""
     kw = dict(theta2=math.pi / 2, theta3=math.pi / 2, n_modes=4, elements_per_link=16)
     off = solve_fe_gravity_modes(P, g=0.0, **kw).frequencies_hz
     not_copied = solve_fe_gravity_modes(P, copy_static_state=False, **kw)
     on = solve_fe_gravity_modes(P, **kw).frequencies_hz
     assert not_copied.sag.tip_displacement[2] < -0.04          # the sag was solved (43 mm tip drop) ...
     np.testing.assert_allclose(not_copied.frequencies_hz, off, rtol=1e-13)   # ... and ignored
-    assert on[0] / off[0] - 1.0 < -0.04                          # the published estimate: -4.6 % on f1
+    assert on[0] / off[0] - 1.0 < -0.04                          # the quoted estimate: -4.6 % on f1
 
 
 # --- the planes about the sag ---------------------------------------------------------------------
@@ -160,7 +160,7 @@ def _column_frequencies(p, cos_theta2, g, EI2, EI3, Ic, Itip, n_roots=2):
 @pytest.mark.parametrize("plane", ["horizontal", "vertical"])
 def test_vertical_straight_arm_against_the_beam_column_solution(plane):
     """theta3 = 0, joint 1 clamped, standing (theta2 = 0) and hanging (pi): f1, f2 of the FE (Richardson 32/64)
-    against the shooting solution; measured within 3e-6. Issue 14: standing -7.1 %, hanging +6.6 % on f1."""
+    against the shooting solution; measured within 3e-6. Quoted: standing -7.1 %, hanging +6.6 % on f1."""
     if plane == "horizontal":
         EI, I = (P.EI2, P.EI3), (P.Ic, P.Itip)
     else:
@@ -222,7 +222,7 @@ def test_vertical_full_sag_rows_of_the_spec():
 
 def test_horizontal_shift_table_clamped_rows_of_issue_14():
     """Clamped, theta2 = 90 deg: f1 +0.76 % at theta3 = 0, -4.6 % at 90 deg up, +4.5 % down (Richardson 32/64),
-    and the shift converged: 32 -> 64 elements moves it by < 1e-3 percentage points (issue: 7e-4); the sag
+    and the shift converged: 32 -> 64 elements moves it by < 1e-3 percentage points (quoted: 7e-4); the sag
     (elbow 37-47 mm down, turned 6-8 deg; the tip up to 145 mm at theta3 = 0)."""
     t = horizontal_shift_table(theta3_deg=(0, 90), joints=(("clamped", Clamped()),), meshes=(32, 64), n_modes=4)
     s = t.shift_richardson[0, :, :, 0]          # (orientation, theta3)

@@ -1,4 +1,4 @@
-"""Issue 14's acceptance: the horizontal modes linearized about the exact sag (``solve_modes(..., gravity=g,
+"""The gravity acceptance: the horizontal modes linearized about the exact sag (``solve_modes(..., gravity=g,
 sag=True)``) against the exudyn arm linearized about its own solved sag (fe_reference.gravity), the independent
 witness: dead loads on every node and body, a nonlinear static solve in load steps, ComputeLinearizedSystem about
 the copied static state; Richardson-extrapolated from 32 and 64 elements per link (the shift converges to about
