@@ -1,0 +1,178 @@
+"""The import structure: one-way imports between the packages, no import circle, no private name taken from
+another module (a small stdlib scan over ``ast``: every ``import`` and ``from ... import``, function-level ones
+included).
+
+What the restructuring of ``modal/`` has not yet removed is listed here (KNOWN_CIRCLES, KNOWN_PRIVATE) as a
+ratchet: a new circle or a new private import fails, and so does an entry that no longer exists, so the lists can
+only shrink."""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("modal", "fmu", "fe_reference", "flexarm")
+#: Which packages each package may import (besides itself): modal is the ground floor, fmu and fe_reference stand
+#: on it and never on each other, flexarm (the command line, figures, studies) on all three.
+ALLOWED = {"modal": set(), "fmu": {"modal"}, "fe_reference": {"modal"}, "flexarm": {"modal", "fmu", "fe_reference"}}
+
+KNOWN_CIRCLES = [
+    {"modal.gravity", "modal.gravity_statics", "modal.linear", "modal.loads", "modal.modes", "modal.response",
+     "modal.vertical", "modal.vertical_sag"},
+]
+
+KNOWN_PRIVATE = {
+    ("modal.arm3d", "modal.interplane", "_pair_quadrature"),
+    ("modal.batch", "modal.modes", "_gauss"),
+    ("modal.gravity", "modal.modes", "_build_modeset"),
+    ("modal.gravity", "modal.modes", "_gauss"),
+    ("modal.gravity", "modal.modes", "_roots"),
+    ("modal.gravity", "modal.vertical", "_link_preloads"),
+    ("modal.gravity_statics", "modal.modes", "_gauss"),
+    ("modal.interplane", "modal.modes", "_gauss"),
+    ("modal.loads", "modal.modes", "_gauss"),
+    ("modal.vertical", "modal.frequency", "_bending_count"),
+    ("modal.vertical", "modal.modes", "_LinkFieldSet"),
+    ("modal.vertical", "modal.modes", "_NaturalModes"),
+    ("modal.vertical", "modal.modes", "_build_modeset"),
+    ("modal.vertical", "modal.modes", "_gauss"),
+    ("modal.vertical", "modal.modes", "_roots"),
+    ("modal.vertical_loads", "modal.loads", "_poly_ends"),
+    ("modal.vertical_loads", "modal.modes", "_gauss"),
+    ("modal.vertical_loads", "modal.vertical", "_PreloadedFields"),
+    ("modal.vertical_loads", "modal.vertical", "_column_scales"),
+    ("modal.vertical_sag", "modal.modes", "_gauss"),
+    ("modal.vertical_sag", "modal.modes", "_roots"),
+    ("modal.vertical_sag", "modal.preloaded", "_poly_shift"),
+    ("fmu.engine3d", "fmu.engine", "_Layout"),
+    ("fmu.engine3d", "fmu.engine", "_coefficients"),
+    ("fmu.slave3d", "fmu.slave", "_BIG"),
+    ("fmu.slave3d", "fmu.slave", "_KIND"),
+    ("fmu.slave3d", "fmu.slave", "_TYPES"),
+    ("fmu.slave3d", "fmu.slave", "_unit"),
+    ("fmu.variables3d", "fmu.variables", "_real"),
+    ("fe_reference.arm3d", "fe_reference.transient", "_check_step"),
+    ("fe_reference.gravity", "fe_reference.modes", "_eigen"),
+    ("fe_reference.gravity", "fe_reference.modes", "_fix_signs"),
+    ("fe_reference.gravity", "fe_reference.vertical", "_inplane_modes"),
+    ("flexarm.cli", "flexarm.figures", "_describe"),
+    ("flexarm.cli", "flexarm.figures", "_plain_log_ticks"),
+    ("flexarm.cli", "flexarm.figures", "_pyplot"),
+    ("flexarm.cli", "flexarm.figures", "_save"),
+    ("flexarm.design_cli", "flexarm.cli", "_add_config"),
+    ("flexarm.design_cli", "flexarm.cli", "_config"),
+    ("flexarm.design_cli", "flexarm.cli", "_finite_float"),
+    ("flexarm.design_cli", "flexarm.cli", "_int_at_least"),
+    ("flexarm.design_cli", "flexarm.cli", "_pinned_admits"),
+    ("flexarm.design_cli", "flexarm.cli", "_solve"),
+    ("flexarm.design_cli", "flexarm.figures", "_describe"),
+    ("flexarm.studies", "flexarm.cli", "_HelpFormatter"),
+    ("flexarm.studies", "flexarm.cli", "_finite_float"),
+    ("flexarm.studies", "flexarm.cli", "_int_at_least"),
+    ("flexarm.studies", "flexarm.cli", "_pinned_admits"),
+    ("flexarm.studies", "flexarm.design_cli", "_grid"),
+}
+
+
+def _modules() -> dict:
+    """``{dotted name: path}`` of every module of the packages (a package is its ``__init__``)."""
+    out = {}
+    for pkg in PACKAGES:
+        for f in sorted((ROOT / pkg).rglob("*.py")):
+            parts = list(f.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(parts)] = f
+    return out
+
+
+def _imports(modules: dict) -> list:
+    """``(importer, imported module, name or None)`` for every import between the packages' modules."""
+    rows = []
+    for name, path in modules.items():
+        is_pkg = path.name == "__init__.py"
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                rows += [(name, a.name, None) for a in node.names if a.name in modules]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = name.split(".")[: None if is_pkg else -1]
+                    base = base[: len(base) - (node.level - 1)]
+                    target = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                for a in node.names:
+                    if f"{target}.{a.name}" in modules:
+                        rows.append((name, f"{target}.{a.name}", None))
+                    elif target in modules:
+                        rows.append((name, target, a.name))
+    return [r for r in rows if r[0] != r[1]]
+
+
+def _circles(modules: dict, rows: list) -> list:
+    """The strongly connected components (more than one module) of the import graph (Tarjan)."""
+    graph = {m: set() for m in modules}
+    for a, b, _ in rows:
+        graph[a].add(b)
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = set()
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.add(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(comp)
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+MODULES = _modules()
+ROWS = _imports(MODULES)
+
+
+def test_the_scan_sees_the_imports():
+    """Teeth: the scan finds the known edges (a relative import, a function-level one, a package's __init__)."""
+    assert ("fmu.slave3d", "fmu.slave", "_BIG") in ROWS
+    assert any(a == "modal.modes" and b == "modal.gravity" for a, b, _ in ROWS)  # function-level in solve_modes
+    assert any(a == "modal" and b.startswith("modal.") for a, b, _ in ROWS)
+
+
+def test_packages_import_one_way():
+    bad = sorted({(a, b) for a, b, _ in ROWS if a.split(".")[0] != b.split(".")[0]
+                  and b.split(".")[0] not in ALLOWED[a.split(".")[0]]})
+    assert not bad, bad
+
+
+def test_no_new_import_circle():
+    circles = _circles(MODULES, ROWS)
+    assert all(c in KNOWN_CIRCLES for c in circles), [sorted(c) for c in circles if c not in KNOWN_CIRCLES]
+    assert all(c in circles for c in KNOWN_CIRCLES), "a known circle is gone: remove it from KNOWN_CIRCLES"
+
+
+def test_no_private_name_from_another_package():
+    bad = sorted({r for r in ROWS if r[2] and r[2].startswith("_") and not r[2].startswith("__")
+                  and r[0].split(".")[0] != r[1].split(".")[0]})
+    assert not bad, bad
+
+
+def test_no_new_private_name_from_another_module():
+    found = {r for r in ROWS if r[2] and r[2].startswith("_") and not r[2].startswith("__")}
+    assert found <= KNOWN_PRIVATE, sorted(found - KNOWN_PRIVATE)
+    assert KNOWN_PRIVATE <= found, ("gone: remove from KNOWN_PRIVATE", sorted(KNOWN_PRIVATE - found))
