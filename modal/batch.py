@@ -29,7 +29,7 @@ from .basis import bending_basis, torsion_basis
 from .frequency import (FrequencyEquation, bending_member, chandrupatla, rod_member,
                         wittrick_williams_count)
 from .joints import Joint, PinnedSpring
-from .modes import MAX_MODES, _gauss, solve_modes
+from .modes import MAX_MODES, gauss_legendre, solve_modes
 from .parameters import ArmParameters
 
 __all__ = ["BatchFrequencyEquation", "BatchRoots", "solve_frequencies", "shape_vectors"]
@@ -395,7 +395,7 @@ def shape_vectors(batch: BatchFrequencyEquation, omega: np.ndarray, *, n_points:
         coef[~ok] = np.linalg.svd(H[~ok])[2][:, -1, :]
     coef /= np.linalg.norm(coef, axis=1, keepdims=True)
     lam, mu, kap = batch.template.wavenumbers(w_eval)
-    t, wq = _gauss(n_points)
+    t, wq = gauss_legendre(n_points)
     u = 0.5 * (t + 1.0)
     tp = batch.template
     B2 = bending_basis(lam, np.concatenate([u * p.L2, [p.L2]]), p.L2, s2m, n_deriv=2)

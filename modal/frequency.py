@@ -26,7 +26,7 @@ from .joints import Clamped, Joint, PinnedSpring
 from .parameters import ArmParameters
 
 __all__ = ["FrequencyEquation", "RootFinder", "chandrupatla", "wittrick_williams_count", "SIN_THETA2_MIN", "bending_member", "rod_member", "dof_matrix",
-           "check_configuration", "negative_eigenvalue_count"]
+           "check_configuration", "negative_eigenvalue_count", "bending_count"]
 
 #: Smallest |sin(theta2)| accepted with the pinned-spring joint.
 SIN_THETA2_MIN = 1e-3
@@ -150,7 +150,7 @@ def dof_matrix(rows, index: dict[str, int]) -> np.ndarray:
     return t
 
 
-def _bending_count(b: np.ndarray) -> np.ndarray:
+def bending_count(b: np.ndarray) -> np.ndarray:
     """Clamped-clamped natural frequencies of a bending member below b = lambda L."""
     i = np.floor(b / np.pi)
     sg = np.sign(1.0 / np.cosh(np.minimum(b, 700.0)) - np.cos(b))
@@ -703,7 +703,7 @@ class FrequencyEquation(RootFinder):
         """
         lam, mu, kap = self.wavenumbers(omega)
         p = self.params
-        j0 = _bending_count(lam * p.L2) + _bending_count(mu * p.L3)
+        j0 = bending_count(lam * p.L2) + bending_count(mu * p.L3)
         if self.torsion:
             j0 = j0 + np.floor(kap * p.L2 / np.pi).astype(int)
         return j0

@@ -35,10 +35,10 @@ from ._validation import check_bool, check_in_range, check_int_in_range
 from .basis import torsion_end_values
 from .frequency import FrequencyEquation, check_configuration, rod_member
 from .joints import Joint, PinnedSpring
-from .modes import MAX_MODES, FieldSet, ModeSet, _build_modeset, _gauss, _roots
+from .modes import MAX_MODES, FieldSet, ModeSet, build_modeset, gauss_legendre, lowest_roots
 from .parameters import ArmParameters
 from .preloaded import CoupledBendingTorsionMember, PreloadedBendingMember
-from .vertical import MAX_GRAVITY, _link_preloads
+from .vertical import MAX_GRAVITY, link_preloads
 
 __all__ = ["GravityFrequencyEquation", "GravityFieldSet", "GravityModeSet", "solve_gravity_modes", "MAX_GRAVITY",
            "CoupledGravityFrequencyEquation", "CoupledGravityFieldSet", "CoupledGravityModeSet", "link_resultants",
@@ -95,7 +95,7 @@ class GravityFrequencyEquation(FrequencyEquation):
         if not isinstance(params, ArmParameters):
             raise TypeError(f"params must be an ArmParameters, got {type(params).__name__}")
         self.gravity = g
-        (a2, b2), (a3, b3) = _link_preloads(params, g, theta2, theta3)
+        (a2, b2), (a3, b3) = link_preloads(params, g, theta2, theta3)
         members = []
         for i, (EI, rho, L, N0, N1) in ((2, (params.EI2, params.rho2, params.L2, a2, b2)),
                                         (3, (params.EI3, params.rho3, params.L3, a3, b3))):
@@ -192,7 +192,7 @@ class _GravityFields:
         K = super().stiffness_product(other)
         p, eq = self.params, self._eq
         wq, _, _ = self._quadrature(other)
-        u = 0.5 * (_gauss(wq.size)[0] + 1.0)
+        u = 0.5 * (gauss_legendre(wq.size)[0] + 1.0)
         x2, x3 = u * p.L2, u * p.L3
         K += (0.5 * p.L2) * (self.phi(x2, derivative=1) * (wq * eq.member2.N(x2))) @ other.phi(x2, derivative=1).T
         K += (0.5 * p.L3) * (self.psi(x3, derivative=1) * (wq * eq.member3.N(x3))) @ other.psi(x3, derivative=1).T
@@ -307,18 +307,18 @@ def solve_gravity_modes(
     window = 0.02
     if guess is None:  # seed with the gravity-free roots at the same angles: the weights move them by < 8 %
         rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
-        guess = _roots(FrequencyEquation(params, eq.theta2, eq.theta3, joint, torsion=torsion), int(n_modes),
+        guess = lowest_roots(FrequencyEquation(params, eq.theta2, eq.theta3, joint, torsion=torsion), int(n_modes),
                        1 if rigid else 0, None)
         window = 0.08
     if free and unstable == 1:  # the rigid turn about the vertical: exactly neutral with the coupling (12.3)
-        return _build_modeset(eq, _roots(eq, int(n_modes), 1, guess, window=window), cls=cls)
+        return build_modeset(eq, lowest_roots(eq, int(n_modes), 1, guess, window=window), cls=cls)
     if unstable:
         raise ValueError(
             f"gravity = {eq.gravity!r} m/s^2 at theta2 = {float(theta2)!r} rad, theta3 = {float(theta3)!r} rad with "
             f"joint={joint!r} is statically unstable or neutral: the preload's geometric stiffness leaves "
             f"{unstable} mode(s) with omega^2 <= 0 (a joint too soft, or free, for what stands above it); "
             "stiffen the joint or choose angles at which the links hang")
-    return _build_modeset(eq, _roots(eq, int(n_modes), 0, guess, window=window), cls=cls)
+    return build_modeset(eq, lowest_roots(eq, int(n_modes), 0, guess, window=window), cls=cls)
 
 
 # ====================================================================== the in-plane moment's coupling (exact)
@@ -902,7 +902,7 @@ class _CoupledFields:
         if n_quad in cache:
             return cache[n_quad]
         p = self.params
-        u = 0.5 * (_gauss(n_quad)[0] + 1.0)
+        u = 0.5 * (gauss_legendre(n_quad)[0] + 1.0)
         x2 = np.concatenate([u * p.L2, [p.L2]]); x3 = np.concatenate([u * p.L3, [p.L3]])
         eq = self._eq
         B2 = eq.member2.basis(self._basis_omega, x2, self._series2)
@@ -922,7 +922,7 @@ class _CoupledFields:
         K = FieldSet.stiffness_product(self, other)
         p, eq = self.params, self._eq
         wq, a, b = self._quadrature(other)
-        u = 0.5 * (_gauss(wq.size)[0] + 1.0)
+        u = 0.5 * (gauss_legendre(wq.size)[0] + 1.0)
         x2, x3 = u * p.L2, u * p.L3
         w2, w3 = wq * 0.5 * p.L2, wq * 0.5 * p.L3
         pc, qc, rc = (np.polynomial.polynomial.polyval(x2, c) for c in eq.coupling2)

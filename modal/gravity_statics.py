@@ -35,7 +35,7 @@ import numpy as np
 from ._validation import check_int_in_range
 from .joints import PinnedSpring
 from .loads import Load
-from .modes import FieldSet, _gauss
+from .modes import FieldSet, gauss_legendre
 
 __all__ = ["DEFAULT_DEGREE", "MAX_DEGREE", "GravityStaticFields", "gravity_static_fields", "gravity_static_gain",
            "energy_product"]
@@ -128,7 +128,7 @@ def _energy_form(eq, y2, t2, y3, th1, n_quad_x):
     (x = L); ``th1``: pair of theta1 arrays (n_fields,).
     """
     p = eq.params
-    t, wq = _gauss(n_quad_x)
+    t, wq = gauss_legendre(n_quad_x)
     u = 0.5 * (t + 1.0)
     x2, x3 = u * p.L2, u * p.L3
     w2, w3 = 0.5 * p.L2 * wq, 0.5 * p.L3 * wq
@@ -231,7 +231,7 @@ class GravityStaticFields(FieldSet):
         cache = self.__dict__.setdefault("_sample_cache", {})
         if n_quad not in cache:
             p = self.params
-            u = 0.5 * (_gauss(n_quad)[0] + 1.0)
+            u = 0.5 * (gauss_legendre(n_quad)[0] + 1.0)
             x2, x3 = np.append(u * p.L2, p.L2), np.append(u * p.L3, p.L3)
             y2 = np.stack([self.phi(x2, derivative=d) for d in range(3)])
             y3 = np.stack([self.psi(x3, derivative=d) for d in range(3)])
@@ -250,7 +250,7 @@ class GravityStaticFields(FieldSet):
 
 def _sampled(fields, n_quad: int):
     p = fields.params
-    u = 0.5 * (_gauss(n_quad)[0] + 1.0)
+    u = 0.5 * (gauss_legendre(n_quad)[0] + 1.0)
     x2, x3 = np.append(u * p.L2, p.L2), np.append(u * p.L3, p.L3)
     y2 = np.stack([fields.phi(x2, derivative=d).T for d in range(3)])
     y3 = np.stack([fields.psi(x3, derivative=d).T for d in range(3)])
@@ -344,7 +344,7 @@ def gravity_static_fields(eq, loads, *, degree: int = DEFAULT_DEGREE) -> Gravity
     p = eq.params
     Bb, Bt = _basis(n)
     nq = n + _EXTRA_NODES
-    t, wq = _gauss(nq)
+    t, wq = gauss_legendre(nq)
     xi = np.append(t, [-1.0, 1.0])            # nodes, then the two ends
     # basis functions at the nodes: (n_deriv, nq + 2, n + 1), x-derivatives
     Y2 = _values(Bb, xi, p.L2, 3)

@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from ._validation import check_finite, check_in_range
-from .modes import FieldSet, _gauss
+from .modes import FieldSet, gauss_legendre
 from .vertical import VerticalFieldSet
 
 __all__ = ["outward_components", "interplane_coupling", "interplane_frame_coupling", "inplane_gyroscopic",
@@ -77,7 +77,7 @@ def _pair_quadrature(horizontal, vertical, theta2) -> tuple:
                          f"{horizontal.theta3!r} rad: the coupling needs both subsystems at one configuration")
     p = horizontal.params
     nq = max(horizontal._n_quad(), vertical._n_quad())
-    t, wq = _gauss(nq)
+    t, wq = gauss_legendre(nq)
     u = 0.5 * (t + 1.0)
     return u * p.L2, u * p.L3, wq, horizontal._samples(nq), vertical._samples(nq)
 
@@ -214,7 +214,7 @@ def inplane_gyroscopic(vertical: VerticalFieldSet) -> tuple[np.ndarray, np.ndarr
         raise TypeError(f"vertical must be a VerticalFieldSet, got {type(vertical).__name__}")
     p = vertical.params
     nq = vertical._n_quad()
-    wq = _gauss(nq)[1]
+    wq = gauss_legendre(nq)[1]
     v = vertical._samples(nq)
     pts = v["points"]  # w3(L3), u3(L3), w2(L2), u2(L2), ...
     A2 = (0.5 * p.L2 * p.rho2) * (v["w2"] * wq) @ v["u2"].T + p.Mc * np.outer(pts[2], pts[3])

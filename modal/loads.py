@@ -27,7 +27,7 @@ import numpy as np
 from ._validation import check_finite
 from .frequency import FrequencyEquation
 from .joints import Clamped, Joint, PinnedSpring
-from .modes import FieldSet, _gauss
+from .modes import FieldSet, gauss_legendre
 from .parameters import ArmParameters
 
 __all__ = [
@@ -41,6 +41,7 @@ __all__ = [
     "forced_fields",
     "LoadedFieldSet",
     "cycloidal_slew",
+    "poly_end_values",
 ]
 
 _POINT_FIELDS = ("elbow_force", "elbow_moment", "elbow_torque", "tip_force", "tip_moment", "tau1")
@@ -265,7 +266,7 @@ def generalized_force(fields: FieldSet, load: Load) -> np.ndarray:
     """
     p = fields.params
     nq = fields._n_quad()
-    t, wq = _gauss(nq)
+    t, wq = gauss_legendre(nq)
     u = 0.5 * (t + 1.0)
     s = fields._samples(nq)  # the fields at the nodes and end points, as the inner products use them
     y2e, s2e, y3e, s3e, t2e, theta1 = s["points"]
@@ -304,7 +305,7 @@ def _particular(eq: FrequencyEquation, omega: float, load: Load) -> tuple[np.nda
     return bending(load.q2, p.EI2, p.rho2), bending(load.q3, p.EI3, p.rho3), tors
 
 
-def _poly_ends(c: np.ndarray, L: float, n_deriv: int) -> np.ndarray:
+def poly_end_values(c: np.ndarray, L: float, n_deriv: int) -> np.ndarray:
     """Values and derivatives at x = 0 and x = L, shape (2 ends, n_deriv)."""
     P = np.polynomial.polynomial
     out = np.zeros((2, n_deriv))
@@ -353,7 +354,7 @@ class LoadedFieldSet(FieldSet):
         if n_quad in cache:
             return cache[n_quad]
         p = self.params
-        t, _ = _gauss(n_quad)
+        t, _ = gauss_legendre(n_quad)
         u = 0.5 * (t + 1.0)
         x2, x3 = u * p.L2, u * p.L3
         s = {"y2": self.phi(x2), "y2xx": self.phi(x2, derivative=2), "y3": self.psi(x3),
@@ -426,11 +427,11 @@ def forced_fields(eq: FrequencyEquation, omega: float, loads) -> LoadedFieldSet:
     for k, (ld, (c2, c3, ct)) in enumerate(zip(loads, polys)):
         # the particular solution's contribution to every row: H assembled from its end values in
         # function slot 0 of each link (constant entries, which multiply theta1, switched off)
-        B2 = np.zeros((1, 2, 4, 4)); B2[0, :, :, 0] = _poly_ends(c2, p.L2, 4)
-        B3 = np.zeros((1, 2, 4, 4)); B3[0, :, :, 0] = _poly_ends(c3, p.L3, 4)
+        B2 = np.zeros((1, 2, 4, 4)); B2[0, :, :, 0] = poly_end_values(c2, p.L2, 4)
+        B3 = np.zeros((1, 2, 4, 4)); B3[0, :, :, 0] = poly_end_values(c3, p.L3, 4)
         Tb = None
         if eq.torsion:
-            Tb = np.zeros((1, 2, 2, 2)); Tb[0, :, :, 0] = _poly_ends(ct, p.L2, 2)
+            Tb = np.zeros((1, 2, 2, 2)); Tb[0, :, :, 0] = poly_end_values(ct, p.L2, 2)
         Hp = eq._assemble(B2, B3, Tb, w * w, np.zeros(1))[0]
         part = Hp[:, ia0] + Hp[:, ib0] + (Hp[:, ic0] if ic0 is not None else 0.0)
         rhs[:, k] = _point_rhs(eq, ld) - part

@@ -12,18 +12,27 @@ from .frequency import FrequencyEquation
 from .joints import Joint, PinnedSpring
 from .parameters import ArmParameters
 
-__all__ = ["FieldSet", "ModeSet", "solve_modes", "MAX_MODES"]
+__all__ = ["FieldSet", "ModeSet", "solve_modes", "MAX_MODES", "CLUSTER_RTOL", "LinkFieldSet", "NaturalModes",
+           "gauss_legendre", "lowest_roots", "root_clusters", "build_modeset"]
 
 #: Largest ``n_modes`` accepted by :func:`solve_modes`.
 MAX_MODES = 60
 
 
 @functools.lru_cache(maxsize=64)
-def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n``-point Gauss-Legendre nodes and weights on [-1, 1] (the quadrature of every inner product).
+
+    Examples
+    --------
+    >>> x, w = gauss_legendre(3)
+    >>> round(float(w.sum()), 12), round(float((w * x**4).sum()), 12)   # exact to degree 5
+    (2.0, 0.4)
+    """
     return np.polynomial.legendre.leggauss(n)
 
 
-class _LinkFieldSet:
+class LinkFieldSet:
     """What the field sets of both subsystems share: storage, configuration, point checks, quadrature.
 
     A subclass (:class:`FieldSet`, horizontal; :class:`modal.vertical.VerticalFieldSet`, in-plane)
@@ -103,19 +112,19 @@ class _LinkFieldSet:
         kl = max(float(np.max(getattr(self, k), initial=0.0)) * getattr(p, L) for k, L in self._QUAD_WAVES)
         return 32 + 4 * (int(1.5 * kl) // 4)
 
-    def _quadrature(self, other: "_LinkFieldSet") -> tuple[np.ndarray, dict, dict]:
+    def _quadrature(self, other: "LinkFieldSet") -> tuple[np.ndarray, dict, dict]:
         """The Gauss-Legendre weights and both sets' samples, at the order that suits both."""
         nq = max(self._n_quad(), other._n_quad())
-        return _gauss(nq)[1], self._samples(nq), other._samples(nq)
+        return gauss_legendre(nq)[1], self._samples(nq), other._samples(nq)
 
-    def _scaled_copy_of_samples(self, other: "_LinkFieldSet", factors: np.ndarray) -> None:
+    def _scaled_copy_of_samples(self, other: "LinkFieldSet", factors: np.ndarray) -> None:
         """Give ``other`` (same fields times ``factors``) this set's samples, scaled."""
         cache = other.__dict__.setdefault("_sample_cache", {})
         for nq, s in self.__dict__.get("_sample_cache", {}).items():
             cache[nq] = {k: (v * factors[None, :] if k == "points" else v * factors[:, None]) for k, v in s.items()}
 
 
-class _NaturalModes:
+class NaturalModes:
     """The results a mode set of either subsystem adds to its fields (mixed into :class:`ModeSet`
     and :class:`modal.vertical.VerticalModeSet` before their field-set class)."""
 
@@ -145,7 +154,7 @@ class _NaturalModes:
         return self.stiffness_product()
 
 
-class FieldSet(_LinkFieldSet):
+class FieldSet(LinkFieldSet):
     """A set of deflection fields y2 = phi, y3 = psi, T2 = eta (and theta1) of one configuration.
 
     It holds, per field, the coefficients of the exact link solutions at one circular
@@ -265,7 +274,7 @@ class FieldSet(_LinkFieldSet):
         from .basis import torsion_basis
 
         p, eq = self.params, self._eq
-        t, _ = _gauss(n_quad)
+        t, _ = gauss_legendre(n_quad)
         u = 0.5 * (t + 1.0)
         B2 = self._bending_values(2, np.concatenate([u * p.L2, [p.L2]]), 3)
         B3 = self._bending_values(3, np.concatenate([u * p.L3, [p.L3]]), 3)
@@ -368,7 +377,7 @@ class FieldSet(_LinkFieldSet):
                 + math.cos(self.theta2) * p.GJ2 * self.eta([0.0], derivative=1)[:, 0])
 
 
-class ModeSet(_NaturalModes, FieldSet):
+class ModeSet(NaturalModes, FieldSet):
     """The n lowest system modes of one configuration, mass-normalized by Eq. (37).
 
     Returned by :func:`solve_modes`; see :class:`FieldSet` for shapes and output maps.
@@ -490,10 +499,10 @@ def solve_modes(
                          f"options act only with gravity > 0 (gravity = {gravity!r} m/s^2)")
     eq = FrequencyEquation(params, theta2, theta3, joint, torsion=torsion)
     rigid = isinstance(joint, PinnedSpring) and joint.K1 == 0.0
-    return _build_modeset(eq, _roots(eq, n_modes, 1 if rigid else 0, guess))
+    return build_modeset(eq, lowest_roots(eq, n_modes, 1 if rigid else 0, guess))
 
 
-def _roots(eq, n_modes: int, n_rigid: int, guess, *, window: float = 0.02) -> np.ndarray:
+def lowest_roots(eq, n_modes: int, n_rigid: int, guess, *, window: float = 0.02) -> np.ndarray:
     """The ``n_modes`` lowest circular frequencies of ``eq`` (a :class:`~modal.frequency.RootFinder`),
     the first ``n_rigid`` of them the rigid modes at exactly 0; ``guess`` seeds brackets of relative
     half-width ``window`` (each checked by the count; the cold search where a check fails)."""
@@ -533,7 +542,7 @@ def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess, window: float
 CLUSTER_RTOL = 1e-7
 
 
-def _clusters(omega: np.ndarray) -> list[np.ndarray]:
+def root_clusters(omega: np.ndarray) -> list[np.ndarray]:
     """Index groups of consecutive roots closer than CLUSTER_RTOL to each other."""
     groups, start = [], 0
     for k in range(1, omega.size + 1):
@@ -543,7 +552,7 @@ def _clusters(omega: np.ndarray) -> list[np.ndarray]:
     return groups
 
 
-def _build_modeset(eq: FrequencyEquation, omega: np.ndarray, *, cls: type | None = None,
+def build_modeset(eq: FrequencyEquation, omega: np.ndarray, *, cls: type | None = None,
                    sign_rows: tuple[int, ...] = (2, 4, 0, 5)) -> ModeSet:
     """Mass-normalized shapes for the roots ``omega``.
 
@@ -563,7 +572,7 @@ def _build_modeset(eq: FrequencyEquation, omega: np.ndarray, *, cls: type | None
     """
     cls = ModeSet if cls is None else cls
     n = omega.size
-    groups = _clusters(omega)
+    groups = root_clusters(omega)
     basis = omega.copy()
     for g in groups:
         basis[g] = omega[g].mean()

@@ -50,7 +50,7 @@ import numpy as np
 from ._validation import check_finite, check_positive
 
 __all__ = ["PreloadedBendingMember", "CoupledBendingTorsionMember", "SERIES_LIMIT", "SEGMENT_LIMIT", "PRELOAD_LIMIT",
-           "COUPLED_SERIES_LIMIT", "COUPLING_LIMIT"]
+           "COUPLED_SERIES_LIMIT", "COUPLING_LIMIT", "poly_shift"]
 
 #: lambda L at or below which the series basis is used (the value of :data:`modal.basis.SERIES_LIMIT`).
 SERIES_LIMIT = 2.5
@@ -315,7 +315,7 @@ class PreloadedBendingMember:
             a = _series_coefficients(nu[:, :M], beta[:, None], 1.0, _N_LOCAL)
         else:  # N(x0 + z / lambda) / (EI lambda^2), in z, on each segment
             s = np.broadcast_to((1.0 / lam)[:, None], (lam.size, M))
-            cz = _poly_shift(self.Nc, np.broadcast_to(xn[None, :M], (lam.size, M)), s) * (s**2 / EI)[..., None]
+            cz = poly_shift(self.Nc, np.broadcast_to(xn[None, :M], (lam.size, M)), s) * (s**2 / EI)[..., None]
             a = _series_coefficients_poly(cz, 1.0, _N_LOCAL)
         zh = np.broadcast_to((lam * h)[:, None], (lam.size, M))
         Phi = _series_values(a, zh, 4)  # (m, M, d, i): state at the segment's end per unit Cauchy datum i
@@ -546,7 +546,7 @@ _N_CSERIES = 60  # terms of the member-long coupled series (z <= 1)
 _N_CLOCAL = 36   # terms of a segment's coupled series (z <= 1.25)
 
 
-def _poly_shift(c: np.ndarray, x0: np.ndarray, s: np.ndarray) -> np.ndarray:
+def poly_shift(c: np.ndarray, x0: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Coefficients in z of ``P(x0 + s z)`` for ``P(x) = sum c_i x^i``; x0, s broadcast (shape S): S + (len(c),)."""
     c = np.asarray(c, dtype=float)
     n = c.size
@@ -718,7 +718,7 @@ class CoupledBendingTorsionMember:
     def _local_coefficients(self, x0: np.ndarray, s: np.ndarray, omega: np.ndarray):
         """Dimensionless polynomial coefficients in z (x = x0 + s z) of the equations, each S + (deg+1,)."""
         EI, GJ = self.EI, self.GJ
-        sh = lambda c: _poly_shift(c, x0, s)  # noqa: E731
+        sh = lambda c: poly_shift(c, x0, s)  # noqa: E731
         s_ = np.asarray(s, dtype=float)[..., None]
         w2 = (np.asarray(omega, dtype=float) ** 2)[..., None]
         shape = np.broadcast_shapes(np.shape(x0), np.shape(s), np.shape(omega))

@@ -20,9 +20,9 @@ What it shares with the horizontal subsystem rather than copying it:
   ``det H``, count bisection for near-double roots);
 - the roots' driver, the SVD null vectors, the Rayleigh-Ritz treatment of clusters, the
   normalization and the sign rule (``modal.modes``), and the Gauss-Legendre quadrature;
-- the field-set machinery (``modal.modes._LinkFieldSet``: storage, point checks, the quadrature
+- the field-set machinery (``modal.modes.LinkFieldSet``: storage, point checks, the quadrature
   order and the paired sampling of the inner products) and the mode-set results
-  (``modal.modes._NaturalModes``: omega, frequencies, the modal mass and stiffness matrices);
+  (``modal.modes.NaturalModes``: omega, frequencies, the modal mass and stiffness matrices);
 - the Wittrick-Williams count step (``RootFinder._ww_count``) and the joint-dof maps
   (:func:`modal.frequency.dof_matrix`);
 - the exact zero-order-hold simulation of the modal oscillators (:meth:`modal.response.ModalModel.simulate`,
@@ -42,9 +42,9 @@ import numpy as np
 
 from ._validation import check_finite, check_in_range, check_int_in_range, check_positive
 from .basis import bending_basis, bending_end_values, torsion_basis, torsion_end_values, use_series
-from .frequency import RootFinder, _bending_count, bending_member, dof_matrix, rod_member
+from .frequency import RootFinder, bending_count, bending_member, dof_matrix, rod_member
 from .joints import Clamped, PlanarJoint, SpringHinge
-from .modes import MAX_MODES, _build_modeset, _gauss, _LinkFieldSet, _NaturalModes, _roots
+from .modes import MAX_MODES, build_modeset, gauss_legendre, LinkFieldSet, NaturalModes, lowest_roots
 from .parameters import ArmParameters
 from .preloaded import PreloadedBendingMember
 from .response import Gauges, ModalModel
@@ -64,6 +64,7 @@ __all__ = [
     "PreloadedVerticalFieldSet",
     "PreloadedVerticalModeSet",
     "MAX_GRAVITY",
+    "link_preloads",
 ]
 
 #: Inputs of :class:`VerticalModalModel`, in column order: joint-2 torque [N m] (motor between
@@ -407,7 +408,7 @@ class VerticalFrequencyEquation(RootFinder):
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         lam, mu, k2, k3 = self.wavenumbers(omega)
         p = self.params
-        j0 = (_bending_count(lam * p.L2) + _bending_count(mu * p.L3)
+        j0 = (bending_count(lam * p.L2) + bending_count(mu * p.L3)
               + np.floor(k2 * p.L2 / np.pi).astype(int) + np.floor(k3 * p.L3 / np.pi).astype(int))
         return self._ww_count(omega, j0)
 
@@ -417,7 +418,7 @@ class VerticalFrequencyEquation(RootFinder):
         return (1.8751 / p.L2) ** 2 * math.sqrt(self.EI2 / p.rho2)
 
 
-class VerticalFieldSet(_LinkFieldSet):
+class VerticalFieldSet(LinkFieldSet):
     """In-plane fields w2, w3 (bending) and u2, u3 (axial) of one configuration.
 
     Per field, the coefficients of the exact link solutions at one circular frequency;
@@ -585,7 +586,7 @@ class VerticalFieldSet(_LinkFieldSet):
         if n_quad in cache:
             return cache[n_quad]
         p, eq = self.params, self._eq
-        t, _ = _gauss(n_quad)
+        t, _ = gauss_legendre(n_quad)
         u = 0.5 * (t + 1.0)
         x2 = np.concatenate([u * p.L2, [0.0, p.L2]])
         x3 = np.concatenate([u * p.L3, [0.0, p.L3]])
@@ -649,7 +650,7 @@ class VerticalFieldSet(_LinkFieldSet):
         return K
 
 
-class VerticalModeSet(_NaturalModes, VerticalFieldSet):
+class VerticalModeSet(NaturalModes, VerticalFieldSet):
     """The n lowest in-plane system modes of one configuration, mass-normalized.
 
     Returned by :func:`solve_vertical_modes`; shapes and output maps are those of
@@ -690,7 +691,7 @@ class VerticalModeSet(_NaturalModes, VerticalFieldSet):
 MAX_GRAVITY = 100.0
 
 
-def _link_preloads(params: ArmParameters, gravity: float, theta2: float, theta3: float):
+def link_preloads(params: ArmParameters, gravity: float, theta2: float, theta3: float):
     """(N0, N1) of links 2 and 3, ``N(x) = N0 + N1 x`` [N, N/m], tension positive (docs/model.md 10.9).
 
     ``N2(x) = -g cos(theta2) [rho2 (L2 - x) + Mc + rho3 L3 + Mtip]``,
@@ -747,7 +748,7 @@ class PreloadedVerticalFrequencyEquation(VerticalFrequencyEquation):
                              "(without gravity use VerticalFrequencyEquation)")
         check_in_range("theta2", theta2, 0.0, math.pi, unit="rad")
         self.gravity, self.theta2 = float(gravity), float(theta2)
-        (a2, b2), (a3, b3) = _link_preloads(params, gravity, theta2, theta3)
+        (a2, b2), (a3, b3) = link_preloads(params, gravity, theta2, theta3)
         EI2, EI3 = params.in_plane_rigidities()
         members = []
         for i, (EI, rho, L, N0, N1) in ((2, (EI2, params.rho2, params.L2, a2, b2)),
@@ -842,7 +843,7 @@ class _PreloadedFields:
         K = super().stiffness_product(other)
         p, eq = self.params, self._eq
         wq, a, b = self._quadrature(other)
-        u = 0.5 * (_gauss(wq.size)[0] + 1.0)
+        u = 0.5 * (gauss_legendre(wq.size)[0] + 1.0)
         K += (0.5 * p.L2) * (a["w2x"] * (wq * eq.member2.N(u * p.L2))) @ b["w2x"].T
         K += (0.5 * p.L3) * (a["w3x"] * (wq * eq.member3.N(u * p.L3))) @ b["w3x"].T
         return K
@@ -981,8 +982,8 @@ def solve_vertical_modes(
     if eq.n_rigid > n_modes:
         raise ValueError(f"n_modes = {n_modes!r} is out of range: both hinges are free (K = 0), so the first "
                          f"{eq.n_rigid} modes are rigid; ask for at least {eq.n_rigid}")
-    omega = _roots(eq, int(n_modes), eq.n_rigid, guess)
-    return _build_modeset(eq, omega, cls=VerticalModeSet, sign_rows=(0, 1, 2, 6))
+    omega = lowest_roots(eq, int(n_modes), eq.n_rigid, guess)
+    return build_modeset(eq, omega, cls=VerticalModeSet, sign_rows=(0, 1, 2, 6))
 
 
 def _solve_preloaded(params, theta3, shoulder, elbow, n_modes, guess, gravity, theta2) -> PreloadedVerticalModeSet:
@@ -999,8 +1000,8 @@ def _solve_preloaded(params, theta3, shoulder, elbow, n_modes, guess, gravity, t
             f"stiffness leaves {unstable} mode(s) with omega^2 <= 0 (a spring hinge too soft to hold up what "
             "stands above it); stiffen the hinge, or choose angles at which the links hang (link 2 at theta2, "
             "link 3 at theta2 - theta3 from the upward vertical)")
-    omega = _roots(eq, n_modes, 0, guess)
-    return _build_modeset(eq, omega, cls=PreloadedVerticalModeSet, sign_rows=(0, 1, 2, 6))
+    omega = lowest_roots(eq, n_modes, 0, guess)
+    return build_modeset(eq, omega, cls=PreloadedVerticalModeSet, sign_rows=(0, 1, 2, 6))
 
 
 def _forced(eq: VerticalFrequencyEquation, omega: float, rhs: np.ndarray) -> VerticalFieldSet:

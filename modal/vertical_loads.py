@@ -32,8 +32,8 @@ import numpy as np
 
 from ._validation import check_finite
 from .joints import PlanarJoint, SpringHinge
-from .loads import _poly_ends
-from .modes import _gauss
+from .loads import poly_end_values
+from .modes import gauss_legendre
 from .parameters import ArmParameters
 from .vertical import (PreloadedVerticalFrequencyEquation, VerticalFieldSet, VerticalFrequencyEquation, _column_scales,
                        _PreloadedFields, check_vertical_configuration)
@@ -185,7 +185,7 @@ def vertical_generalized_force(fields: VerticalFieldSet, load: VerticalLoad) -> 
         raise TypeError(f"load must be a VerticalLoad, got {type(load).__name__}")
     p, eq = fields.params, fields.equation
     nq = fields._n_quad()
-    t, wq = _gauss(nq)
+    t, wq = gauss_legendre(nq)
     u = 0.5 * (t + 1.0)
     s = fields._samples(nq)
     w3L, u3L, w2L, u2L, w2xL, w3xL, w2x0, w3x0 = s["points"]
@@ -316,7 +316,7 @@ class VerticalLoadedFieldSet(VerticalFieldSet):
         if n_quad in cache:
             return cache[n_quad]
         p = self.params
-        t, _ = _gauss(n_quad)
+        t, _ = gauss_legendre(n_quad)
         u = 0.5 * (t + 1.0)
         x2, x3 = u * p.L2, u * p.L3
         L2, L3 = [p.L2], [p.L3]
@@ -416,10 +416,10 @@ def vertical_forced_fields(eq: VerticalFrequencyEquation, omega: float, loads) -
     for k, (ld, (pw2, pw3, pu2, pu3)) in enumerate(zip(loads, polys)):
         # the particular solutions' contribution to every row: the rows assembled from their end
         # values in function slot 0 of each link's bases (every entry of H is linear in them)
-        B2 = np.zeros((1, 2, 4, 4)); B2[0, :, :, 0] = _poly_ends(pw2, p.L2, 4)
-        B3 = np.zeros((1, 2, 4, 4)); B3[0, :, :, 0] = _poly_ends(pw3, p.L3, 4)
-        A2 = np.zeros((1, 2, 2, 2)); A2[0, :, :, 0] = _poly_ends(pu2, p.L2, 2)
-        A3 = np.zeros((1, 2, 2, 2)); A3[0, :, :, 0] = _poly_ends(pu3, p.L3, 2)
+        B2 = np.zeros((1, 2, 4, 4)); B2[0, :, :, 0] = poly_end_values(pw2, p.L2, 4)
+        B3 = np.zeros((1, 2, 4, 4)); B3[0, :, :, 0] = poly_end_values(pw3, p.L3, 4)
+        A2 = np.zeros((1, 2, 2, 2)); A2[0, :, :, 0] = poly_end_values(pu2, p.L2, 2)
+        A3 = np.zeros((1, 2, 2, 2)); A3[0, :, :, 0] = poly_end_values(pu3, p.L3, 2)
         Hp = eq._assemble(B2, B3, A2, A3, np.array([w2]))[0]
         rhs[:, k] = _point_rhs(eq, ld) - (Hp[:, c2] + Hp[:, c3] + Hp[:, cu2] + Hp[:, cu3])
     # rows, then columns equilibrated (EA ~ 1e7 beside EI ~ 10), as the modal solver does

@@ -36,9 +36,9 @@ from ._validation import check_in_range, check_int_in_range
 from .gravity import SaggedState
 from .frequency import chandrupatla
 from .joints import Clamped, SpringHinge
-from .modes import MAX_MODES, _gauss, _roots
+from .modes import MAX_MODES, gauss_legendre, lowest_roots
 from .parameters import ArmParameters
-from .preloaded import _poly_shift
+from .preloaded import poly_shift
 
 __all__ = ["SaggedVerticalEquation", "SaggedVerticalModeSet", "solve_vertical_sag_modes"]
 
@@ -117,8 +117,8 @@ class SaggedVerticalEquation:
         """Series coefficients S_k (nseg, K, 6, 6) of each segment's scaled transfer matrix in z in [0, 1]."""
         EI, EA, rho = lk["EI"], lk["EA"], lk["rho"]
         nseg = x0.size
-        c = _poly_shift(lk["k0"], x0, h) * h                      # k0 h, in z, per segment
-        n = _poly_shift(lk["N"], x0, h) * (h * h / EI)            # N h^2 / EI
+        c = poly_shift(lk["k0"], x0, h) * h                      # k0 h, in z, per segment
+        n = poly_shift(lk["N"], x0, h) * (h * h / EI)            # N h^2 / EI
         q = rho * omega**2 * h**4 / EI
         a = EI / (EA * h * h)
         J = max(c.shape[1], n.shape[1])
@@ -379,7 +379,7 @@ class SaggedVerticalModeSet:
                 segs.append(np.array(st))
             mass = v @ lump @ v
             for k, seg in enumerate((s2, s3)):
-                t, wq = _gauss(16)
+                t, wq = gauss_legendre(16)
                 z = 0.5 * (t + 1.0)
                 vals = self._eval(seg, segs[k], z)              # (M, nz, 6) scaled
                 uw = vals[:, :, :2] * seg["h"]
@@ -411,7 +411,7 @@ class SaggedVerticalModeSet:
         ``int rho (u_i u_j + w_i w_j)`` on both links (Gauss, 24 points per segment of 16 equal ones) plus
         Mc, Icv at link 2's end, the hubs J2 (shoulder turn) and J3 (link 3's root), Mtip and Itipv."""
         p, eq = self.params, self.equation
-        t, wq = _gauss(24)
+        t, wq = gauss_legendre(24)
         out = np.zeros((self.n_modes, self.n_modes))
         for link, L, rho in ((2, p.L2, p.rho2), (3, p.L3, p.rho3)):
             x = (np.arange(16)[:, None] + 0.5 * (t[None, :] + 1.0)).ravel() * (L / 16)
@@ -480,7 +480,7 @@ def solve_vertical_sag_modes(params: ArmParameters, *, theta2: float, theta3: fl
     from .vertical import VerticalFrequencyEquation   # the gravity-free roots at the static angles seed the brackets
 
     free = VerticalFrequencyEquation(params, st.theta3_static, shoulder, elbow)
-    seed = _roots(free, int(n_modes), free.n_rigid, None)   # the roots only: no shapes are needed
+    seed = lowest_roots(free, int(n_modes), free.n_rigid, None)   # the roots only: no shapes are needed
     unstable = int(eq.count([1e-6 * eq.frequency_scale()])[0])
     if unstable:
         raise ValueError(f"gravity = {float(gravity)!r} m/s^2 at theta2 = {float(theta2)!r} rad, theta3 = "

@@ -10,7 +10,7 @@ from fmu.engine import step_coefficients as python_step_coefficients
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
 from modal.calibrate import jc0_from_torsion_frequency
 from modal.frequency import FrequencyEquation
-from modal.modes import _clusters
+from modal.modes import root_clusters
 from modal.loads import (Load, forced_fields, generalized_force, rigid_inertia, rigid_rotation_field,
                          rigid_rotation_load)
 from modal.response import (INPUT_NAMES, OUTPUT_NAMES, Gauges, ModalModel, input_loads, output_matrix,
@@ -161,7 +161,7 @@ def test_coincident_and_nearly_coincident_roots_equal_python(native, k, theta3):
                             for i, r in enumerate(cols_ref)], axis=1)
     Fr = np.concatenate(cols_ref, axis=1) / scale
     Fc = np.concatenate(cols_c, axis=1) / scale
-    groups = _clusters(modes.omega)
+    groups = root_clusters(modes.omega)
     if theta3 <= 1e-7:
         assert any(g.size == 2 for g in groups), "the crossing should form a cluster"
     w = modes.omega

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from modal import ArmParameters, Clamped, SpringHinge
-from modal.modes import _clusters
+from modal.modes import root_clusters
 from modal.response import Gauges
 from modal.vertical import (VERTICAL_INPUT_NAMES, VERTICAL_OUTPUT_NAMES, VerticalFrequencyEquation,
                             VerticalModalModel, solve_vertical_modes, vertical_static_deflection)
@@ -168,7 +168,7 @@ def test_modal_model_and_shapes_equal_python(native, case):
     Fc = _native_quantities(native, cfg, c, params)
     size = np.abs(Fr).max(axis=1)
     tol = TOL + 2.0 * _defects(modes)[0]
-    clusters = [set(g.tolist()) for g in _clusters(modes.omega) if g.size > 1]
+    clusters = [set(g.tolist()) for g in root_clusters(modes.omega) if g.size > 1]
     for g in _groups(modes.omega):
         if g.size == 1:
             assert np.all(np.abs(Fc[g] - Fr[g]) <= tol[g, None] * size[g, None])
@@ -207,8 +207,8 @@ def test_the_edge_cases_are_what_they_claim():
     assert np.count_nonzero(w[5] == 0.0) == 2
     gap = lambda om: np.min(np.diff(om) / om[1:])
     assert 1e-7 < gap(w[6]) < 1e-6  # the conical pair: no cluster, 2e-7 apart
-    assert gap(w[7]) < 1e-14 and any(g.size == 2 for g in _clusters(w[7]))
-    assert gap(w[8]) < 1e-7 and any(g.size == 2 for g in _clusters(w[8]))
+    assert gap(w[7]) < 1e-14 and any(g.size == 2 for g in root_clusters(w[7]))
+    assert gap(w[8]) < 1e-7 and any(g.size == 2 for g in root_clusters(w[8]))
     assert 1e-7 < gap(w[9]) < 1e-5
 
 

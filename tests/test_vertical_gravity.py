@@ -13,7 +13,7 @@ import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from modal.basis import bending_basis
-from modal.frequency import _bending_count, bending_member
+from modal.frequency import bending_count, bending_member
 from modal.basis import bending_end_values
 from modal.preloaded import PRELOAD_LIMIT, PreloadedBendingMember
 
@@ -86,7 +86,7 @@ def test_without_preload_the_member_is_the_unloaded_one():
     rel = np.abs((K - K0) / (T[:, :, None] * T[:, None, :])).max(axis=(1, 2)) / np.abs(
         K0 / (T[:, :, None] * T[:, None, :])).max(axis=(1, 2))
     assert np.max(rel) < 1e-10
-    np.testing.assert_array_equal(J0, _bending_count(lamL))
+    np.testing.assert_array_equal(J0, bending_count(lamL))
 
 
 @pytest.mark.parametrize("N0", [-30.0, -5.0, 12.0, 45.0])

@@ -61,7 +61,7 @@ int fa_poly_der(double *c, int m, int deriv);
 double fa_poly_val(const double *c, int m, double x);
 /* Value at x of the deriv-th derivative of the m (<= FA_POLY2) coefficients c. */
 double fa_poly_value(const double *c, int m, double x, int deriv);
-/* Values and derivatives 0..nd-1 at x = 0 and x = L into out0[k * stride], outL[k * stride] (modal.loads._poly_ends). */
+/* Values and derivatives 0..nd-1 at x = 0 and x = L into out0[k * stride], outL[k * stride] (modal.loads.poly_end_values). */
 void fa_poly_ends(const double *c, int m, double L, int nd, double *out0, double *outL, int stride);
 
 #ifdef __cplusplus

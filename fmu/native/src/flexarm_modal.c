@@ -1602,7 +1602,7 @@ static void static_particular(const fa_config *cfg, const fa_load *ld, double *p
 }
 
 /* Values and derivatives 0..nd-1 of the polynomial c (m coefficients) at x = 0 and x = L, into
-   out0[k * stride] and outL[k * stride] (modal.loads._poly_ends). */
+   out0[k * stride] and outL[k * stride] (modal.loads.poly_end_values). */
 void fa_poly_ends(const double *c, int m, double L, int nd, double *out0, double *outL, int stride)
 {
     double d[FA_POLY2];

@@ -624,7 +624,7 @@ int fv_inner_product(const fv_fields *a, const fv_fields *b, double *M) { return
 
 int fv_stiffness_product(const fv_fields *a, const fv_fields *b, double *K) { return products(a, b, K, 1); }
 
-/* ------------------------------------------------------------------ modes (solve_vertical_modes, _build_modeset) */
+/* ------------------------------------------------------------------ modes (solve_vertical_modes, build_modeset) */
 
 int fv_solve_modes(const fv_config *cfg, int n_modes, fv_fields **out, char *err)
 {
@@ -644,7 +644,7 @@ int fv_solve_modes(const fv_config *cfg, int n_modes, fv_fields **out, char *err
                              "rigid; ask for at least %d", n, cfg->n_rigid, cfg->n_rigid);
         return -1;
     }
-    /* the roots (modal.modes._roots): the first n_rigid at exactly 0, coincident ones as repeated values */
+    /* the roots (modal.modes.lowest_roots): the first n_rigid at exactly 0, coincident ones as repeated values */
     root_problem(cfg, &rp);
     for (k = 0; k < n; k++) omega[k] = 0.0;
     for (k = cfg->n_rigid + 1; k <= n; k++) ks[nk++] = k;
