@@ -179,7 +179,7 @@ def test_coincident_and_nearly_coincident_roots_equal_python(native, k, theta3):
     # D = G - C W^-2 B: G's error plus the modes' through the sum, each mode's B row and C column held above to
     # tol_j of their scales over the modes: sum_j tol_j (sC_i |B_jk| + |C_ij| sB_k) / w_j^2
     tol_j = np.where([any(j in g and g.size > 1 for g in groups) for j in range(n)], 1e-10,
-                     np.maximum(1e-10, 1e-12 / gap)) / modes.omega**2
+                     np.maximum(1e-10, 1e-12 / np.maximum(gap, 1e-300))) / modes.omega**2
     sB, sC = _scale(ref.B, 0), _scale(ref.C.T, 0)
     bound = 1e-10 * np.abs(ref.G) + sC.T * (tol_j @ np.abs(ref.B))[None, :] + (np.abs(ref.C) @ tol_j)[:, None] * sB
     assert np.all(np.abs(c["D"] - ref.D) <= bound)
