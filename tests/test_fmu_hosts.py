@@ -17,7 +17,7 @@ import fmpy
 from fmu.build import build_fmu
 from fmu.guard import GUARD_SOURCE, INNER_SUFFIX
 from fmu.native.testing import c_host, host_script, run_c_host
-from fmu.testing import read_variables
+from fmu.driver import read_variables
 
 MODELS = {"FlexArmHorizontal": "horizontal", "FlexArm3D": "3d"}
 RUNS = 20  # per FMU and gravity setting
@@ -34,6 +34,7 @@ def fmus(tmp_path_factory):
         with zipfile.ZipFile(fmu) as z:
             z.extractall(d / "x")
         out[name] = (fmu, d / "x", read_variables(fmu))
+    c_host()  # compiled once here: the runs below share it from two threads
     return out
 
 
