@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 from fmu import variables as fmu_variables  # noqa: E402
 from fmu.build import build_fmu  # noqa: E402
 from fmu.engine import step_coefficients  # noqa: E402
-from fmu.testing import Slave, read_variables  # noqa: E402
+from fmu.driver import Slave, read_variables  # noqa: E402
 from modal import ArmParameters, PinnedSpring, solve_modes  # noqa: E402
 from modal.response import ModalModel  # noqa: E402
 

@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 from fmu import variables as hv  # noqa: E402
 from fmu import variables3d as v3  # noqa: E402
 from fmu.build import build_fmu  # noqa: E402
-from fmu.testing import Slave  # noqa: E402
+from fmu.driver import Slave  # noqa: E402
 
 __all__ = ["main", "host_loop", "inputs_for"]
 

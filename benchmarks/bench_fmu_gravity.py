@@ -26,7 +26,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 from fmu import variables as fmu_variables  # noqa: E402
 from fmu.build import build_fmu  # noqa: E402
 from fmu.engine import ModelSpec  # noqa: E402
-from fmu.testing import Slave  # noqa: E402
+from fmu.driver import Slave  # noqa: E402
 from modal import ArmParameters, PinnedSpring, solve_modes  # noqa: E402
 from modal.response import static_gain  # noqa: E402
 

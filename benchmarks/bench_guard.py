@@ -21,7 +21,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from fmu import variables as fmu_variables  # noqa: E402
 from fmu.build import build_fmu  # noqa: E402
-from fmu.testing import Slave  # noqa: E402
+from fmu.driver import Slave  # noqa: E402
 
 INPUTS = list(fmu_variables.INPUTS)
 OUTPUTS = list(fmu_variables.OUTPUTS)

@@ -36,7 +36,7 @@ from fmpy import extract  # noqa: E402
 from fmu import variables as fmu_variables  # noqa: E402
 from fmu.build import build_fmu  # noqa: E402
 from fmu.native import testing as nt  # noqa: E402
-from fmu.testing import Slave, read_variables  # noqa: E402
+from fmu.driver import Slave, read_variables  # noqa: E402
 
 INPUTS = list(fmu_variables.INPUTS)
 OUTPUTS = list(fmu_variables.OUTPUTS)

@@ -20,7 +20,7 @@ slew): the kink joint between links 2 and 3 then turns link 3 by the prescribed 
 about the normal to the arm's plane (``build_arm_model(elbow_offset=...)``). The FE arm is 3-D, so
 this also sets off in-plane (vertical) vibration, which joint 1's rate couples back into the
 horizontal plane (``FEOptions(inplane_bending_factor=...)`` stiffens it away). The linear
-counterpart with a moving configuration is the FMU's (``benchmarks/combined_slew.py``), not
+counterpart with a moving configuration is the FMU's (``flexarm/validation/combined_slew.py``), not
 :func:`simulate_modal_slew`, which holds one configuration.
 
 Frames: exudyn's global Y is joint 1's axis and the arm lies in the X-Y plane; the base frame of
@@ -701,7 +701,7 @@ def simulate_modal_slew(case: SlewCase, times, *, n_modes: int = 20, substeps: i
 
     if case.elbow is not None:
         raise ValueError(f"case {case.label!r} moves the elbow: the modal model here holds one configuration; "
-                         "the FMU carries a moving one (benchmarks/combined_slew.py)")
+                         "the FMU carries a moving one (flexarm/validation/combined_slew.py)")
     times = np.asarray(times, dtype=float)
     if case.drive == "clamped":
         joint = Clamped()

@@ -679,7 +679,7 @@ def _fmu_dir(blob: bytes) -> str:
 
 def _run_manoeuvre(unzipdir: str, study: MonteCarloStudy, params, K1: float) -> tuple[float, float]:
     """Peak |tip_deflection| and |tip_deflection_elastic| of the slew, one FMU instance."""
-    from fmu.testing import Slave
+    from fmu.driver import Slave
     from modal.loads import cycloidal_slew
 
     m = study.manoeuvre

@@ -174,7 +174,7 @@ def demo(out_dir="out") -> int:
     from fmpy.validation import validate_fmu
 
     from .build import build_fmu
-    from .testing import closed_form_static_tip
+    from .driver import closed_form_static_tip
 
     out = Path(out_dir)
     path = build_fmu(out)

@@ -1,4 +1,5 @@
-"""Helpers for tests and benchmarks of the built FMU: a cached build and a small FMU2Slave driver.
+"""Driving a built Python FMU from Python: a cached build, a small FMU2Slave driver (Slave), input tables and the
+fmpy / libcosim runners that tests, benchmarks, studies and validation share (was ``fmu.testing``).
 
 Examples
 --------

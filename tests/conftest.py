@@ -10,7 +10,7 @@ import pytest  # noqa: E402
 @pytest.fixture(scope="session")
 def fmu_file():
     """The FlexArmHorizontal.fmu built once per test session."""
-    from fmu.testing import built_fmu
+    from fmu.driver import built_fmu
 
     return built_fmu()
 
@@ -28,7 +28,7 @@ def interplane_fe():
     """The exudyn 3-D arm's inter-plane case, run once per session (about 30 s) and shared by the two tests that
     read it (tests/test_arm3d_fe.py against the model, tests/test_fe_arm3d.py for the witness's own checks):
     theta2 = 90 deg, theta3 = 0, joint 1 spun up to 1 rad/s in 2 s, then theta3 0 -> 60 deg in 1 s from t = 2 s,
-    4 s, 32 elements per link, 0.5 ms, the witness's default section data (benchmarks/arm3d_fe.py's case)."""
+    4 s, 32 elements per link, 0.5 ms, the witness's default section data (flexarm/validation/arm3d_fe.py's case)."""
     import math
 
     pytest.importorskip("exudyn")

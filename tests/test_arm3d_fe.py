@@ -1,23 +1,15 @@
 """The 3-D arm's model (fmu.engine3d.Arm3DStepper: what FlexArm3D runs, equal to it in tests/test_fmu3d.py) against the
 exudyn 3-D witness (fe_reference.arm3d): in-plane pulses, slews of joint 2 and of all three joints, the inter-plane
-Coriolis case and the gravity sag (benchmarks/arm3d_fe.py prints the same numbers)."""
+Coriolis case and the gravity sag (flexarm/validation/arm3d_fe.py prints the same numbers)."""
 
-import importlib.util
 import math
-import pathlib
-import sys
 
 import numpy as np
 import pytest
 
 pytest.importorskip("exudyn")
 
-_PATH = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "arm3d_fe.py"
-_spec = importlib.util.spec_from_file_location("arm3d_fe_benchmark", _PATH)
-bench = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = bench  # its dataclasses look their module up
-_spec.loader.exec_module(bench)
-
+from flexarm.validation import arm3d_fe as bench  # noqa: E402
 from modal import Clamped, SpringHinge  # noqa: E402
 
 CASES = bench.cases()

@@ -1,25 +1,20 @@
 """The combined slew (the last joint-motion case): joint 1 turning while theta3 moves, the FMU against the exudyn witness.
 
-The case and the numbers are those of ``benchmarks/combined_slew.py`` (loaded from there, so the
+The case and the numbers are those of ``flexarm.validation.combined_slew`` (imported from there, so the
 test and the README's table measure the same thing): a 0.05 rad cycloidal slew of joint 1 in
 0.4 s (clamped) while theta3 goes 30 -> 60 deg in 1 s (cycloidal), both from t = 0, on the default
 arm with Jc held at Jc(30 deg); 2 s; FE 32 elements per link, h = 0.5 ms; FMU 10 modes, zero
 damping, 0.5 ms steps, 0.25 deg configuration grid.
 """
 
-import importlib.util
 import math
-import pathlib
 
 import numpy as np
 import pytest
 
 pytest.importorskip("exudyn")
 
-_PATH = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "combined_slew.py"
-_spec = importlib.util.spec_from_file_location("combined_slew_benchmark", _PATH)
-cs = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(cs)
+from flexarm.validation import combined_slew as cs  # noqa: E402
 
 # Case (a) (in-plane bending 100x stiffer, so no vertical vibration to feed back), measured
 # max |FE - FMU| / peak over 2 s: tip 1.08 %, root moment 1.25 % at 32 el, h = 0.5 ms

@@ -232,7 +232,7 @@ def test_the_fmu_matches_the_fe_slews_within_1_percent(comparisons, drive):
     (the prescribed angle or the servo reference, sampled at the FE's 0.5 ms steps; no rates), or
     tau1 held over each step (free joint). Elastic tip deflection and the torque of link 2 on the
     joint against the exudyn responses, within 1 % of their peaks."""
-    from fmu.testing import Slave, built_fmu
+    from fmu.driver import Slave, built_fmu
 
     fe = comparisons[drive].fe
     case = fe.case

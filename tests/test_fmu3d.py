@@ -23,7 +23,7 @@ from fmpy.validation import validate_fmu
 
 from fmu import variables3d as v3
 from fmu.engine3d import OUTPUTS_3D, Arm3DStepper, Spec3D
-from fmu.testing import Slave
+from fmu.driver import Slave
 from modal import ArmParameters, Clamped, PinnedSpring, SpringHinge, solve_modes, solve_vertical_modes
 from modal.arm3d import VerticalLoadModel, vertical_inputs
 from modal.interplane import CoupledModalModel, interplane_coupling

@@ -16,7 +16,7 @@ import pytest
 from fmpy.fmi2 import fmi2Error, fmi2OK
 
 from fmu.engine3d import Arm3DStepper, Spec3D
-from fmu.testing import Slave
+from fmu.driver import Slave
 from modal import ArmParameters, Clamped, PinnedSpring, SpringHinge, solve_modes, solve_vertical_modes
 from modal.vertical import PreloadedVerticalFrequencyEquation
 from modal.vertical_loads import gravity_load, vertical_forced_fields
@@ -235,23 +235,17 @@ def test_sag_with_gravity_stiffness_against_the_exudyn_static_sag(theta2, theta3
 
 
 def _pulse_errors(name, g):
-    """benchmarks/arm3d_fe.py's pulse_errors_about_the_sag (the FE and the stepper, one function for both)."""
-    import sys
-    from pathlib import Path
+    """flexarm/validation/arm3d_fe.py's pulse_errors_about_the_sag (the FE and the stepper, one function for both)."""
+    from flexarm.validation.arm3d_fe import pulse_errors_about_the_sag
 
-    root = Path(__file__).resolve().parents[1]
-    if str(root / "benchmarks") not in sys.path:
-        sys.path.insert(0, str(root / "benchmarks"))
-    import arm3d_fe as bench
-
-    return bench.pulse_errors_about_the_sag(name, g)
+    return pulse_errors_about_the_sag(name, g)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, tol", [("tau2 pulse", 0.015), ("tau3 pulse", 0.04)])
 def test_joint_pulses_about_the_sag_against_the_exudyn_arm(name, tol):
     """Servo shoulder (tau2) / elbow (tau3) K = 100, theta2 = 90 deg, theta3 = 60 / 30 deg, half-sine 1 N m 20 ms
-    (benchmarks/arm3d_fe.py's cases) about the sag at g/10, 3-D tip, 20 + 20 modes, FE 32 elements, 0.5 ms.
+    (flexarm/validation/arm3d_fe.py's cases) about the sag at g/10, 3-D tip, 20 + 20 modes, FE 32 elements, 0.5 ms.
 
     Measured (% of the FE's peak): tau2 gravity stiffness 0.94, linear sag 0.86 (gravity off: 0.38); tau3 2.85
     and 3.23 (gravity off 1.07, most of it the FE's own error on the 51 Hz mode: 16 elements give 5.4 / 5.6).

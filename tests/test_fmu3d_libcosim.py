@@ -16,7 +16,7 @@ pytest.importorskip("libcosimpy")
 
 from fmu import variables3d as v3  # noqa: E402
 from fmu.native.testing import native_fmu3d  # noqa: E402
-from fmu.testing import input_table, run_fmpy_loop, run_libcosim  # noqa: E402
+from fmu.driver import input_table, run_fmpy_loop, run_libcosim  # noqa: E402
 
 OUT = list(v3.OUTPUTS) + ["energy"]
 DT, N = 1e-3, 300

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import fmpy
-from fmu.testing import built_fmu, closed_form_static_tip, read_variables
+from fmu.driver import built_fmu, closed_form_static_tip, read_variables
 from modal import ArmParameters
 
 HOST_C = r"""

@@ -6,7 +6,7 @@ import math
 from fmpy.validation import validate_fmu
 
 from fmu import cli
-from fmu.testing import closed_form_static_tip
+from fmu.driver import closed_form_static_tip
 from modal import ArmParameters
 
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from fmu.testing import RUNNERS, Slave, closed_form_static_tip, input_table
+from fmu.driver import RUNNERS, Slave, closed_form_static_tip, input_table
 from modal import ArmParameters, Clamped, PinnedSpring, load_paper_tables, solve_modes
 from modal.geometry import tip_position
 from modal.response import Gauges, ModalModel
@@ -177,7 +177,7 @@ def test_undamped_free_vibration_keeps_its_energy_in_libcosim(fmu_file):
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    from fmu.testing import read_variables
+    from fmu.driver import read_variables
 
     log_output_level(CosimLogLevel.ERROR)
     V = {k: v.valueReference for k, v in read_variables(fmu_file).items()}

@@ -8,7 +8,7 @@ from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Error
 
-from fmu.testing import RUNNERS, Slave, input_table
+from fmu.driver import RUNNERS, Slave, input_table
 from modal import ArmParameters
 
 P = ArmParameters.preset("paper")

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from fmu.testing import Slave, built_fmu
+from fmu.driver import Slave, built_fmu
 from modal import PinnedSpring
 
 transient = pytest.importorskip("fe_reference.transient")

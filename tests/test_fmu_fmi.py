@@ -12,7 +12,7 @@ import numpy as np
 from fmpy.validation import validate_fmu
 
 from fmu.build import build_fmu
-from fmu.testing import Slave
+from fmu.driver import Slave
 from modal import ArmParameters, PinnedSpring, solve_modes
 
 P = ArmParameters.preset("paper")
@@ -109,7 +109,7 @@ def test_serialized_state_continues_bit_exactly_in_another_process(fmu_file, unz
     script = textwrap.dedent(f"""
         import math, sys, numpy as np
         sys.path.insert(0, {os.path.dirname(__file__)!r})
-        from fmu.testing import Slave
+        from fmu.driver import Slave
         from test_fmu_fmi import _drive
         with Slave({str(fmu_file)!r}) as s:
             s.fmu.setFMUstate(s.fmu.deSerializeFMUstate(open({str(tmp_path / 'state.bin')!r}, 'rb').read()))

@@ -17,7 +17,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard
 
-from fmu.testing import Slave, read_variables
+from fmu.driver import Slave, read_variables
 from fmu.variables import MAX_GRAVITY
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
 from modal.gravity import MAX_GRAVITY as MODAL_MAX_GRAVITY

@@ -11,7 +11,7 @@ import pytest
 from fmu import variables as _vars
 from fmu.engine import ModalEngine, ModelSpec
 from fmu.native.testing import native_fmu
-from fmu.testing import Slave, built_fmu
+from fmu.driver import Slave, built_fmu
 from modal import ArmParameters, PinnedSpring, solve_modes
 from modal.response import Gauges
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from fmu.testing import RUNNERS, Slave, input_table
+from fmu.driver import RUNNERS, Slave, input_table
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
 from modal.loads import cycloidal_slew, rigid_inertia, rigid_rotation_field
 from modal.response import OUTPUT_NAMES, ModalModel, output_matrix, static_deflection

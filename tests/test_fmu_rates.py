@@ -12,7 +12,7 @@ from scipy.signal import cont2discrete
 
 from fmu import variables as _vars
 from fmu.native.testing import native_fmu
-from fmu.testing import Slave, built_fmu
+from fmu.driver import Slave, built_fmu
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
 from modal.response import ModalModel
 

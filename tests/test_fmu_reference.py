@@ -6,7 +6,7 @@ from fmpy import simulate_fmu
 from fmpy.util import validate_result
 
 from fmu.reference import OUTPUT_COLUMNS, REFERENCE_DIR, read_reference, reference_outputs
-from fmu.testing import built_fmu, run_libcosim
+from fmu.driver import built_fmu, run_libcosim
 from modal import ArmParameters
 
 

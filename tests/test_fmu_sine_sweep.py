@@ -51,7 +51,7 @@ def _fit(t, y, w):
 
 def _sweep(fmu_file, unzipped, input_name: str, amplitude: float, f_hz: float, outputs):
     """Steady complex amplitudes per unit input of ``outputs`` (two consecutive windows)."""
-    from fmu.testing import Slave
+    from fmu.driver import Slave
 
     w = 2 * math.pi * f_hz
     period = 1.0 / f_hz

@@ -11,7 +11,7 @@ from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2OK
 
 from fmu.engine import ModalEngine, ModelSpec
 from fmu.native.testing import native_fmu
-from fmu.testing import Slave, built_fmu
+from fmu.driver import Slave, built_fmu
 from fmu import variables as _vars
 from modal import ArmParameters, PinnedSpring, solve_modes
 from modal.response import Gauges, ModalModel, step_matrices

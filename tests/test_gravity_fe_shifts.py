@@ -5,7 +5,7 @@ the copied static state; Richardson-extrapolated from 32 and 64 elements per lin
 7e-4 percentage point there).
 
 The target: f1..f4 within 0.1 % of the FE over theta3 = 0..90 deg (both orientations of link 3), clamped and
-pinned K1 = 50, 100, 300. ``benchmarks/horizontal_gravity.py`` runs the whole grid (about 4 minutes) and measures
+pinned K1 = 50, 100, 300. ``flexarm/validation/horizontal_gravity.py`` runs the whole grid (about 4 minutes) and measures
 at most 1e-4 percentage point on every shift; this test takes a spread of 11 of those configurations and holds
 the frequencies to that 0.1 % and the shifts (the gravity effect itself, up to 4.6 %) to 0.02 point,
 about 0.5 % of the largest shift and 4x the FE's own extrapolation uncertainty."""

@@ -12,7 +12,7 @@ import pytest
 from fmu import variables as _vars
 from fmu.native.build import FMU_FILENAME3, MODEL_NAME3, cross_compiler, fmu_platforms
 from fmu.native.testing import Slave3, native_fmu, native_fmu3
-from fmu.testing import Slave
+from fmu.driver import Slave
 
 R = math.radians
 INPUTS = list(_vars.INPUTS)

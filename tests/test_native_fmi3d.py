@@ -17,7 +17,7 @@ from fmpy.fmi1 import FMICallException
 from fmu import variables3d as v3
 from fmu.native.build import FMU_FILENAME_3D3, MODEL_NAME_3D3, cross_compiler, fmu_platforms
 from fmu.native.testing import Slave3, native_fmu3d, native_fmu3d3
-from fmu.testing import Slave
+from fmu.driver import Slave
 
 INPUTS = list(v3.INPUTS)
 OUT = list(v3.OUTPUTS) + ["energy"]

@@ -18,7 +18,7 @@ import pytest
 from fmu import variables as _vars
 from fmu.native.build import C_SOURCES, LINK_SOURCE, MODEL_NAME
 from fmu.native.testing import host_script, native_fmu, run_c_host
-from fmu.testing import read_variables
+from fmu.driver import read_variables
 
 if not sys.platform.startswith("linux") or any(shutil.which(t) is None for t in ("cmake", "readelf", "nm", "g++")):
     if os.environ.get("FLEXARM_CI") and sys.platform.startswith("linux"):

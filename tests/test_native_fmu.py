@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 
 from fmu.native.build import MODEL_NAME
 from fmu.native.testing import host_script, native_fmu, native_library, native_unzipdir, run_c_host
-from fmu.testing import RUNNERS, Slave, built_fmu, input_table, read_variables
+from fmu.driver import RUNNERS, Slave, built_fmu, input_table, read_variables
 from fmu import variables as _vars
 from fmu.engine import theta2_limits
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
@@ -132,7 +132,7 @@ def test_the_c_host_runs_it_without_libpython_bit_identical_to_fmpy(nat):
     sv, table = _random_scenario(1)
     n = 300
     t, Y = RUNNERS["fmpy_loop"](nat, start_values=sv, dt=1e-3, n_steps=n, outputs=OUTPUTS, table=table)
-    from fmu.testing import table_value
+    from fmu.driver import table_value
 
     steps = np.array([[table_value(table, name, tk) for name in INPUTS] for tk in t[:-1]])
     start = dict(sv)
@@ -159,7 +159,7 @@ def test_libcosim_and_simulate_fmu_run_it_like_the_fmpy_loop(nat):
 def test_fmu_state_round_trip_is_bit_exact(nat):
     """get/set and serialize/deserialize in the middle of a moving-arm run: replay gives the same bits."""
     sv, table = _random_scenario(5)
-    from fmu.testing import table_value
+    from fmu.driver import table_value
 
     vals = lambda tk: [table_value(table, n, tk) for n in INPUTS]  # noqa: E731
     with Slave(nat, start_values=sv) as s:

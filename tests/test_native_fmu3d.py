@@ -21,7 +21,7 @@ from fmpy.validation import validate_fmu
 from fmu import variables3d as v3
 from fmu.native.build import FMU_FILENAME_3D, MODEL_NAME_3D, fmu_platforms
 from fmu.native.testing import native_fmu3d
-from fmu.testing import Slave
+from fmu.driver import Slave
 
 NAN, INF = float("nan"), float("inf")
 OUT = list(v3.OUTPUTS) + ["energy"]
@@ -305,7 +305,7 @@ def test_state_round_trips_are_bit_exact(native, unzipped):
 # --- win64 ----------------------------------------------------------------------------------------------------
 def test_wine_runs_the_win64_dll_like_the_linux64_binary(native, unzipped):
     from fmu.native.testing import host_script, run_c_host, run_wine_host, wine_available
-    from fmu.testing import read_variables
+    from fmu.driver import read_variables
 
     if not wine_available():
         if os.environ.get("FLEXARM_CI"):

@@ -16,7 +16,7 @@ import pytest
 from fmu import variables as _vars
 from fmu.native.build import MODEL_NAME, cross_compiler, fmu_platforms
 from fmu.native.testing import host_script, native_fmu, native_unzipdir, run_c_host, run_wine_host, wine_available
-from fmu.testing import read_variables
+from fmu.driver import read_variables
 
 if not wine_available():
     if os.environ.get("FLEXARM_CI"):

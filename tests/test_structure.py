@@ -7,6 +7,7 @@ ratchet: a new circle or a new private import fails, and so does an entry that n
 only shrink."""
 
 import ast
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -157,3 +158,13 @@ def test_no_new_private_name_from_another_module():
     found = {r for r in ROWS if r[2] and r[2].startswith("_") and not r[2].startswith("__")}
     assert found <= KNOWN_PRIVATE, sorted(found - KNOWN_PRIVATE)
     assert KNOWN_PRIVATE <= found, ("gone: remove from KNOWN_PRIVATE", sorted(KNOWN_PRIVATE - found))
+
+
+def test_the_layout_map_names_every_module():
+    """docs/extending.md's layout map names every module of the packages (by file name) and every C source."""
+    text = (ROOT / "docs" / "extending.md").read_text(encoding="utf-8")
+    layout = text[text.index("## The layout"):text.index("## Where each kind of change goes")]
+    names = {p.name for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py") if p.name != "__init__.py"}
+    names |= {p.name for p in (ROOT / "fmu" / "native").rglob("*.c")} | {"fmi2_guard.c"}
+    missing = {n for n in names if n not in layout and not re.search(rf"\b{re.escape(n.rsplit('.', 1)[0])}\b", layout)}
+    assert not missing, sorted(missing)

@@ -3,28 +3,23 @@
 Cases: in-plane pulses (tau2, tau3), a joint-2 slew, a coordinated slew of all three joints, the
 inter-plane Coriolis case (joint 1 spinning at 1 rad/s while theta3 moves 0 -> 60 deg in 1 s), with
 the horizontal-only model beside it; and the gravity sag. Errors are per output, relative to the
-output's peak. ``python benchmarks/arm3d_fe.py`` prints the table and writes ``out/arm3d_fe.png``.
+output's peak. ``python -m flexarm.validation.arm3d_fe`` prints the table and writes ``out/arm3d_fe.png``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from fe_reference.arm3d import Prescribed, Servo, SpinUp, fe_gravity_sag, simulate_arm3d  # noqa: E402
-from fe_reference.slew import Slew  # noqa: E402
-from fe_reference.transient import half_sine  # noqa: E402
-from fmu.engine import Joint1Motion, ModalEngine, ModelSpec  # noqa: E402
-from fmu.engine3d import Arm3DStepper, Spec3D  # noqa: E402
-from modal import ArmParameters, Clamped, SpringHinge  # noqa: E402
+from fe_reference.arm3d import Prescribed, Servo, SpinUp, fe_gravity_sag, simulate_arm3d
+from fe_reference.slew import Slew
+from fe_reference.transient import half_sine
+from fmu.engine import Joint1Motion, ModalEngine, ModelSpec
+from fmu.engine3d import Arm3DStepper, Spec3D
+from modal import ArmParameters, Clamped, SpringHinge
 
 P = ArmParameters.preset()
 STEP = 5e-4
@@ -163,7 +158,7 @@ def main() -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = ROOT / "out"
+    out = Path("out")
     out.mkdir(exist_ok=True)
     rows = []
     ip = None

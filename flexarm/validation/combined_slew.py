@@ -28,7 +28,7 @@ The numbers are ``max |FE - FMU| / max |FMU|`` over 2 s of the tip deflection fr
 This file imports both ``fe_reference`` and ``fmu`` (which never import each other);
 ``tests/test_fe_combined_slew.py`` loads it.
 
-Run: ``python benchmarks/combined_slew.py [--study] [--json PATH]`` (``--study``: also the mesh and
+Run: ``python -m flexarm.validation.combined_slew [--study] [--json PATH]`` (``--study``: also the mesh and
 step halving of the FE and the FMU's step and grid halving; minutes).
 """
 
@@ -91,12 +91,12 @@ def fmu_response(case: SlewCase, fmu=None, *, dt: float = 5e-4, n_modes: int = 1
                  grid_step: float = R(0.25)) -> dict[str, np.ndarray]:
     """The FMU's response to ``case`` on the grid ``0, dt, ..., t_end``.
 
-    theta1 and theta3 are given as tables sampled at the step points (``fmu.testing.run_fmpy_loop``):
+    theta1 and theta3 are given as tables sampled at the step points (``fmu.driver.run_fmpy_loop``):
     theta1 with its exact rate omega1 and its acceleration alpha1 at the step's midpoint
     (``joint1_motion = 1``: alpha1 held over the step, so the rate is second-order exact),
     theta3 as plain samples (the FMU takes its rate from them). Clamped joint, zero damping.
     """
-    from fmu.testing import built_fmu, input_table, run_fmpy_loop
+    from fmu.driver import built_fmu, input_table, run_fmpy_loop
 
     fmu = built_fmu() if fmu is None else fmu
     p = case.arm

@@ -1,6 +1,6 @@
 """The in-plane modes and statics about the sag, and FlexArm3D's static sag, against the exudyn arm about its own sag.
 
-Run:  .venv/bin/python benchmarks/gravity_fe.py      (about 2 minutes)
+Run:  .venv/bin/python -m flexarm.validation.gravity_fe      (about 2 minutes)
 
 1. ``solve_vertical_modes(..., gravity=9.81, theta2=, sag=True)`` (docs/model.md 12.6) against the exudyn arm's
    in-plane modes about its sag (``fe_reference.gravity.solve_fe_gravity_modes(plane="vertical")``, Richardson
@@ -9,7 +9,7 @@ Run:  .venv/bin/python benchmarks/gravity_fe.py      (about 2 minutes)
    solutions about its sag (central differences under +-2 mN), at 32 and 64 elements.
 3. FlexArm3D's static sag (``fmu.engine3d.Arm3DStepper``, gravity's stiffness on: the exact elastica; off: the
    linear sag about the unloaded arm) against ``fe_reference.arm3d.fe_gravity_sag`` (32 elements), g/10 and g.
-4. tau2 / tau3 pulses about the sag against the exudyn arm (benchmarks/arm3d_fe.py's cases), g/10 and g.
+4. tau2 / tau3 pulses about the sag against the exudyn arm (flexarm/validation/arm3d_fe.py's cases), g/10 and g.
 """
 
 from __future__ import annotations
@@ -87,11 +87,7 @@ def main() -> int:
             print(f"theta2 {th2:.2f}, theta3 {th3:+.2f}, {sh!r}/{el!r}, g = {g:.3g}: gravity stiffness (exact sag) "
                   f"{row[0]:.4f} %, linear sag {row[1]:.3f} %")
     print("\n4. joint pulses about the sag: 3-D tip error of the FE's peak [%]")
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import arm3d_fe
+    from . import arm3d_fe
 
     for name in ("tau2 pulse", "tau3 pulse"):
         for g in (G / 10, G):

@@ -7,7 +7,7 @@ reference is the modal model's response to the exact cycloid (acceleration held 
 sub-steps at its mid-sub-step value). Prints ``max |FMU - exact| / peak`` for every output;
 ``tests/test_fmu_motion.py`` holds it below 1 %.
 
-Run: ``python benchmarks/slew_accuracy.py``.
+Run: ``python -m flexarm.validation.slew_accuracy``.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from fmu.build import build_fmu  # noqa: E402
-from fmu.testing import input_table, run_simulate_fmu  # noqa: E402
+from fmu.driver import input_table, run_simulate_fmu  # noqa: E402
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes  # noqa: E402
 from modal.loads import cycloidal_slew  # noqa: E402
 from modal.response import INPUT_NAMES, OUTPUT_NAMES, ModalModel  # noqa: E402

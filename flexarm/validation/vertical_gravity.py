@@ -5,7 +5,7 @@ Prints, for link 2 standing (theta2 = 0) and hanging (theta2 = 180 deg), link 3 
 the gravity-off model (the spec's K_G rows are the standing ones), the first-order estimate of f1
 (``d(w^2) = sum int N w'^2`` of the gravity-off modes), and the time of a cold
 ``solve_vertical_modes`` with gravity against one without (best of ``--repeat``; 5 and 30 modes).
-Run: ``python benchmarks/vertical_gravity.py [--json]``.
+Run: ``python -m flexarm.validation.vertical_gravity [--json]``.
 """
 
 from __future__ import annotations

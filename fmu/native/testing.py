@@ -93,7 +93,7 @@ def native_fmu3d3() -> Path:
 
 class Slave3:
     """Drive one instance of an FMI 3.0 co-simulation FMU through fmpy's ``FMU3Slave``, with the interface of
-    :class:`fmu.testing.Slave` (``set``/``get`` by name, ``step``, ``messages``, ``init_statuses``).
+    :class:`fmu.driver.Slave` (``set``/``get`` by name, ``step``, ``messages``, ``init_statuses``).
 
     ``step`` records fmi3DoStep's flags in ``last_flags`` = (eventHandlingNeeded, terminateSimulation,
     earlyReturn, lastSuccessfulTime) and raises fmpy's FMICallException on a status other than OK.
