@@ -569,7 +569,7 @@ def simulate_arm3d(params: ArmParameters, *, theta2: float, theta3: float, theta
     ----------
     params : ArmParameters
     theta2, theta3 : float
-        Initial shoulder angle from the upward vertical [0, pi] and elbow angle [-pi, pi] [rad].
+        Initial shoulder angle from the upward vertical [0, pi] and elbow angle [-pi, pi], in rad.
     theta1 : float, optional
         Initial joint-1 angle [rad].
     joint1, joint2, joint3 : Prescribed, Servo or Free, optional

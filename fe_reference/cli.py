@@ -77,6 +77,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def vertical_pulses() -> list[tuple[str, dict]]:
     """The in-plane pulse cases: a 20 ms half-sine of 1 N m (tau2, tau3) or 1 N (tip force along n3).
 
+    Examples
+    --------
     >>> [kw["load"] for _, kw in vertical_pulses()]
     ['tau2', 'tau3', 'tip_force_normal']
     """

@@ -729,8 +729,11 @@ class ModalEngine:
             (:meth:`impulse`) while the quasi-static part of the truncated modes follows the
             acceleration's local mean.
 
-        The outputs (``modal.response.OUTPUT_NAMES`` order) use the inputs of the step for the
-        feedthrough ``D u``.
+        Returns
+        -------
+        numpy.ndarray
+            The outputs (``modal.response.OUTPUT_NAMES`` order); their feedthrough ``D u`` uses the
+            inputs of the step.
         """
         M = self._M
         if M is None or abs(dt - self._dt) > 1e-9 * self._dt:

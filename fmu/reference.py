@@ -58,6 +58,8 @@ OUTPUT_COLUMNS = ("tip_deflection", "theta1_elastic", "strain_link2", "strain_li
 def reference_inputs(scenario=None) -> np.ndarray:
     """The input table (structured array; a repeated time is a step, the later row applies).
 
+    Examples
+    --------
     >>> reference_inputs()["time"][:3].tolist()
     [0.0, 0.1, 0.1]
     """

@@ -227,7 +227,7 @@ class FieldSet(LinkFieldSet):
         return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ia])
 
     def psi(self, x3, *, derivative: int = 0) -> np.ndarray:
-        """Link-3 bending deflection y3 (or a derivative) at points ``x3`` in [0, L3] [m].
+        """Link-3 bending deflection y3 (or a derivative) at points ``x3`` in [0, L3] (m, m/m, ...).
 
         Returns
         -------
@@ -238,7 +238,7 @@ class FieldSet(LinkFieldSet):
         return np.einsum("mpk,mk->mp", B, self._coef[:, self._eq.ib])
 
     def eta(self, x2, *, derivative: int = 0) -> np.ndarray:
-        """Link-2 twist T2 (or a derivative) at points ``x2`` in [0, L2] [rad, rad/m, ...].
+        """Link-2 twist T2 (or a derivative) at points ``x2`` in [0, L2] (rad, rad/m, ...).
 
         Zero when torsion is not modelled.
 

@@ -81,15 +81,17 @@ class ArmParameters:
         link 3's root) about the plane's normal [kg m^2]; defaults 0.0531 (the horizontal model's
         effective J1, rounded) and 0 (no data). Used by spring-hinged joints only.
 
-    The vertical fields come last and all have defaults, so every call, preset and FMU that
-    names only the 15 horizontal fields keeps working; :meth:`field_names` and :meth:`as_dict`
-    list those 15 unless asked for ``vertical=True``.
-
     Raises
     ------
     ValueError
         If a field is not finite, a length, mass per length or rigidity is not > 0, an
         inertia or lumped mass is negative, or ``Jc(theta3)`` can become negative.
+
+    Notes
+    -----
+    The vertical fields come last and all have defaults, so every call, preset and FMU that
+    names only the 15 horizontal fields keeps working; :meth:`field_names` and :meth:`as_dict`
+    list those 15 unless asked for ``vertical=True``.
 
     Examples
     --------
@@ -172,6 +174,8 @@ class ArmParameters:
             Also the vertical subsystem's fields (:data:`VERTICAL_FIELDS`; ``EI2v``/``EI3v`` may be
             None). Default: the 15 horizontal fields only, as the FMUs and the presets file have them.
 
+        Examples
+        --------
         >>> sorted(ArmParameters.preset("paper").as_dict())[:3]
         ['EI2', 'EI3', 'GJ2']
         >>> len(ArmParameters.preset("paper").as_dict(vertical=True))
@@ -188,6 +192,8 @@ class ArmParameters:
         vertical : bool, optional
             Include the vertical subsystem's fields (default: the 15 horizontal ones).
 
+        Examples
+        --------
         >>> ArmParameters.field_names()[:4]
         ('L2', 'L3', 'rho2', 'rho3')
         >>> ArmParameters.field_names(vertical=True)[15:]

@@ -491,15 +491,15 @@ class VerticalFieldSet(LinkFieldSet):
         return self._bending(2, x2, derivative)
 
     def w3(self, x3, *, derivative: int = 0) -> np.ndarray:
-        """Link-3 in-plane bending deflection along n3 (or a derivative) at ``x3`` in [0, L3] [m]."""
+        """Link-3 in-plane bending deflection along n3 (or a derivative) at ``x3`` in [0, L3], in m."""
         return self._bending(3, x3, derivative)
 
     def u2(self, x2, *, derivative: int = 0) -> np.ndarray:
-        """Link-2 axial displacement along e2 (or a derivative) at ``x2`` in [0, L2] [m]."""
+        """Link-2 axial displacement along e2 (or a derivative) at ``x2`` in [0, L2], in m."""
         return self._axial(2, x2, derivative)
 
     def u3(self, x3, *, derivative: int = 0) -> np.ndarray:
-        """Link-3 axial displacement along e3 (or a derivative) at ``x3`` in [0, L3] [m]."""
+        """Link-3 axial displacement along e3 (or a derivative) at ``x3`` in [0, L3], in m."""
         return self._axial(3, x3, derivative)
 
     # --- joint angles and output maps ----------------------------------------------

@@ -1,6 +1,6 @@
 """Gravity in the horizontal subsystem: the shift of f1..f4 by the weights, analytic against the exudyn FE.
 
-Run:  .venv/bin/python -m flexarm.validation.horizontal_gravity  [--g 9.81] [--no-fe] [--meshes 32 64] [--out out]
+Run: ``python -m flexarm.validation.horizontal_gravity [--g 9.81] [--no-fe] [--meshes 32 64] [--out out]``
 
 Part 1 (the mechanisms, analytic only; docs/model.md section 12): the preload alone, + coupling to first order,
 + coupling by Ritz on 60 preloaded modes (the check of the exact coupled solver), the exact coupled solver, and
