@@ -52,6 +52,7 @@ nav:
           - api/modal.parameters.md
           - api/modal.preloaded.md
           - api/modal.response.md
+          - api/modal.solvers.md
           - api/modal.tables.md
           - api/modal.vertical.md
           - api/modal.vertical_loads.md

@@ -192,10 +192,12 @@ def plot_campbell(wm, row: int, path, *, title: str = "") -> Path:
 
 
 def _cmd_linearize(args) -> int:
+    from modal.linear import state_space
+
     from .figures import _describe
 
     m, model = _model(args)
-    ss = model.state_space()
+    ss = state_space(model)
     out = Path(args.out)
     stem = f"linear_{args.joint}"
     paths = [ss.save_npz(out / f"{stem}.npz"), ss.save_mat(out / f"{stem}.mat")]

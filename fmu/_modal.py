@@ -6,6 +6,7 @@
 """
 
 from modal import ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge, solve_modes, solve_vertical_modes
+from modal.gravity import SaggedState
 from modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_input_values, vertical_inputs
 from modal.interplane import centrifugal_stiffness, inplane_gyroscopic, interplane_coupling, interplane_frame_coupling
 from modal.modes import MAX_MODES
@@ -35,4 +36,5 @@ __all__ = [
     "tip_in_plane",
     "vertical_inputs",
     "vertical_input_values",
+    "SaggedState",
 ]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -86,19 +87,13 @@ class {model}(Fmi2Slave):
     """{model}: see {pkg}.slave3d.FlexArm3DBase."""
 '''
 
-_MODAL_SHIM = '''"""Where the FMU's run-time code finds the analytic model: the copy bundled in this FMU."""
-
-from .modal import ArmParameters, Clamped, PinnedSpring, SIN_THETA2_MIN, SpringHinge, solve_modes, solve_vertical_modes
-from .modal.arm3d import VERTICAL_INPUTS, VerticalLoadModel, foreshortening_matrices, tip_in_base_frame, tip_in_plane, vertical_input_values, vertical_inputs
-from .modal.interplane import centrifugal_stiffness, inplane_gyroscopic, interplane_coupling, interplane_frame_coupling
-from .modal.modes import MAX_MODES
-from .modal.response import MAX_DAMPING_RATIO, Gauges, ModalModel, step_matrices
-
-__all__ = ["ArmParameters", "Clamped", "PinnedSpring", "SIN_THETA2_MIN", "solve_modes", "MAX_MODES",
-           "MAX_DAMPING_RATIO", "Gauges", "ModalModel", "step_matrices", "SpringHinge", "solve_vertical_modes",
-           "VERTICAL_INPUTS", "VerticalLoadModel", "foreshortening_matrices", "interplane_coupling", "inplane_gyroscopic", "centrifugal_stiffness", "interplane_frame_coupling", "tip_in_base_frame", "tip_in_plane",
-           "vertical_inputs", "vertical_input_values"]
-'''
+def _modal_door() -> str:
+    """The FMU's ``_modal.py``: this package's :mod:`fmu._modal` (the one list of the modal names the run-time
+    code uses) with its imports pointed at the copy of ``modal`` bundled beside it."""
+    text = (_HERE / "_modal.py").read_text(encoding="utf-8")
+    body = text[text.index("from modal"):]
+    body = re.sub(r"^from modal(\.| )", lambda m: "from .modal" + m.group(1), body, flags=re.M)
+    return '"""Where the FMU\'s run-time code finds the analytic model: the copy bundled in this FMU."""\n\n' + body
 
 
 def _modal_dir() -> Path:
@@ -118,7 +113,7 @@ def _stage(stage: Path, tag: str, params, model: str = "horizontal") -> tuple[Pa
         encoding="utf-8")
     for name in (RUNTIME_MODULES_3D if three_d else RUNTIME_MODULES):
         shutil.copy2(_HERE / name, pdir / name)
-    (pdir / "_modal.py").write_text(_MODAL_SHIM, encoding="utf-8")
+    (pdir / "_modal.py").write_text(_modal_door(), encoding="utf-8")
     mdst = pdir / "modal"
     src = _modal_dir()
     shutil.copytree(src, mdst, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "tests"))

@@ -62,7 +62,6 @@ from __future__ import annotations
 
 import collections
 import dataclasses
-import importlib
 import math
 import typing
 
@@ -78,20 +77,6 @@ from ._modal import (
     solve_modes,
 )
 
-
-def _import_gravity_modules() -> None:
-    """Import now the modal modules that ``solve_modes`` imports only once gravity is asked for.
-
-    A built FMU's package is named by its build tag; a process that ran an earlier extraction of the same
-    build (since deleted, as fmpy's simulate_fmu does) keeps that package in sys.modules with its old
-    folder, where a late import would find nothing.
-    """
-    base = solve_modes.__module__.rsplit(".", 1)[0]
-    for name in ("gravity", "gravity_statics"):
-        importlib.import_module(f"{base}.{name}")
-
-
-_import_gravity_modules()
 
 __all__ = [
     "Joint1Motion",

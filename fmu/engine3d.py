@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib
 import math
 import typing
 
@@ -37,6 +36,7 @@ from ._modal import (
     ModalModel,
     SpringHinge,
     VERTICAL_INPUTS,
+    SaggedState,
     VerticalLoadModel,
     centrifugal_stiffness,
     foreshortening_matrices,
@@ -51,23 +51,6 @@ from ._modal import (
 )
 from .engine import N_INPUTS, N_OUTPUTS, ModalEngine, _coefficients, _Layout
 
-
-def _import_gravity_modules() -> None:
-    """Import now the modal modules that modal imports only once gravity's stiffness is asked for.
-
-    A built FMU's package is named by its build tag; a process that ran an earlier extraction of the same
-    build (since deleted, as fmpy's simulate_fmu does) keeps that package in sys.modules with its old
-    folder, where a late import would find nothing. (modal.gravity_statics may not exist in every tree.)
-    """
-    base = solve_modes.__module__.rsplit(".", 1)[0]
-    for name in ("gravity", "gravity_statics", "vertical_loads"):
-        try:
-            importlib.import_module(f"{base}.{name}")
-        except ModuleNotFoundError:
-            pass
-
-
-_import_gravity_modules()
 
 __all__ = ["Spec3D", "Engine3D", "InPlaneMotion", "InPlaneLoads", "N_INPUTS_3D", "N_OUTPUTS_3D", "VERTICAL_OFFSET_IN",
            "VERTICAL_OFFSET_OUT", "OUTPUTS_3D", "Arm3DStepper"]
@@ -240,8 +223,7 @@ class Spec3D:
         frame = interplane_frame_coupling(h, v, theta2=theta2)
         sag = np.zeros(2)
         if self.gravity:   # the exact static sag (the elastica with the servo joints' turns)
-            state = importlib.import_module(f"{solve_modes.__module__.rsplit('.', 1)[0]}.gravity").SaggedState(
-                self.params, theta2, theta3, self.gravity, shoulder=self.shoulder, elbow=self.elbow)
+            state = SaggedState(self.params, theta2, theta3, self.gravity, shoulder=self.shoulder, elbow=self.elbow)
             sag[:] = state.tip_displacement
         vec = np.concatenate([h.omega, v.omega, B.ravel(), C.ravel(), D.ravel(), eta, G.ravel(), G2.ravel(), G3.ravel()]
                              + [m.ravel() for m in short] + [m.ravel() for m in cent] + [m.ravel() for m in frame]

@@ -5,9 +5,10 @@ from importlib import metadata as _metadata
 
 from .frequency import FrequencyEquation, SIN_THETA2_MIN
 from .joints import Clamped, PinnedSpring, SpringHinge
-from .modes import FieldSet, ModeSet, solve_modes
+from .modes import FieldSet, ModeSet
 from .parameters import ArmParameters, load_paper_tables
-from .vertical import VerticalModeSet, solve_vertical_modes
+from .solvers import solve_modes, solve_vertical_modes
+from .vertical import VerticalModeSet
 from .vertical_loads import (VerticalLoad, gravity_load, inplane_rigid_inertia, inplane_unit_loads,
                              vertical_forced_fields, vertical_generalized_force)
 

@@ -34,11 +34,11 @@ import numpy as np
 from ._validation import check_bool, check_in_range, check_int_in_range
 from .basis import torsion_end_values
 from .frequency import FrequencyEquation, check_configuration, rod_member
+from .gravity_statics import gravity_static_gain
 from .joints import Joint, PinnedSpring
 from .modes import MAX_MODES, FieldSet, ModeSet, build_modeset, gauss_legendre, lowest_roots
 from .parameters import ArmParameters
-from .preloaded import CoupledBendingTorsionMember, PreloadedBendingMember
-from .vertical import MAX_GRAVITY, link_preloads
+from .preloaded import MAX_GRAVITY, CoupledBendingTorsionMember, PreloadedBendingMember, link_preloads
 
 __all__ = ["GravityFrequencyEquation", "GravityFieldSet", "GravityModeSet", "solve_gravity_modes", "MAX_GRAVITY",
            "CoupledGravityFrequencyEquation", "CoupledGravityFieldSet", "CoupledGravityModeSet", "link_resultants",
@@ -214,6 +214,8 @@ class GravityModeSet(_GravityFields, ModeSet):
     Orthonormal in the unchanged Eq. (37) mass inner product; :attr:`stiffness_matrix` includes
     ``int N y_i' y_j'`` and is ``diag(omega**2)`` to round-off.
     """
+
+    static_gain_override = staticmethod(gravity_static_gain)  # the exact statics of the preloaded energy
 
     def __repr__(self) -> str:
         """The configuration (angles in rad), the gravity [m/s^2] and the frequencies [Hz]."""
@@ -951,6 +953,8 @@ class CoupledGravityModeSet(_CoupledFields, ModeSet):
 
     Orthonormal in the Eq. (37) mass product; :attr:`stiffness_matrix` includes the preload and the coupling.
     """
+
+    static_gain_override = staticmethod(gravity_static_gain)  # the exact statics of the coupled (sagged) energy
 
     def __repr__(self) -> str:
         hz = ", ".join(f"{float(f):.6g}" for f in self.frequencies_hz)

@@ -36,6 +36,7 @@ from ._validation import check_int_in_range
 from .joints import PinnedSpring
 from .loads import Load
 from .modes import FieldSet, gauss_legendre
+from .response import input_loads, output_matrix
 
 __all__ = ["DEFAULT_DEGREE", "MAX_DEGREE", "GravityStaticFields", "gravity_static_fields", "gravity_static_gain",
            "energy_product"]
@@ -441,8 +442,6 @@ def gravity_static_gain(modes, gauges=None, *, degree: int = DEFAULT_DEGREE) -> 
     >>> gravity_static_gain(m).shape
     (7, 5)
     """
-    from .response import input_loads, output_matrix
-
     eq = modes.equation
     _check_equation(eq)
     loads = input_loads(modes.params, theta2=modes.theta2, theta3=modes.theta3, joint=modes.joint)

@@ -94,7 +94,7 @@ class StateSpace:
     >>> from modal import ArmParameters, PinnedSpring, solve_modes
     >>> from modal.response import ModalModel
     >>> m = solve_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, joint=PinnedSpring(K1=100.0))
-    >>> ss = ModalModel(m, damping_ratio=0.02).state_space()
+    >>> ss = state_space(ModalModel(m, damping_ratio=0.02))
     >>> ss.A.shape, ss.D.shape
     ((8, 8), (9, 5))
     >>> round(float(ss.dcgain()[0, 0]), 12)   # tip deflection per N m: (L2 + L3) / K1

@@ -395,6 +395,10 @@ class ModeSet(NaturalModes, FieldSet):
     ModeSet(joint=Clamped(), theta2=1.5708, theta3=0, torsion=True, n_modes=3, frequencies_hz=[1.68..., 5.00..., 16.92...])
     """
 
+    #: Hook of :func:`modal.response.static_gain`: a function ``(modes, gauges) -> (7, 5)`` for a mode set whose
+    #: exact statics are not the gravity-free ones (gravity's mode sets set it), or None.
+    static_gain_override = None
+
     def __repr__(self) -> str:
         """The configuration (angles in rad, as in the API) and the frequencies [Hz]."""
         hz = ", ".join(f"{float(f):.6g}" for f in self.frequencies_hz)
@@ -427,60 +431,32 @@ def solve_modes(
     shoulder=None,
     elbow=None,
 ) -> ModeSet:
-    """The ``n_modes`` lowest horizontal system modes of the arm at one configuration.
+    """The ``n_modes`` lowest horizontal system modes without gravity (the solver :func:`modal.solve_modes` calls).
+
+    :func:`modal.solve_modes` (:mod:`modal.solvers`) is the public entry: it takes ``gravity``,
+    ``coupling``, ``sag``, ``shoulder`` and ``elbow`` too. Here they are deprecated: given with
+    ``gravity > 0`` they are passed on to it with a :class:`DeprecationWarning`.
 
     Parameters
     ----------
-    params : ArmParameters
-        The arm.
-    theta2 : float
-        Shoulder angle from the vertical axis [rad], 0..pi (pinned-spring: sin(theta2) >= 1e-3).
-    theta3 : float
-        Relative elbow angle [rad], -pi..pi (0: links collinear).
-    joint : Clamped or PinnedSpring
-        Joint-1 model.
-    n_modes : int, optional
-        Number of modes, 1..60.
-    torsion : bool, optional
-        Include link-2 torsion (default); ``False`` is the paper's Table 3 variant.
-    guess : array_like, optional
-        Circular frequencies of a nearby configuration [rad/s] (e.g. the previous step of a
-        sweep) to seed the brackets; every seeded bracket is checked with the
-        Wittrick-Williams count, and the cold search is used where a check fails.
-    gravity : float, optional
-        Gravitational acceleration [m/s^2], 0 .. 100. Default 0: no gravity, the model exactly
-        as without this option. Above 0: each link's out-of-plane bending carries the axial
-        preload of the weights beyond the section (its geometric stiffness, docs/model.md
-        section 12; :func:`modal.gravity.solve_gravity_modes`); the modes are those about the
-        undeformed configuration.
-    coupling : bool, optional
-        With gravity: add the links' bending-torsion coupling under the weights' in-plane moment
-        (exact, docs/model.md 12.3). Default False.
-    sag : bool, optional
-        With gravity: linearize about the exact static sag (12.4; implies the coupling). Default
-        False.
-    shoulder, elbow : Clamped or SpringHinge, optional
-        With ``sag=True``: joints 2 and 3 in the plane (default rigid, ``None``). A servo spring
-        turns statically by the weights' moment over K, and the modes are those at the turned
-        angles (:class:`modal.gravity.SaggedState`).
+    params, theta2, theta3, joint, n_modes, torsion, guess
+        As :func:`modal.solve_modes`.
+    gravity, coupling, sag, shoulder, elbow
+        Deprecated here (see above).
 
     Returns
     -------
     ModeSet
-        Frequencies ascending, none missed or duplicated, shapes mass-normalized. With gravity a
-        :class:`modal.gravity.GravityModeSet` (its ``stiffness_matrix`` includes the geometric
-        stiffness).
 
     Raises
     ------
     ValueError, TypeError
-        For a bad argument, naming it, its value and the accepted range; with gravity, also for
-        a preload beyond the members' limit or a statically unstable configuration.
+        As :func:`modal.solve_modes`.
 
     Examples
     --------
     >>> import math
-    >>> from modal import ArmParameters, PinnedSpring, solve_modes
+    >>> from modal import ArmParameters, PinnedSpring
     >>> m = solve_modes(ArmParameters.preset("paper"), theta2=math.pi / 2, theta3=math.radians(30),
     ...                 joint=PinnedSpring(K1=100.0), n_modes=4)
     >>> m.n_modes, bool(np.all(np.diff(m.frequencies_hz) > 0))
@@ -489,11 +465,14 @@ def solve_modes(
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
     check_in_range("gravity", gravity, 0.0, 100.0, unit="m/s^2")
     if gravity > 0.0:
-        from .gravity import solve_gravity_modes
+        import warnings
 
-        return solve_gravity_modes(params, theta2=theta2, theta3=theta3, joint=joint, n_modes=n_modes,
-                                   torsion=torsion, guess=guess, gravity=gravity, coupling=coupling, sag=sag,
-                                   shoulder=shoulder, elbow=elbow)
+        warnings.warn("modal.modes.solve_modes(gravity=...) is deprecated: call modal.solve_modes (modal.solvers), "
+                      "which dispatches gravity", DeprecationWarning, stacklevel=2)
+        from .solvers import solve_modes as dispatch
+
+        return dispatch(params, theta2=theta2, theta3=theta3, joint=joint, n_modes=n_modes, torsion=torsion,
+                        guess=guess, gravity=gravity, coupling=coupling, sag=sag, shoulder=shoulder, elbow=elbow)
     if coupling is not False or sag is not False or shoulder is not None or elbow is not None:
         raise ValueError(f"coupling = {coupling!r}, sag = {sag!r}, shoulder = {shoulder!r}, elbow = {elbow!r}: these "
                          f"options act only with gravity > 0 (gravity = {gravity!r} m/s^2)")

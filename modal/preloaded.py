@@ -48,9 +48,10 @@ import math
 import numpy as np
 
 from ._validation import check_finite, check_positive
+from .parameters import ArmParameters
 
 __all__ = ["PreloadedBendingMember", "CoupledBendingTorsionMember", "SERIES_LIMIT", "SEGMENT_LIMIT", "PRELOAD_LIMIT",
-           "COUPLED_SERIES_LIMIT", "COUPLING_LIMIT", "poly_shift"]
+           "COUPLED_SERIES_LIMIT", "COUPLING_LIMIT", "poly_shift", "MAX_GRAVITY", "link_preloads"]
 
 #: lambda L at or below which the series basis is used (the value of :data:`modal.basis.SERIES_LIMIT`).
 SERIES_LIMIT = 2.5
@@ -1046,3 +1047,20 @@ class CoupledBendingTorsionMember:
 
 
 _FF_C = {n: _falling(n, 4) for n in (_N_CSERIES, _N_CLOCAL)}
+
+
+#: Gravity accepted by :func:`modal.solve_modes` and :func:`modal.solve_vertical_modes` [m/s^2], 0 (off) .. this value.
+MAX_GRAVITY = 100.0
+
+
+def link_preloads(params: ArmParameters, gravity: float, theta2: float, theta3: float):
+    """(N0, N1) of links 2 and 3, ``N(x) = N0 + N1 x`` [N, N/m], tension positive (docs/model.md 10.9).
+
+    ``N2(x) = -g cos(theta2) [rho2 (L2 - x) + Mc + rho3 L3 + Mtip]``,
+    ``N3(x) = -g cos(theta2 - theta3) [rho3 (L3 - x) + Mtip]`` (theta2 from the upward vertical).
+    """
+    p, g = params, float(gravity)
+    c2, c23 = math.cos(theta2), math.cos(theta2 - theta3)
+    n2 = (-g * c2 * (p.rho2 * p.L2 + p.Mc + p.rho3 * p.L3 + p.Mtip), g * c2 * p.rho2)
+    n3 = (-g * c23 * (p.rho3 * p.L3 + p.Mtip), g * c23 * p.rho3)
+    return n2, n3

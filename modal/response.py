@@ -244,10 +244,8 @@ def static_gain(modes: ModeSet, gauges: Gauges | None = None) -> np.ndarray:
     if isinstance(modes.joint, PinnedSpring) and modes.joint.K1 == 0.0:
         raise ValueError("K1 = 0.0 is not allowed for a static gain: a free joint has no static equilibrium "
                          "under load (K1 must be > 0)")
-    if getattr(eq, "gravity", 0.0):  # gravity's preload (modal.gravity): the exact spectral Ritz statics
-        from .gravity_statics import gravity_static_gain
-
-        return gravity_static_gain(modes, gauges)
+    if modes.static_gain_override is not None:  # gravity's mode sets: the exact spectral Ritz statics
+        return modes.static_gain_override(modes, gauges)
     loads = input_loads(modes.params, theta2=modes.theta2, theta3=modes.theta3, joint=modes.joint)
     return output_matrix(forced_fields(eq, 0.0, loads), gauges)
 
@@ -403,7 +401,7 @@ class ModalModel:
         return self.outputs(q, u)
 
     def state_space(self):
-        """The model as a continuous-time state-space model (:func:`modal.linear.state_space`).
+        """Deprecated: :func:`modal.linear.state_space` ``(model)``, the function, is the API (as in python-control).
 
         Returns
         -------
@@ -417,9 +415,16 @@ class ModalModel:
         >>> import math
         >>> from modal import ArmParameters, Clamped, solve_modes
         >>> m = solve_modes(ArmParameters.preset(), theta2=math.pi / 2, theta3=0.0, joint=Clamped(), n_modes=2)
-        >>> ModalModel(m).state_space().output_names[-2:]
+        >>> import warnings
+        >>> with warnings.catch_warnings():
+        ...     warnings.simplefilter("ignore", DeprecationWarning)
+        ...     ModalModel(m).state_space().output_names[-2:]
         ('tip_velocity', 'tip_acceleration')
         """
+        import warnings
+
+        warnings.warn("ModalModel.state_space() is deprecated: call modal.linear.state_space(model)",
+                      DeprecationWarning, stacklevel=2)
         from .linear import state_space
 
         return state_space(self)

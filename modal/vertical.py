@@ -46,7 +46,7 @@ from .frequency import RootFinder, bending_count, bending_member, dof_matrix, ro
 from .joints import Clamped, PlanarJoint, SpringHinge
 from .modes import MAX_MODES, build_modeset, gauss_legendre, LinkFieldSet, NaturalModes, lowest_roots
 from .parameters import ArmParameters
-from .preloaded import PreloadedBendingMember
+from .preloaded import MAX_GRAVITY, PreloadedBendingMember, link_preloads  # noqa: F401 (re-exported here)
 from .response import Gauges, ModalModel
 
 __all__ = [
@@ -687,23 +687,6 @@ class VerticalModeSet(NaturalModes, VerticalFieldSet):
         return self.tip_displacement
 
 
-#: Gravity accepted by :func:`solve_vertical_modes` [m/s^2], 0 (off) .. this value.
-MAX_GRAVITY = 100.0
-
-
-def link_preloads(params: ArmParameters, gravity: float, theta2: float, theta3: float):
-    """(N0, N1) of links 2 and 3, ``N(x) = N0 + N1 x`` [N, N/m], tension positive (docs/model.md 10.9).
-
-    ``N2(x) = -g cos(theta2) [rho2 (L2 - x) + Mc + rho3 L3 + Mtip]``,
-    ``N3(x) = -g cos(theta2 - theta3) [rho3 (L3 - x) + Mtip]`` (theta2 from the upward vertical).
-    """
-    p, g = params, float(gravity)
-    c2, c23 = math.cos(theta2), math.cos(theta2 - theta3)
-    n2 = (-g * c2 * (p.rho2 * p.L2 + p.Mc + p.rho3 * p.L3 + p.Mtip), g * c2 * p.rho2)
-    n3 = (-g * c23 * (p.rho3 * p.L3 + p.Mtip), g * c23 * p.rho3)
-    return n2, n3
-
-
 class PreloadedVerticalFrequencyEquation(VerticalFrequencyEquation):
     """The in-plane frequency equation with gravity's axial preload (geometric stiffness) in both links.
 
@@ -928,15 +911,15 @@ def solve_vertical_modes(
         Link 2's angle from the upward vertical [rad], 0..pi (0: link 2 standing, pi: hanging);
         required when ``gravity > 0``. Link 3 is at ``theta2 - theta3`` from the vertical.
     sag : bool, optional
-        With gravity: the modes about the exact static sag instead (curved, prestressed links and
-        the servo joints' static turns; :func:`modal.vertical_sag.solve_vertical_sag_modes`,
-        docs/model.md 12.6). Default False.
+        Deprecated here: :func:`modal.solve_vertical_modes` (:mod:`modal.solvers`) gives the modes
+        about the exact static sag; ``sag=True`` here is passed on to it with a
+        :class:`DeprecationWarning`. Default False.
 
     Returns
     -------
     VerticalModeSet
         With gravity a :class:`PreloadedVerticalModeSet` (its ``stiffness_matrix`` includes the
-        geometric stiffness); with ``sag=True`` a :class:`modal.vertical_sag.SaggedVerticalModeSet`.
+        geometric stiffness).
 
     Raises
     ------
@@ -972,10 +955,14 @@ def solve_vertical_modes(
         if not gravity > 0.0 or theta2 is None:
             raise ValueError(f"sag=True needs gravity > 0 and theta2 (got gravity = {gravity!r} m/s^2, theta2 = "
                              f"{theta2!r})")
-        from .vertical_sag import solve_vertical_sag_modes
+        import warnings
 
-        return solve_vertical_sag_modes(params, theta2=theta2, theta3=theta3, shoulder=shoulder, elbow=elbow,
-                                        gravity=gravity, n_modes=int(n_modes))
+        warnings.warn("modal.vertical.solve_vertical_modes(sag=True) is deprecated: call modal.solve_vertical_modes "
+                      "(modal.solvers), which dispatches the sag", DeprecationWarning, stacklevel=2)
+        from .solvers import solve_vertical_modes as dispatch
+
+        return dispatch(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_modes, guess=guess,
+                        gravity=gravity, theta2=theta2, sag=True)
     if gravity > 0.0:
         return _solve_preloaded(params, theta3, shoulder, elbow, int(n_modes), guess, gravity, theta2)
     eq = VerticalFrequencyEquation(params, theta3, shoulder, elbow)

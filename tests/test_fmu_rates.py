@@ -14,6 +14,7 @@ from fmu import variables as _vars
 from fmu.native.testing import native_fmu
 from fmu.driver import Slave, built_fmu
 from modal import ArmParameters, Clamped, PinnedSpring, solve_modes
+from modal.linear import state_space
 from modal.response import ModalModel
 
 P = ArmParameters.preset("paper")
@@ -52,7 +53,7 @@ def test_velocity_and_acceleration_are_the_finite_differences_of_tip_deflection(
 
 def _zoh_state_space(model, dt, U):
     """modal.linear's (A, B, C, D) stepped exactly for inputs held over each step: y_k+1 = C x_k+1 + D u_k."""
-    ss = model.state_space()
+    ss = state_space(model)
     Ad, Bd, *_ = cont2discrete((ss.A, ss.B, ss.C, ss.D), dt, method="zoh")
     x = np.zeros(ss.A.shape[0])
     Y = [np.zeros(len(ss.output_names))]  # at rest, the inputs 0 at t = 0
@@ -65,7 +66,7 @@ def _zoh_state_space(model, dt, U):
 @pytest.mark.parametrize("joint, th2, th3", [(1, 90, 30), (0, 60, -45)])
 def test_outputs_are_modal_linear_state_space_stepped_with_scipy(fmu, joint, th2, th3):
     """Random held tau1, tip_force and joint-1 acceleration (joint1_motion = 1, omega1 consistent with alpha1): the
-    FMU's tip_deflection, tip_velocity and tip_acceleration are those of ModalModel.state_space() (the
+    FMU's tip_deflection, tip_velocity and tip_acceleration are those of modal.linear.state_space(model) (the
     velocity and acceleration rows without a static-correction term) discretized by scipy, to 1e-12 of the range."""
     zeta, dt, n = 0.02, 1e-3, 400
     rng = np.random.default_rng(13 + joint)

@@ -31,7 +31,7 @@ def test_step_response_equals_modal_simulation(case):
     steps of every input together, 1e-9 of each output's peak."""
     _, m = case
     model = ModalModel(m, damping_ratio=0.02)
-    ss = model.state_space()
+    ss = state_space(model)
     t = np.arange(0.0, 1.5, 1e-3)
     u = np.zeros((t.size, len(INPUT_NAMES)))
     u[t >= 0.1] = [0.7, -1.3, 2.0, 0.5, -0.8]
@@ -82,7 +82,7 @@ def test_dc_gain_is_the_exact_static_solution(case):
 def test_python_control_dcgain_and_names(case):
     control = pytest.importorskip("control")
     cfg, m = case
-    ss = ModalModel(m, damping_ratio=0.03).state_space()
+    ss = state_space(ModalModel(m, damping_ratio=0.03))
     sys = ss.to_control()
     assert isinstance(sys, control.StateSpace)
     assert list(sys.input_labels) == list(INPUT_NAMES)
@@ -132,7 +132,7 @@ def test_damped_response_is_the_state_space_response(case):
     i w D and -w^2 D, which a proper state-space model cannot carry."""
     _, m = case
     model = ModalModel(m, damping_ratio=0.04)
-    ss = model.state_space()
+    ss = state_space(model)
     f = np.array([0.0, 0.3, 1.7, 4.0, 11.0, 40.0])
     r = frequency_response(model, f)
     w = 2 * math.pi * f
@@ -157,7 +157,7 @@ def test_damped_response_is_the_state_space_response(case):
 
 def test_exports_round_trip(tmp_path, case):
     _, m = case
-    ss = ModalModel(m, damping_ratio=0.01).state_space()
+    ss = state_space(ModalModel(m, damping_ratio=0.01))
     for suffix in (".npz", ".mat"):
         back = load_state_space(ss.save_npz(tmp_path / "a.npz") if suffix == ".npz" else ss.save_mat(tmp_path / "a.mat"))
         for k in "ABCD":
@@ -176,7 +176,7 @@ def test_exports_round_trip(tmp_path, case):
 def test_free_joint_has_no_dc_gain_but_a_frequency_response():
     m = solve_modes(P, theta2=math.pi / 2, theta3=0.3, joint=PinnedSpring(K1=0.0), n_modes=4)
     model = ModalModel(m, damping_ratio=0.02)
-    ss = model.state_space()
+    ss = state_space(model)
     with pytest.raises(ValueError, match="K1 = 0.0"):
         ss.dcgain()
     with pytest.raises(ValueError, match="f_hz = 0.0 Hz"):
@@ -201,7 +201,7 @@ def test_bad_input():
     with pytest.raises(ValueError, match="f_hz has shape"):
         frequency_response(model, np.ones((2, 2)))
     r = frequency_response(model, [1.0])
-    assert isinstance(r, FrequencyResponse) and isinstance(model.state_space(), StateSpace)
+    assert isinstance(r, FrequencyResponse) and isinstance(state_space(model), StateSpace)
     with pytest.raises(ValueError, match="output = 'tip' is not allowed"):
         r.response("tip", "tau1")
     with pytest.raises(ValueError, match="input = 'F' is not allowed"):

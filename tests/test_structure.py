@@ -16,10 +16,7 @@ PACKAGES = ("modal", "fmu", "fe_reference", "flexarm")
 #: on it and never on each other, flexarm (the command line, figures, studies) on all three.
 ALLOWED = {"modal": set(), "fmu": {"modal"}, "fe_reference": {"modal"}, "flexarm": {"modal", "fmu", "fe_reference"}}
 
-KNOWN_CIRCLES = [
-    {"modal.gravity", "modal.gravity_statics", "modal.linear", "modal.loads", "modal.modes", "modal.response",
-     "modal.vertical", "modal.vertical_sag"},
-]
+KNOWN_CIRCLES: list = []  # the one circle of modal/ is gone (modal.solvers, the static_gain hook, the shims)
 
 KNOWN_PRIVATE = {
     ("modal.arm3d", "modal.interplane", "_pair_quadrature"),
@@ -67,12 +64,38 @@ def _modules() -> dict:
     return out
 
 
-def _imports(modules: dict) -> list:
-    """``(importer, imported module, name or None)`` for every import between the packages' modules."""
+def _warns_deprecation(stmt) -> bool:
+    """``warnings.warn(..., DeprecationWarning, ...)`` as a statement."""
+    if not (isinstance(stmt, ast.Expr) and isinstance(stmt.value, ast.Call)):
+        return False
+    f = stmt.value.func
+    named = (isinstance(f, ast.Attribute) and f.attr == "warn") or (isinstance(f, ast.Name) and f.id == "warn")
+    return named and any(isinstance(a, ast.Name) and a.id == "DeprecationWarning" for a in stmt.value.args)
+
+
+def _shim_imports(tree) -> set:
+    """The import statements of deprecation shims: those in a block that also warns with a DeprecationWarning
+    (an old path kept for one release passes the call on to the new one, lazily, upward)."""
+    out = set()
+    for node in ast.walk(tree):
+        for field in ("body", "orelse"):
+            block = getattr(node, field, None)
+            if isinstance(block, list) and any(_warns_deprecation(st) for st in block):
+                out |= {id(st) for st in block if isinstance(st, (ast.Import, ast.ImportFrom))}
+    return out
+
+
+def _imports(modules: dict, *, shims: bool = False) -> list:
+    """``(importer, imported module, name or None)`` for every import between the packages' modules (with
+    ``shims``, only those of deprecation shims, which the rules below leave out)."""
     rows = []
     for name, path in modules.items():
         is_pkg = path.name == "__init__.py"
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        shim = _shim_imports(tree)
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)) and (id(node) in shim) != shims:
+                continue
             if isinstance(node, ast.Import):
                 rows += [(name, a.name, None) for a in node.names if a.name in modules]
             elif isinstance(node, ast.ImportFrom):
@@ -127,13 +150,21 @@ def _circles(modules: dict, rows: list) -> list:
 
 MODULES = _modules()
 ROWS = _imports(MODULES)
+SHIMS = _imports(MODULES, shims=True)
 
 
 def test_the_scan_sees_the_imports():
     """Teeth: the scan finds the known edges (a relative import, a function-level one, a package's __init__)."""
     assert ("fmu.slave3d", "fmu.slave", "_BIG") in ROWS
-    assert any(a == "modal.modes" and b == "modal.gravity" for a, b, _ in ROWS)  # function-level in solve_modes
+    assert any(a == "modal.modes" and b == "modal.basis" for a, b, _ in ROWS)  # function-level, in FieldSet
+    assert any(a == "modal.modes" and b == "modal.solvers" for a, b, _ in SHIMS)  # a deprecation shim
     assert any(a == "modal" and b.startswith("modal.") for a, b, _ in ROWS)
+
+
+def test_deprecation_shims_are_only_shims():
+    """Each shim's lazy import reaches the module that now holds the code, inside its own package."""
+    assert SHIMS, "the scan finds the deprecation shims"
+    assert all(a.split(".")[0] == b.split(".")[0] and b in MODULES for a, b, _ in SHIMS), SHIMS
 
 
 def test_packages_import_one_way():
