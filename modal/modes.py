@@ -521,11 +521,17 @@ def _seeded_brackets(eq: FrequencyEquation, ks: np.ndarray, guess, window: float
 CLUSTER_RTOL = 1e-7
 
 
-def root_clusters(omega: np.ndarray) -> list[np.ndarray]:
-    """Index groups of consecutive roots closer than CLUSTER_RTOL to each other."""
+def root_clusters(omega: np.ndarray, rtol: float = CLUSTER_RTOL) -> list[np.ndarray]:
+    """Index groups of consecutive roots (ascending ``omega``) closer than ``rtol`` relative to each other.
+
+    Examples
+    --------
+    >>> [g.tolist() for g in root_clusters(np.array([1.0, 2.0, 2.00000001, 3.0]), rtol=1e-4)]
+    [[0], [1, 2], [3]]
+    """
     groups, start = [], 0
     for k in range(1, omega.size + 1):
-        if k == omega.size or omega[k] - omega[k - 1] > CLUSTER_RTOL * omega[k]:
+        if k == omega.size or omega[k] - omega[k - 1] > rtol * omega[k]:
             groups.append(np.arange(start, k))
             start = k
     return groups

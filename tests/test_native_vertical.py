@@ -13,7 +13,7 @@ from modal.response import Gauges
 from modal.vertical import (VERTICAL_INPUT_NAMES, VERTICAL_OUTPUT_NAMES, VerticalFrequencyEquation,
                             VerticalModalModel, solve_vertical_modes, vertical_static_deflection)
 from fmu.native.testing import (N_VERTICAL_INPUTS, N_VERTICAL_OUTPUTS, VERTICAL_FIELDS, NativeError,
-                                NativeVerticalSolver, near_groups, vertical_config_struct)
+                                NativeVerticalSolver, vertical_config_struct)
 
 P = ArmParameters.preset()
 TOL = 1e-12
@@ -122,10 +122,10 @@ def _native_quantities(native, cfg, c, params):
 
 
 def _groups(omega):
-    """Consecutive roots closer than 1e-4 relative (fmu.native.testing.near_groups): a pair that close has its
+    """Consecutive roots closer than 1e-4 relative (modal.modes.root_clusters): a pair that close has its
     individual null vectors fixed only to about eps / gap (2e-7 apart: ~1e-9), while the pair's span is well
     determined."""
-    return near_groups(omega, 1e-4)
+    return root_clusters(omega, 1e-4)
 
 
 def _defects(modes):

@@ -21,28 +21,7 @@ __all__ = ["native_fmu", "native_fmu3", "native_fmu3d", "native_fmu3d3", "Slave3
            "VERTICAL_LOAD_FIELDS", "vertical_load_vector",
            "c_host",
            "run_c_host", "host_script", "wine_available", "win64_host", "run_wine_host", "windows_path", "config_struct", "gauges_vector", "load_vector", "HOST_SOURCE", "LOAD_FIELDS",
-           "N_INPUTS", "N_OUTPUTS", "near_groups"]
-
-def near_groups(omega, rtol: float = 1e-4) -> list:
-    """Index arrays of consecutive roots closer than ``rtol`` (relative) in ascending ``omega``.
-
-    Two codes that agree on the roots to 1e-12 fix the individual null vectors of a pair ``gap`` apart
-    only to about 1e-12 / gap relative (8e-6 apart: ~1e-7), while the pair's span is well determined:
-    a group is compared through basis-independent quantities, a lone root directly.
-
-    Examples
-    --------
-    >>> [g.tolist() for g in near_groups([1.0, 2.0, 2.00000001, 3.0])]
-    [[0], [1, 2], [3]]
-    """
-    omega = np.asarray(omega, dtype=float)
-    groups, start = [], 0
-    for k in range(1, omega.size + 1):
-        if k == omega.size or omega[k] - omega[k - 1] > rtol * omega[k]:
-            groups.append(np.arange(start, k))
-            start = k
-    return groups
-
+           "N_INPUTS", "N_OUTPUTS"]
 
 #: Source of the plain C host program.
 HOST_SOURCE = Path(__file__).resolve().parent / "host" / "fmu_host.c"
