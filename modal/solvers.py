@@ -102,11 +102,9 @@ def solve_modes(
         return solve_gravity_modes(params, theta2=theta2, theta3=theta3, joint=joint, n_modes=n_modes,
                                    torsion=torsion, guess=guess, gravity=gravity, coupling=coupling, sag=sag,
                                    shoulder=shoulder, elbow=elbow)
-    if coupling is not False or sag is not False or shoulder is not None or elbow is not None:
-        raise ValueError(f"coupling = {coupling!r}, sag = {sag!r}, shoulder = {shoulder!r}, elbow = {elbow!r}: these "
-                         f"options act only with gravity > 0 (gravity = {gravity!r} m/s^2)")
+    # gravity-free: the plane's solver (which refuses the gravity-only options by name)
     return horizontal_modes(params, theta2=theta2, theta3=theta3, joint=joint, n_modes=n_modes, torsion=torsion,
-                            guess=guess)
+                            guess=guess, coupling=coupling, sag=sag, shoulder=shoulder, elbow=elbow)
 
 
 def solve_vertical_modes(
@@ -189,17 +187,15 @@ def solve_vertical_modes(
     >>> round(100 * float(g.frequencies_hz[0] / s.frequencies_hz[0] - 1), 2)   # link 2 standing: f1 falls by 9 %
     -9.27
     """
+    if sag is not True:  # the plane's solver, its checks (a sag that is not a bool refused there by name)
+        return inplane_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_modes, guess=guess,
+                             gravity=gravity, theta2=theta2, sag=sag)
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
     if theta2 is not None:
         check_in_range("theta2", theta2, 0.0, math.pi, unit="rad")
     check_in_range("gravity", gravity, 0.0, MAX_GRAVITY, unit="m/s^2")
-    if not isinstance(sag, bool):
-        raise TypeError(f"sag must be a bool, got {sag!r}")
-    if sag:
-        if not gravity > 0.0 or theta2 is None:
-            raise ValueError(f"sag=True needs gravity > 0 and theta2 (got gravity = {gravity!r} m/s^2, theta2 = "
-                             f"{theta2!r})")
-        return solve_vertical_sag_modes(params, theta2=theta2, theta3=theta3, shoulder=shoulder, elbow=elbow,
-                                        gravity=gravity, n_modes=int(n_modes))
-    return inplane_modes(params, theta3=theta3, shoulder=shoulder, elbow=elbow, n_modes=n_modes, guess=guess,
-                         gravity=gravity, theta2=theta2)
+    if not gravity > 0.0 or theta2 is None:
+        raise ValueError(f"sag=True needs gravity > 0 and theta2 (got gravity = {gravity!r} m/s^2, theta2 = "
+                         f"{theta2!r})")
+    return solve_vertical_sag_modes(params, theta2=theta2, theta3=theta3, shoulder=shoulder, elbow=elbow,
+                                    gravity=gravity, n_modes=int(n_modes))

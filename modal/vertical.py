@@ -877,43 +877,19 @@ def solve_vertical_modes(
     theta2: float | None = None,
     sag: bool = False,
 ) -> VerticalModeSet:
-    """The ``n_modes`` lowest in-plane (vertical) system modes of the arm at one elbow angle.
+    """The ``n_modes`` lowest in-plane modes, gravity-free or with the weights' preload (what
+    :func:`modal.solve_vertical_modes` calls).
 
-    The parallel of :func:`modal.solve_modes` for the vertical subsystem. No root is missed (the
-    Wittrick-Williams count on the planar frame's exact dynamic stiffness), near-double roots
-    are separated as in the horizontal solver, and the shapes are mass-normalized with the
-    in-plane inner product. Without gravity theta2 does not enter; with ``gravity > 0`` the links
-    carry their weight's axial preload (its geometric stiffness, docs/model.md 10.9), which depends
-    on theta2.
+    :func:`modal.solve_vertical_modes` (:mod:`modal.solvers`) is the public entry and documents every
+    argument; it also gives the modes about the exact sag (``sag=True``), which here is deprecated:
+    ``sag=True`` is passed on to it with a :class:`DeprecationWarning`.
 
     Parameters
     ----------
-    params : ArmParameters
-        The arm; the vertical fields (EI2v, EI3v, EA2, EA3, Icv, Itipv, J2, J3) have defaults.
-    theta3 : float
-        Relative elbow angle [rad], -pi..pi (0: links collinear; positive turns link 3
-        counter-clockwise about the plane's normal e_z).
-    shoulder, elbow : Clamped or SpringHinge
-        Joint 2 and joint 3. ``SpringHinge(K=0)`` is a free hinge: its rigid mode is returned
-        at 0 Hz among the first modes.
-    n_modes : int, optional
-        Number of modes, 1..60.
-    guess : array_like, optional
-        Circular frequencies of a nearby configuration [rad/s] to seed the brackets (checked by
-        the count; the cold search is used where a check fails).
-    gravity : float, optional
-        Gravitational acceleration [m/s^2], 0 .. 100. Default 0: no gravity, theta2 not used and
-        the model exactly as without this option. Above 0: the axial preload of each link (the
-        weights of the link beyond x and of the bodies it carries, along the link) adds the
-        geometric stiffness ``int N w'^2``; the modes are those about the undeformed
-        configuration (the static sag is not in them).
-    theta2 : float, optional
-        Link 2's angle from the upward vertical [rad], 0..pi (0: link 2 standing, pi: hanging);
-        required when ``gravity > 0``. Link 3 is at ``theta2 - theta3`` from the vertical.
+    params, theta3, shoulder, elbow, n_modes, guess, gravity, theta2
+        As :func:`modal.solve_vertical_modes`.
     sag : bool, optional
-        Deprecated here: :func:`modal.solve_vertical_modes` (:mod:`modal.solvers`) gives the modes
-        about the exact static sag; ``sag=True`` here is passed on to it with a
-        :class:`DeprecationWarning`. Default False.
+        Deprecated here (see above). Default False.
 
     Returns
     -------
@@ -924,26 +900,16 @@ def solve_vertical_modes(
     Raises
     ------
     ValueError, TypeError
-        For a bad argument, naming it, its value and the accepted range; with gravity, also for a
-        configuration that gravity makes statically unstable (e.g. a soft shoulder holding the arm
-        upright: the preload's stiffness -10.5 N m/rad beats K2 below about 10.5 N m/rad).
+        As :func:`modal.solve_vertical_modes`.
 
     Examples
     --------
     >>> import math
-    >>> from modal import ArmParameters, Clamped, SpringHinge
+    >>> from modal import ArmParameters, Clamped
     >>> m = solve_vertical_modes(ArmParameters.preset(), theta3=math.radians(90), shoulder=Clamped(),
     ...                          elbow=Clamped(), n_modes=4)
     >>> [round(float(f), 5) for f in m.frequencies_hz]     # docs/model.md's reference table
     [1.99866, 3.86732, 34.05611, 60.16915]
-    >>> bool(np.allclose(m.mass_matrix, np.eye(4), atol=1e-9))
-    True
-    >>> g = solve_vertical_modes(ArmParameters.preset(), theta3=math.radians(90), shoulder=SpringHinge(K=100.0),
-    ...                          elbow=Clamped(), n_modes=2, gravity=9.81, theta2=0.0)
-    >>> s = solve_vertical_modes(ArmParameters.preset(), theta3=math.radians(90), shoulder=SpringHinge(K=100.0),
-    ...                          elbow=Clamped(), n_modes=2)
-    >>> round(100 * float(g.frequencies_hz[0] / s.frequencies_hz[0] - 1), 2)   # link 2 standing: f1 falls by 9 %
-    -9.27
     """
     check_int_in_range("n_modes", n_modes, 1, MAX_MODES)
     if theta2 is not None:
